@@ -1,0 +1,12 @@
+find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 CONFIG REQUIRED)
+
+pybind11_add_module(_core MODULE
+  arguments.cpp
+  module.cpp
+  bind_camera.cpp
+  bind_dynamics.cpp
+  bind_geometry.cpp
+)
+target_link_libraries(_core PRIVATE cffdi::core cffdi_options)
+install(TARGETS _core DESTINATION cffdi)

@@ -1,0 +1,93 @@
+#include "arguments.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace cffdi::bindings {
+
+std::string shape_string(const py::array& array) {
+  std::ostringstream s;
+  s << "(";
+  for (py::ssize_t i = 0; i < array.ndim(); ++i) {
+    s << array.shape(i) << (array.ndim() == 1 || i + 1 < array.ndim() ? "," : "");
+    if (i + 1 < array.ndim()) s << " ";
+  }
+  s << ")";
+  return s.str();
+}
+
+namespace {
+
+std::string expected_string(std::initializer_list<py::ssize_t> shape) {
+  std::ostringstream s;
+  s << "(";
+  std::size_t i = 0;
+  for (const auto extent : shape) {
+    if (extent < 0) {
+      s << (i == 0 ? "N" : "M");
+    } else {
+      s << extent;
+    }
+    s << (shape.size() == 1 || i + 1 < shape.size() ? "," : "");
+    if (i + 1 < shape.size()) s << " ";
+    ++i;
+  }
+  s << ")";
+  return s.str();
+}
+
+}  // namespace
+
+py::array_t<double, py::array::c_style> float_array(const py::handle& obj, const char* name,
+                                                    std::initializer_list<py::ssize_t> shape,
+                                                    bool finite) {
+  if (obj.is_none()) {
+    throw InvalidArgument(std::string("argument '") + name + "': expected an array of shape " +
+                          expected_string(shape) + ", got None");
+  }
+  const py::array raw = py::array::ensure(obj);
+  if (!raw) {
+    throw InvalidArgument(std::string("argument '") + name +
+                          "': expected a numeric array, got " +
+                          std::string(py::str(py::type::of(obj).attr("__name__"))));
+  }
+  const char kind = raw.dtype().kind();
+  if (kind != 'f' && kind != 'i' && kind != 'u') {
+    throw InvalidArgument(std::string("argument '") + name +
+                          "': expected a real numeric dtype (float or integer), got " +
+                          std::string(py::str(raw.dtype())));
+  }
+  bool shape_ok = raw.ndim() == static_cast<py::ssize_t>(shape.size());
+  if (shape_ok) {
+    py::ssize_t i = 0;
+    for (const auto extent : shape) {
+      if (extent >= 0 && raw.shape(i) != extent) shape_ok = false;
+      ++i;
+    }
+  }
+  if (!shape_ok) {
+    throw InvalidArgument(std::string("argument '") + name + "': expected shape " +
+                          expected_string(shape) + ", got " + shape_string(raw));
+  }
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(raw);
+  if (finite) {
+    const double* data = a.data();
+    for (py::ssize_t i = 0; i < a.size(); ++i) {
+      if (!std::isfinite(data[i])) {
+        throw InvalidArgument(std::string("argument '") + name +
+                              "': contains NaN or infinity");
+      }
+    }
+  }
+  return a;
+}
+
+double finite_arg(double value, const char* name) {
+  if (!std::isfinite(value)) {
+    throw InvalidArgument(std::string("argument '") + name + "': must be finite, got " +
+                          std::to_string(value));
+  }
+  return value;
+}
+
+}  // namespace cffdi::bindings

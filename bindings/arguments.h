@@ -1,0 +1,75 @@
+// Conversion of Python arguments at the module boundary.
+//
+// Every bound function takes its array arguments as py::object and converts them here, so that
+// a wrong shape, a non-real dtype or a NaN raises cffdi.CffdiError naming the argument and
+// what was expected, instead of pybind11's generic "incompatible function arguments".
+#pragma once
+
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <Eigen/Core>
+#include <string>
+
+#include "cffdi/error.h"
+
+namespace cffdi::bindings {
+
+namespace py = pybind11;
+
+inline int accepts_any_object(PyObject*) { return 1; }
+
+// A Python object that is converted (and checked) inside the bound function; it exists so that
+// the signatures and the generated stubs say numpy.typing.ArrayLike instead of object.
+class ArrayLike : public py::object {
+ public:
+  PYBIND11_OBJECT_DEFAULT(ArrayLike, py::object, accepts_any_object)
+};
+
+// A float64 C-contiguous copy of `obj` with the given shape; -1 in `shape` accepts any extent.
+py::array_t<double, py::array::c_style> float_array(const py::handle& obj, const char* name,
+                                                    std::initializer_list<py::ssize_t> shape,
+                                                    bool finite = true);
+
+std::string shape_string(const py::array& array);
+
+template <int N>
+Eigen::Matrix<double, N, 1> vector_arg(const py::handle& obj, const char* name,
+                                       bool finite = true) {
+  const auto a = float_array(obj, name, {N}, finite);
+  return Eigen::Map<const Eigen::Matrix<double, N, 1>>(a.data());
+}
+
+inline Eigen::VectorXd dynamic_vector_arg(const py::handle& obj, const char* name,
+                                          bool finite = true) {
+  const auto a = float_array(obj, name, {-1}, finite);
+  return Eigen::Map<const Eigen::VectorXd>(a.data(), a.shape(0));
+}
+
+template <int Rows, int Cols>
+Eigen::Matrix<double, Rows, Cols> matrix_arg(const py::handle& obj, const char* name,
+                                             bool finite = true) {
+  const auto a = float_array(obj, name, {Rows, Cols}, finite);
+  return Eigen::Map<const Eigen::Matrix<double, Rows, Cols, Eigen::RowMajor>>(a.data());
+}
+
+// An (N, Cols) array with any N, including zero.
+template <int Cols>
+Eigen::Matrix<double, Eigen::Dynamic, Cols> rows_arg(const py::handle& obj, const char* name,
+                                                     bool finite = true) {
+  const auto a = float_array(obj, name, {-1, Cols}, finite);
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Cols, Eigen::RowMajor>;
+  return Eigen::Map<const RowMajor>(a.data(), a.shape(0), Cols);
+}
+
+double finite_arg(double value, const char* name);
+
+}  // namespace cffdi::bindings
+
+namespace pybind11::detail {
+template <>
+struct handle_type_name<cffdi::bindings::ArrayLike> {
+  static constexpr auto name = const_name("numpy.typing.ArrayLike");
+};
+}  // namespace pybind11::detail

@@ -1,0 +1,37 @@
+include(GNUInstallDirs)
+
+add_library(cffdi_core STATIC
+  src/camera.cpp
+  src/control.cpp
+  src/dynamics.cpp
+  src/geometry.cpp
+)
+add_library(cffdi::core ALIAS cffdi_core)
+set_target_properties(cffdi_core PROPERTIES EXPORT_NAME core OUTPUT_NAME cffdi)
+target_include_directories(cffdi_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(cffdi_core
+  PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Ceres::ceres
+  PRIVATE $<BUILD_INTERFACE:cffdi_options>)
+target_compile_features(cffdi_core PUBLIC cxx_std_17)
+
+# The C++ package (find_package(cffdi) / cffdi::core) is for C++ users; a Python wheel carries
+# only the extension module, which links the library statically.
+if(NOT SKBUILD)
+  include(CMakePackageConfigHelpers)
+  install(TARGETS cffdi_core EXPORT cffdiTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(DIRECTORY include/cffdi DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(EXPORT cffdiTargets NAMESPACE cffdi::
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cffdi)
+  configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/cffdiConfig.cmake.in
+    ${CMAKE_CURRENT_BINARY_DIR}/cffdiConfig.cmake
+    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cffdi)
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/cffdiConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cffdiConfig.cmake
+    ${CMAKE_CURRENT_BINARY_DIR}/cffdiConfigVersion.cmake
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cffdi)
+endif()

@@ -1,0 +1,288 @@
+"""The scenario's sections: one frozen dataclass per ``[table]``, each field one documented key.
+
+To add a section, write a ``@config_section`` dataclass whose fields are :func:`setting` calls
+and add one :func:`section` field to :class:`Scenario`; loading, validation, ``to_dict``,
+``docs/scenario.md`` and ``scenarios/default.toml`` all follow from that (regenerate the last
+two with ``python -m cffdi.scenario --write docs/scenario.md`` and
+``python -m cffdi.scenario --toml --write scenarios/default.toml``).
+
+Frames and units follow the rest of cffdi: SI units except where a key's name says otherwise
+(``_deg``, ``_au``, ``_px``), vectors in the asteroid-fixed frame unless documented as body
+frame.  The generated body's numbers default to 99942 Apophis (equivalent diameter about
+340 m, long axis about 450 m, bulk density about 2.6 g/cm^3).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Literal
+
+from cffdi.scenario.schema import config_section, cross_check, section, section_to_dict, setting
+
+Vec3 = tuple[float, float, float]
+
+
+@config_section
+class SimulationConfig:
+    """Time base of an episode; the camera must tick on dynamics steps so frames are exact."""
+
+    duration_s: float = setting(10.0, "Length of the episode.", unit="s", gt=0.0)
+    dynamics_dt_s: float = setting(
+        0.02, "Integration step of the truth dynamics (RK4).", unit="s", gt=0.0, le=1.0
+    )
+    camera_rate_hz: float = setting(
+        10.0,
+        "Frame rate; 1/camera_rate_hz must be a whole number of dynamics steps.",
+        unit="Hz",
+        gt=0.0,
+    )
+
+
+@config_section
+class WorldConfig:
+    """The target body and its map; the seeds make a generated body reproducible."""
+
+    shape: str = setting(
+        "generated",
+        '"generated" builds an Apophis-like body; otherwise a shape model file, '
+        "relative to the scenario file's folder.",
+        kind="path",
+    )
+    shape_scale: float = setting(
+        1.0, "Shape file units to metres (1000 for a model in km).", unit="m/unit", gt=0.0
+    )
+    shape_seed: int = setting(7, "Seed of the generated body's shape.", ge=0)
+    subdivisions: int = setting(
+        6, "Icosphere subdivision level of the generated body (20 * 4^n faces).", ge=3, le=8
+    )
+    equivalent_diameter_m: float = setting(
+        340.0, "Diameter of the sphere with the generated body's volume.", unit="m", gt=0.0
+    )
+    long_axis_m: float = setting(
+        450.0,
+        "Longest extent of the generated body; must exceed equivalent_diameter_m.",
+        unit="m",
+        gt=0.0,
+    )
+    craters: int = setting(60, "Number of craters on the generated body.", ge=0)
+    boulders: int = setting(150, "Number of boulders on the generated body.", ge=0)
+    bulk_density_kg_m3: float = setting(
+        2600.0, "Bulk density; gives the body's mass and gravity.", unit="kg/m^3", gt=0.0
+    )
+    landmarks: int = setting(
+        400, "Number of surface landmarks (the known keypoints of the map).", ge=4, le=100000
+    )
+    landmark_seed: int = setting(3, "Seed of the landmark placement.", ge=0)
+    albedo_seed: int = setting(11, "Seed of the surface albedo texture.", ge=0)
+
+
+@config_section
+class SunConfig:
+    """Illumination; the body's rotation is neglected, so the sun is fixed in its frame."""
+
+    direction: Vec3 = setting(
+        (1.0, 0.0, 0.0),
+        "Direction from the asteroid towards the sun, asteroid frame.",
+        nonzero=True,
+        normalise=True,
+    )
+    distance_au: float = setting(
+        1.0, "Sun distance; scales irradiance and radiation pressure.", unit="AU", gt=0.0
+    )
+
+
+@config_section
+class OrbitConfig:
+    """The reference trajectory: a circular sun-terminator orbit about the centre of mass."""
+
+    radius_m: float = setting(
+        1000.0, "Orbit radius; must exceed half of world.long_axis_m.", unit="m", gt=0.0
+    )
+    phase_deg: float = setting(
+        0.0, "Initial position along the orbit.", unit="deg", ge=-360.0, le=360.0
+    )
+    retrograde: bool = setting(False, "Fly the orbit in the opposite sense.")
+
+
+@config_section
+class CameraConfig:
+    """The pinhole camera; exposure enters the paper's sharpness test s4 and motion blur."""
+
+    width: int = setting(512, "Image width.", unit="px", ge=64, le=4096)
+    height: int = setting(512, "Image height (H of the paper's tests).", unit="px", ge=64, le=4096)
+    fov_deg: float = setting(30.0, "Horizontal field of view.", unit="deg", gt=1.0, lt=120.0)
+    exposure_s: float = setting(0.01, "Exposure time t_exp.", unit="s", gt=0.0)
+    gain: float = setting(550.0, "Renderer gain from radiance to pixel value.", gt=0.0)
+    pixel_noise_px: float = setting(
+        0.5, "Standard deviation of the measured keypoint locations.", unit="px", ge=0.0
+    )
+
+
+@config_section
+class SpacecraftConfig:
+    """Rigid-body parameters; the body frame is aligned with the camera axes, as in the paper."""
+
+    mass_kg: float = setting(20.0, "Spacecraft mass.", unit="kg", gt=0.0)
+    inertia_kg_m2: Vec3 = setting(
+        (0.40, 0.50, 0.30), "Principal moments of inertia J_c, body axes.", unit="kg m^2", gt=0.0
+    )
+    max_torque_nm: Vec3 = setting(
+        (0.01, 0.01, 0.01), "Reaction wheel torque limit per body axis.", unit="N m", gt=0.0
+    )
+    srp_area_m2: float = setting(
+        0.3, "Area facing the sun, for solar radiation pressure.", unit="m^2", ge=0.0
+    )
+    srp_reflectivity: float = setting(
+        1.3, "Radiation pressure coefficient C_r (1 absorbs, 2 mirrors).", ge=1.0, le=2.0
+    )
+    initial_pointing_error_deg: float = setting(
+        0.0,
+        "Angle between the boresight and the body's centre at t = 0.",
+        unit="deg",
+        ge=0.0,
+        le=180.0,
+    )
+    initial_rate_rad_s: Vec3 = setting(
+        (0.0, 0.0, 0.0), "Angular velocity at t = 0, body axes.", unit="rad/s"
+    )
+
+
+@config_section
+class ControllerConfig:
+    """The nadir-pointing attitude controller, specified by its closed-loop response."""
+
+    natural_frequency_rad_s: float = setting(
+        0.8, "Closed-loop natural frequency.", unit="rad/s", gt=0.0
+    )
+    damping_ratio: float = setting(0.9, "Closed-loop damping ratio.", gt=0.0)
+
+
+@config_section
+class NoiseConfig:
+    """Process noise of the truth dynamics: standard deviations added per dynamics step."""
+
+    process_position_m: float = setting(0.0, "Position noise per step.", unit="m", ge=0.0)
+    process_velocity_m_s: float = setting(1e-5, "Velocity noise per step.", unit="m/s", ge=0.0)
+    process_attitude_rad: float = setting(1e-5, "Attitude noise per step.", unit="rad", ge=0.0)
+    process_rate_rad_s: float = setting(1e-5, "Angular-rate noise per step.", unit="rad/s", ge=0.0)
+
+
+@config_section
+class Scenario:
+    """A whole scenario; equal contents compare equal whatever file they came from.
+
+    ``source`` is the file it was loaded from (None when built from a dict) and is not a key
+    of the file; relative shape paths have already been resolved against its folder, so a
+    scenario stays meaningful when passed to another process.
+    """
+
+    name: str = setting("default", "Label written into summary.json and results.", nonempty=True)
+    seed: int = setting(0, "Seed of the episode's random draws; --seed overrides it.", ge=0)
+    mode: Literal["geometric", "image"] = setting(
+        "geometric",
+        "Truth perception model: projected keypoints, or rendered images.",
+        choices=("geometric", "image"),
+    )
+    simulation: SimulationConfig = section(SimulationConfig, "Time base of an episode.")
+    world: WorldConfig = section(WorldConfig, "The target body, its map and its texture.")
+    sun: SunConfig = section(SunConfig, "Illumination.")
+    orbit: OrbitConfig = section(OrbitConfig, "The reference sun-terminator orbit.")
+    camera: CameraConfig = section(CameraConfig, "The pinhole camera and image formation.")
+    spacecraft: SpacecraftConfig = section(SpacecraftConfig, "Rigid-body parameters.")
+    controller: ControllerConfig = section(ControllerConfig, "The attitude controller.")
+    noise: NoiseConfig = section(NoiseConfig, "Process noise of the truth dynamics.")
+    source: Path | None = dataclasses.field(default=None, compare=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Nested plain values (lists, not tuples) that :func:`scenario_from_dict` accepts."""
+        return section_to_dict(self)
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> Scenario:
+        """A re-validated copy with dotted keys replaced, e.g. ``{"camera.width": 640}``."""
+        from cffdi.scenario.load import with_overrides
+
+        return with_overrides(self, overrides)
+
+
+@cross_check(
+    "simulation.camera_rate_hz",
+    "simulation.dynamics_dt_s",
+    doc="1/camera_rate_hz is a whole number of dynamics steps (within 1e-9 s).",
+)
+def _camera_period(rate_hz: float, dt_s: float) -> str | None:
+    period = 1.0 / rate_hz
+    steps = round(period / dt_s)
+    if steps >= 1 and abs(period - steps * dt_s) <= 1e-9:
+        return None
+    hint = 1.0 / (max(steps, 1) * dt_s)
+    return (
+        f"the camera period 1/{rate_hz:g} Hz = {period:g} s is {period / dt_s:.6g} dynamics "
+        f"steps of simulation.dynamics_dt_s = {dt_s:g} s; it must be a whole number "
+        f"(e.g. camera_rate_hz = {hint:.9g})"
+    )
+
+
+@cross_check(
+    "simulation.duration_s",
+    "simulation.dynamics_dt_s",
+    doc="duration_s lasts at least one dynamics step.",
+)
+def _duration(duration_s: float, dt_s: float) -> str | None:
+    if duration_s >= dt_s:
+        return None
+    return f"{duration_s:g} s is shorter than one step of simulation.dynamics_dt_s = {dt_s:g} s"
+
+
+@cross_check(
+    "world.long_axis_m",
+    "world.equivalent_diameter_m",
+    doc="long_axis_m exceeds equivalent_diameter_m (only a sphere has them equal).",
+)
+def _long_axis(long_axis_m: float, diameter_m: float) -> str | None:
+    if long_axis_m > diameter_m:
+        return None
+    return f"{long_axis_m:g} m must exceed world.equivalent_diameter_m = {diameter_m:g} m"
+
+
+@cross_check(
+    "orbit.radius_m",
+    "world.long_axis_m",
+    doc="radius_m exceeds half of world.long_axis_m, so the orbit clears the body.",
+)
+def _orbit_radius(radius_m: float, long_axis_m: float) -> str | None:
+    if radius_m > 0.5 * long_axis_m:
+        return None
+    return (
+        f"{radius_m:g} m is inside the body: it must exceed half of "
+        f"world.long_axis_m = {long_axis_m:g} m, i.e. {0.5 * long_axis_m:g} m"
+    )
+
+
+@cross_check(
+    "spacecraft.inertia_kg_m2",
+    doc="the principal moments satisfy the triangle inequality, as a rigid body's must.",
+)
+def _inertia(moments: Vec3) -> str | None:
+    a, b, c = moments
+    tolerance = 1e-12 * (a + b + c)
+    if a + b >= c - tolerance and b + c >= a - tolerance and a + c >= b - tolerance:
+        return None
+    return (
+        f"principal moments {list(moments)} are not those of a rigid body: each must be at "
+        "most the sum of the other two"
+    )
+
+
+__all__ = [
+    "CameraConfig",
+    "ControllerConfig",
+    "NoiseConfig",
+    "OrbitConfig",
+    "Scenario",
+    "SimulationConfig",
+    "SpacecraftConfig",
+    "SunConfig",
+    "WorldConfig",
+]

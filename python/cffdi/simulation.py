@@ -1,0 +1,153 @@
+"""Everything a scenario file describes, built once: the body, its landmarks and texture, the
+camera, the dynamics, the nominal controller and the initial state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cffdi._core import (
+    AttitudeGains,
+    Dynamics,
+    Environment,
+    NadirPointingController,
+    PinholeCamera,
+    SpacecraftParams,
+)
+from cffdi.scenario import Scenario
+from cffdi.world.albedo import AlbedoModel
+from cffdi.world.landmarks import Landmarks, sample_landmarks
+from cffdi.world.orbit import initial_state, sun_terminator_orbit
+from cffdi.world.render import Renderer
+from cffdi.world.shape import ShapeModel, generate_apophis_like, load_shape
+
+Vector = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """The built scenario. The renderer is made on first use (it costs a scene build)."""
+
+    scenario: Scenario
+    shape: ShapeModel
+    landmarks: Landmarks
+    albedo: AlbedoModel
+    camera: PinholeCamera
+    dynamics: Dynamics
+    controller: NadirPointingController
+    sun_direction: Vector
+    initial_state: Vector
+    process_noise_sigma: Vector
+
+    @cached_property
+    def renderer(self) -> Renderer:
+        """Ray-casting renderer of the body through the scenario's camera."""
+        return Renderer(self.shape, self.albedo, self.camera)
+
+    @property
+    def dynamics_dt_s(self) -> float:
+        """Integration step of the truth dynamics and of the attitude controller."""
+        return self.scenario.simulation.dynamics_dt_s
+
+    @property
+    def steps_per_frame(self) -> int:
+        """Dynamics steps between two camera frames (the FDI step)."""
+        sim = self.scenario.simulation
+        return round(1.0 / (sim.camera_rate_hz * sim.dynamics_dt_s))
+
+    @property
+    def frame_count(self) -> int:
+        """Camera frames in the episode, the first at t = 0."""
+        sim = self.scenario.simulation
+        return round(sim.duration_s * sim.camera_rate_hz) + 1
+
+
+def build_shape(scenario: Scenario) -> ShapeModel:
+    """The generated Apophis-like body, or the scenario's shape file."""
+    world = scenario.world
+    if world.shape == "generated":
+        return generate_apophis_like(
+            seed=world.shape_seed,
+            subdivisions=world.subdivisions,
+            equivalent_diameter_m=world.equivalent_diameter_m,
+            long_axis_m=world.long_axis_m,
+            craters=world.craters,
+            boulders=world.boulders,
+            bulk_density_kg_m3=world.bulk_density_kg_m3,
+        )
+    return load_shape(
+        world.shape, scale=world.shape_scale, bulk_density_kg_m3=world.bulk_density_kg_m3
+    )
+
+
+def build_simulation(scenario: Scenario, shape: ShapeModel | None = None) -> Simulation:
+    """Build every part of `scenario`; pass `shape` to reuse a body already built."""
+    shape = build_shape(scenario) if shape is None else shape
+    world = scenario.world
+    landmarks = sample_landmarks(shape, count=world.landmarks, seed=world.landmark_seed)
+    albedo = AlbedoModel(shape, landmarks, seed=world.albedo_seed)
+    cam = scenario.camera
+    camera = PinholeCamera.from_fov(cam.width, cam.height, np.radians(cam.fov_deg), cam.exposure_s)
+
+    sc = scenario.spacecraft
+    spacecraft = SpacecraftParams(
+        mass_kg=sc.mass_kg,
+        inertia_kg_m2=np.asarray(sc.inertia_kg_m2),
+        max_torque_nm=np.asarray(sc.max_torque_nm),
+        srp_area_m2=sc.srp_area_m2,
+        srp_reflectivity=sc.srp_reflectivity,
+    )
+    sun_direction = np.asarray(scenario.sun.direction, dtype=np.float64)
+    environment = Environment(
+        gm_m3_s2=shape.gm_m3_s2,
+        sun_direction=sun_direction,
+        solar_distance_au=scenario.sun.distance_au,
+        solar_radiation_pressure=sc.srp_area_m2 > 0.0,
+    )
+    dynamics = Dynamics(spacecraft, environment)
+    gains = AttitudeGains(
+        natural_frequency_rad_s=scenario.controller.natural_frequency_rad_s,
+        damping_ratio=scenario.controller.damping_ratio,
+    )
+    controller = NadirPointingController(dynamics, gains)
+
+    orbit = sun_terminator_orbit(
+        shape.gm_m3_s2,
+        scenario.orbit.radius_m,
+        sun_direction,
+        np.radians(scenario.orbit.phase_deg),
+        retrograde=scenario.orbit.retrograde,
+        srp_acceleration_m_s2=float(np.linalg.norm(dynamics.solar_radiation_acceleration())),
+    )
+    x0 = initial_state(
+        orbit,
+        controller,
+        pointing_error_rad=np.radians(sc.initial_pointing_error_deg),
+        rate_offset_rad_s=np.asarray(sc.initial_rate_rad_s),
+    )
+    noise = scenario.noise
+    sigma = np.repeat(
+        [
+            noise.process_position_m,
+            noise.process_velocity_m_s,
+            noise.process_attitude_rad,
+            noise.process_rate_rad_s,
+        ],
+        3,
+    ).astype(np.float64)
+    return Simulation(
+        scenario=scenario,
+        shape=shape,
+        landmarks=landmarks,
+        albedo=albedo,
+        camera=camera,
+        dynamics=dynamics,
+        controller=controller,
+        sun_direction=sun_direction / np.linalg.norm(sun_direction),
+        initial_state=x0,
+        process_noise_sigma=sigma,
+    )

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Every test: sets up cffdi if needed, then runs the C++ tests (ctest) in the build the
+# editable install made, the C++ tests again under AddressSanitizer and UndefinedBehaviorSanitizer,
+# a C++ consumer of the installed CMake package, the lint and stub checks, and pytest.
+set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
+cd "$CFFDI_ROOT"
+JOBS="$(nproc)"
+step() { printf '\n==== %s\n' "$*"; }
+
+step "ctest"
+ctest --test-dir "$CFFDI_PY_BUILD_DIR" --output-on-failure -j "$JOBS"
+
+step "ctest under address and undefined-behaviour sanitizers"
+cmake -S . -B build/asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCFFDI_SANITIZE=ON \
+  -DCFFDI_BUILD_PYTHON=OFF -DCFFDI_BUILD_TESTS=ON -DCFFDI_BUILD_EXAMPLES=ON >/dev/null
+cmake --build build/asan -j "$JOBS"
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build/asan --output-on-failure -j "$JOBS"
+ASAN_OPTIONS=detect_leaks=1 build/asan/examples/closed_loop 5 1 >/dev/null
+
+step "C++ package: install, then build the example against it with find_package(cffdi)"
+cmake -S . -B build/cpp -G Ninja -DCFFDI_BUILD_PYTHON=OFF -DCFFDI_BUILD_TESTS=OFF \
+  -DCFFDI_BUILD_EXAMPLES=OFF -DCMAKE_INSTALL_PREFIX="$PWD/build/prefix" >/dev/null
+cmake --build build/cpp -j "$JOBS"
+cmake --install build/cpp >/dev/null
+cmake -S examples -B build/example -G Ninja -DCMAKE_PREFIX_PATH="$PWD/build/prefix" >/dev/null
+cmake --build build/example -j "$JOBS"
+build/example/closed_loop 20 0 | tail -n 3
+
+step "ruff"
+ruff check python tests benchmarks scenarios
+ruff format --check python tests benchmarks scenarios
+
+step "type stubs match the module"
+python -m cffdi.stubs --check
+
+step "pytest"
+python -m pytest -q
