@@ -140,25 +140,33 @@ dynamics with quaternion kinematics; fixed-step RK4 with the (saturated) torque 
       .def(
           "step",
           [](const Dynamics& d, const ArrayLike& x, const ArrayLike& u, double dt,
-             const ArrayLike& noise) {
+             const ArrayLike& noise, const ArrayLike& disturbance) {
             const auto xs = vector_arg<13>(x, "x");
             const auto us = vector_arg<3>(u, "torque");
             finite_arg(dt, "dt");
-            if (noise.is_none()) return d.step(xs, us, dt);
-            return d.step(xs, us, dt, vector_arg<12>(noise, "process_noise"));
+            if (disturbance.is_none()) {
+              if (noise.is_none()) return d.step(xs, us, dt);
+              return d.step(xs, us, dt, vector_arg<12>(noise, "process_noise"));
+            }
+            const cffdi::StateTangent w = noise.is_none() ? cffdi::StateTangent::Zero()
+                                                          : vector_arg<12>(noise, "process_noise");
+            return d.step(xs, us, dt, w, vector_arg<3>(disturbance, "disturbance"));
           },
           py::arg("x"), py::arg("torque"), py::arg("dt"), py::arg("process_noise") = py::none(),
+          py::arg("disturbance") = py::none(),
           R"doc(One RK4 step.
 
 Parameters
 ----------
 x : (13,) array_like
 torque : (3,) array_like
-    Commanded body torque, N m; saturated before use.
+    Commanded body torque, N m; saturated by the wheels before use.
 dt : float
     Step, s.
 process_noise : (12,) array_like, optional
     Tangent-space noise w applied after the step: x' = step ⊕ w.
+disturbance : (3,) array_like, optional
+    External body torque, N m, added after the wheels' saturation.
 
 Returns
 -------

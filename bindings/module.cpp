@@ -9,9 +9,15 @@ namespace py = pybind11;
 void bind_geometry(py::module_& m);
 void bind_camera(py::module_& m);
 void bind_dynamics(py::module_& m);
+void bind_faults(py::module_& m);
+void bind_frontend(py::module_& m);
+void bind_backend(py::module_& m);
+void bind_reliability(py::module_& m);
+void bind_image_frontend(py::module_& m);
+void bind_pipeline(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
-  m.doc() = "cffdi's C++ core: geometry, camera, dynamics and control (see the cffdi package).";
+  m.doc() = "cffdi's C++ core (see the cffdi package and the headers in cpp/include/cffdi).";
 
   // The exception class is defined in Python (cffdi.errors) so that pure-Python code raises the
   // same type; it is looked up once and kept for the life of the interpreter.
@@ -28,7 +34,14 @@ PYBIND11_MODULE(_core, m) {
     }
   });
 
+  // Order matters where a binding refers to types bound before it.
   bind_geometry(m);
   bind_camera(m);
   bind_dynamics(m);
+  bind_faults(m);
+  bind_frontend(m);
+  bind_backend(m);
+  bind_reliability(m);
+  bind_image_frontend(m);
+  bind_pipeline(m);
 }

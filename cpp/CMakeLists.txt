@@ -1,10 +1,16 @@
 include(GNUInstallDirs)
 
 add_library(cffdi_core STATIC
+  src/backend.cpp
   src/camera.cpp
   src/control.cpp
   src/dynamics.cpp
+  src/faults.cpp
+  src/frontend.cpp
   src/geometry.cpp
+  src/image_frontend.cpp
+  src/pipeline.cpp
+  src/reliability.cpp
 )
 add_library(cffdi::core ALIAS cffdi_core)
 set_target_properties(cffdi_core PROPERTIES EXPORT_NAME core OUTPUT_NAME cffdi)

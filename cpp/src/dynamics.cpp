@@ -125,6 +125,18 @@ State Dynamics::step(const State& x, const Eigen::Vector3d& torque, double dt,
   return state_plus(step(x, torque, dt), process_noise);
 }
 
+State Dynamics::step(const State& x, const Eigen::Vector3d& torque, double dt,
+                     const StateTangent& process_noise, const Eigen::Vector3d& disturbance) const {
+  check_state(x);
+  check_dt(dt);
+  CFFDI_CHECK(process_noise.allFinite(), "process_noise must be finite");
+  CFFDI_CHECK(disturbance.allFinite(), "disturbance must be finite");
+  const Eigen::Vector3d total = saturate(torque) + disturbance;
+  return state_plus(rk4<double>(x, total, dt, environment_.gm_m3_s2, srp_acceleration_,
+                                spacecraft_.inertia_kg_m2, inertia_inverse_),
+                    process_noise);
+}
+
 State Dynamics::drift(const State& x, double dt) const {
   return step(x, Eigen::Vector3d::Zero(), dt);
 }

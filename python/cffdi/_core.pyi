@@ -1,11 +1,12 @@
 """
-cffdi's C++ core: geometry, camera, dynamics and control (see the cffdi package).
+cffdi's C++ core (see the cffdi package and the headers in cpp/include/cffdi).
 """
 from __future__ import annotations
+import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AttitudeGains', 'Dynamics', 'Environment', 'NadirPointingController', 'PinholeCamera', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'make_state', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'skew', 'state_difference', 'state_plus']
+__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'Detections', 'Dynamics', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FrameRecord', 'FrameResult', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'LandmarkMap', 'MILD_SEVERITY', 'MeshVisibility', 'NadirPointingController', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'PnpConfig', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'UpdateStatus', 'apply_image_effects', 'associate', 'detect_corners', 'detect_geometric', 'detectable_landmarks', 'dynamic_scene_torque', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'skew', 'state_difference', 'state_plus', 'update_status_name']
 class PinholeCamera:
     """
     Pinhole camera without distortion.
@@ -279,7 +280,7 @@ class Dynamics:
         """
         a_srp (3,), asteroid frame, m s^-2.
         """
-    def step(self, x: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, dt: typing.SupportsFloat | typing.SupportsIndex, process_noise: numpy.typing.ArrayLike = None) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[13, 1]"]:
+    def step(self, x: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, dt: typing.SupportsFloat | typing.SupportsIndex, process_noise: numpy.typing.ArrayLike = None, disturbance: numpy.typing.ArrayLike = None) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[13, 1]"]:
         """
         One RK4 step.
         
@@ -287,11 +288,13 @@ class Dynamics:
         ----------
         x : (13,) array_like
         torque : (3,) array_like
-            Commanded body torque, N m; saturated before use.
+            Commanded body torque, N m; saturated by the wheels before use.
         dt : float
             Step, s.
         process_noise : (12,) array_like, optional
             Tangent-space noise w applied after the step: x' = step ⊕ w.
+        disturbance : (3,) array_like, optional
+            External body torque, N m, added after the wheels' saturation.
         
         Returns
         -------
@@ -360,6 +363,1528 @@ class NadirPointingController:
         """
         The AttitudeGains.
         """
+class Rng:
+    """
+    The seeded random generator that every draw of cffdi goes through.
+    
+    A 64-bit Mersenne Twister (C++'s std::mt19937_64): the same seed gives the same numbers on every
+    platform, and the C++ functions that take an Rng advance this very generator, so a sequence of
+    calls is reproducible. It pickles (its full state), so a campaign can checkpoint and resume
+    mid-stream. Not thread-safe: give each thread its own.
+    """
+    __hash__: typing.ClassVar[None] = None
+    def __copy__(self) -> Rng:
+        ...
+    def __deepcopy__(self, memo: dict) -> Rng:
+        ...
+    def __eq__(self, other: typing.Any) -> bool:
+        """
+        True when both generators are in the same state.
+        """
+    def __getstate__(self) -> tuple[str]:
+        ...
+    def __init__(self, seed: int = 0) -> None:
+        """
+        Parameters
+        ----------
+        seed : int
+            In [0, 2**64).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    def copy(self) -> Rng:
+        """
+        An independent generator in the same state.
+        """
+    def discard(self, n: typing.SupportsInt | typing.SupportsIndex) -> None:
+        """
+        Advance the generator by n raw outputs.
+        """
+    def next_uint64(self) -> int:
+        """
+        The next raw 64-bit output, an int in [0, 2**64).
+        """
+    def uniform(self) -> float:
+        """
+        A float uniform in [0, 1).
+        """
+class FaultKind:
+    """
+    The fault hypotheses δ0..δ3 (faults.h).
+    
+    Member names are the names of summary.json: none, dynamic_scene, sensor_damage,
+    visually_deprived (see fault_name and fault_from_name).
+    
+    
+    Members:
+    
+      none : δ0, the healthy pipeline.
+    
+      dynamic_scene : δ1: the scene spins about the optical axis.
+    
+      sensor_damage : δ2: a broken lens region, spurious and stuck pixels.
+    
+      visually_deprived : δ3: the illumination window narrows.
+    """
+    __members__: typing.ClassVar[dict[str, FaultKind]]
+    dynamic_scene: typing.ClassVar[FaultKind]
+    none: typing.ClassVar[FaultKind]
+    sensor_damage: typing.ClassVar[FaultKind]
+    visually_deprived: typing.ClassVar[FaultKind]
+    @typing.overload
+    def __eq__(self, other: FaultKind) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: FaultKind) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class IlluminationWindow:
+    """
+    Window [low, high] of detectable brightness.
+    
+    Brightness is normalised: b = gain * albedo * max(0, n . s) / 255, the renderer's pixel value
+    over 255. The healthy camera's window is [0.08, 0.97]; δ3 narrows it.
+    """
+    def __getstate__(self) -> tuple[float, float]:
+        ...
+    def __init__(self, low: typing.SupportsFloat | typing.SupportsIndex = 0.08, high: typing.SupportsFloat | typing.SupportsIndex = 0.97) -> None:
+        """
+        Parameters
+        ----------
+        low, high : float
+            Bounds of the normalised brightness, low < high.
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def high(self) -> float:
+        """
+        Upper bound: brighter (saturated) landmarks are not detected.
+        """
+    @high.setter
+    def high(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def low(self) -> float:
+        """
+        Lower bound: darker landmarks are not detected.
+        """
+    @low.setter
+    def low(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class FaultScenario:
+    """
+    One draw of a fault's random parameters (faults.h).
+    
+    The default is the healthy scenario. Draw one with sample_fault_scenario; the attributes may
+    also be set by hand (each setter checks its value).
+    """
+    def __getstate__(self) -> tuple:
+        ...
+    def __init__(self) -> None:
+        """
+        The healthy scenario: kind none, severity 0, no lens region, the healthy window.
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    def in_lens(self, pixel: numpy.typing.ArrayLike) -> typing.Any:
+        """
+        Whether pixels lie in the broken lens disc (closed; never for radius 0).
+        
+        Parameters
+        ----------
+        pixel : (2,) or (N, 2) array_like
+            (u, v).
+        
+        Returns
+        -------
+        bool or (N,) ndarray of bool
+        """
+    @property
+    def kind(self) -> FaultKind:
+        """
+        The FaultKind.
+        """
+    @kind.setter
+    def kind(self, arg1: FaultKind) -> None:
+        ...
+    @property
+    def lens_centre_px(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        """
+        δ2: centre (u, v) of the broken lens disc, pixels, shape (2,).
+        """
+    @lens_centre_px.setter
+    def lens_centre_px(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+    @property
+    def lens_radius_px(self) -> float:
+        """
+        δ2: radius of the broken lens disc, pixels (0: no disc).
+        """
+    @lens_radius_px.setter
+    def lens_radius_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def severity(self) -> float:
+        """
+        Severity in [0, 1]: 0 no effect, MILD_SEVERITY mild, 1 severe.
+        """
+    @severity.setter
+    def severity(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def spin_rate_rad_s(self) -> float:
+        """
+        δ1: the spin rate about +z_C that the disturbance drives the body to, rad/s (signed).
+        """
+    @spin_rate_rad_s.setter
+    def spin_rate_rad_s(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def spurious_rate(self) -> float:
+        """
+        δ2: mean number of spurious features per frame inside the disc (Poisson).
+        """
+    @spurious_rate.setter
+    def spurious_rate(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def stuck_pixels(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        """
+        δ2: stuck pixels (N, 2) as (u, v), detected at exactly these places every frame.
+        """
+    @stuck_pixels.setter
+    def stuck_pixels(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+    @property
+    def window(self) -> IlluminationWindow:
+        """
+        The IlluminationWindow in effect (δ3 narrows it; a copy: assign to change it).
+        """
+    @window.setter
+    def window(self, arg1: IlluminationWindow) -> None:
+        ...
+class LandmarkMap:
+    """
+    The known keypoints M: surface points, outward normals, albedo.
+    
+    All in the asteroid frame. Normals must be unit vectors (within 1e-6; they are stored exactly
+    unit) and albedo must lie in (0, 1].
+    """
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
+        ...
+    def __init__(self, points: numpy.typing.ArrayLike, normals: numpy.typing.ArrayLike, albedo: numpy.typing.ArrayLike) -> None:
+        """
+        Parameters
+        ----------
+        points : (N, 3) array_like
+            Landmark positions, asteroid frame, m.
+        normals : (N, 3) array_like
+            Outward unit normals.
+        albedo : (N,) array_like
+            Albedo of each landmark's mark, in (0, 1].
+        """
+    def __len__(self) -> int:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def albedo(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Albedo (N,) (a copy).
+        """
+    @property
+    def normals(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
+        """
+        Unit outward normals (N, 3) (a copy).
+        """
+    @property
+    def points(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
+        """
+        Positions (N, 3), asteroid frame, m (a copy).
+        """
+    @property
+    def size(self) -> int:
+        """
+        Number of landmarks N.
+        """
+class GeometricDetectionConfig:
+    """
+    Parameters of the geometric detection model (frontend.h).
+    """
+    def __getstate__(self) -> tuple[float, float, float, float]:
+        ...
+    def __init__(self, pixel_noise_px: typing.SupportsFloat | typing.SupportsIndex = 0.2, max_view_angle_rad: typing.SupportsFloat | typing.SupportsIndex = 1.2, gain: typing.SupportsFloat | typing.SupportsIndex = 550.0, blur_scale_px: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
+        """
+        Parameters
+        ----------
+        pixel_noise_px : float
+            Standard deviation of a detected pixel per axis (>= 0).
+        max_view_angle_rad : float
+            Largest angle between a landmark's normal and the line of sight, in (0, pi].
+        gain : float
+            The renderer's gain, for the brightness b = gain albedo max(0, n . s) / 255 (> 0).
+        blur_scale_px : float
+            δ1: a feature is lost with probability 1 - exp(-streak / blur_scale_px) (> 0).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def blur_scale_px(self) -> float:
+        """
+        δ1 blur scale, px.
+        """
+    @blur_scale_px.setter
+    def blur_scale_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gain(self) -> float:
+        """
+        Renderer gain used for the brightness.
+        """
+    @gain.setter
+    def gain(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_view_angle_rad(self) -> float:
+        """
+        Largest angle off the normal at which a landmark is seen, rad.
+        """
+    @max_view_angle_rad.setter
+    def max_view_angle_rad(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def pixel_noise_px(self) -> float:
+        """
+        Pixel noise standard deviation per axis, px.
+        """
+    @pixel_noise_px.setter
+    def pixel_noise_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class MeshVisibility:
+    """
+    The mesh's per-landmark answers, for the truth simulation.
+    
+    Empty arrays mean "use the fast approximation" (facing implies visible, no cast shadows).
+    """
+    def __init__(self, occluded: numpy.typing.ArrayLike = None, shadowed: numpy.typing.ArrayLike = None) -> None:
+        """
+        Parameters
+        ----------
+        occluded : (N,) array_like of bool, optional
+            Line of sight from the camera blocked, per landmark of the map.
+        shadowed : (N,) array_like of bool, optional
+            In a cast shadow, per landmark.
+        """
+    @property
+    def occluded(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        Per landmark: line of sight blocked (empty: not given).
+        """
+    @property
+    def shadowed(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        Per landmark: in a cast shadow (empty: not given).
+        """
+class Detections:
+    """
+    The detected features of one frame.
+    """
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"], numpy.typing.NDArray[numpy.int64]]:
+        ...
+    def __init__(self, pixels: numpy.typing.ArrayLike, truth_landmark: numpy.typing.ArrayLike) -> None:
+        """
+        Parameters
+        ----------
+        pixels : (N, 2) array_like
+            Detected pixels (u, v).
+        truth_landmark : (N,) array_like of int
+            The true landmark of each detection, -1 for spurious and stuck ones.
+        """
+    def __len__(self) -> int:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def pixels(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        """
+        Detected pixels (N, 2) as (u, v).
+        """
+    @property
+    def truth_landmark(self) -> numpy.typing.NDArray[numpy.int64]:
+        """
+        Truth only, for diagnostics: the landmark of each detection, -1 when it has none.
+        """
+class AssociationConfig:
+    """
+    Parameters of the association.
+    """
+    def __getstate__(self) -> tuple[float]:
+        ...
+    def __init__(self, gate_px: typing.SupportsFloat | typing.SupportsIndex = 6.0) -> None:
+        """
+        gate_px : float -- detections further than this from every prediction stay unmatched (> 0).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def gate_px(self) -> float:
+        """
+        Association gate, px.
+        """
+    @gate_px.setter
+    def gate_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class PoseStatus:
+    """
+    Outcome of a pose estimate (backend.h).
+    
+    Member names are those of pose_status_name: ok, too_few_correspondences, ransac_failed,
+    refinement_failed, non_finite. Only ``ok`` carries a pose; the others are reliability signals.
+    
+    
+    Members:
+    
+      ok : A refined pose with its covariance.
+    
+      too_few_correspondences : Fewer correspondences than PnpConfig.min_correspondences.
+    
+      ransac_failed : No model explained PnpConfig.min_inliers correspondences.
+    
+      refinement_failed : The refinement did not converge, or the inliers leave the pose undetermined (collinear or coincident landmarks).
+    
+      non_finite : An input row or the result was NaN or infinite.
+    """
+    __members__: typing.ClassVar[dict[str, PoseStatus]]
+    non_finite: typing.ClassVar[PoseStatus]
+    ok: typing.ClassVar[PoseStatus]
+    ransac_failed: typing.ClassVar[PoseStatus]
+    refinement_failed: typing.ClassVar[PoseStatus]
+    too_few_correspondences: typing.ClassVar[PoseStatus]
+    @typing.overload
+    def __eq__(self, other: PoseStatus) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: PoseStatus) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class UpdateStatus:
+    """
+    Outcome of an EKF pose update.
+    
+    accepted: fused; rejected: the innovation failed the chi-square gate (state unchanged);
+    skipped: the pose was not ok or carried no usable information (state unchanged).
+    
+    
+    Members:
+    
+      accepted : The pose was fused.
+    
+      rejected : The chi-square gate rejected the innovation.
+    
+      skipped : No usable pose; the state stays as predicted.
+    """
+    __members__: typing.ClassVar[dict[str, UpdateStatus]]
+    accepted: typing.ClassVar[UpdateStatus]
+    rejected: typing.ClassVar[UpdateStatus]
+    skipped: typing.ClassVar[UpdateStatus]
+    @typing.overload
+    def __eq__(self, other: UpdateStatus) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: UpdateStatus) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class PnpConfig:
+    """
+    Settings of the PnP RANSAC and its Ceres refinement.
+    """
+    def __getstate__(self) -> tuple[int, int, float, float, int, bool, float, float]:
+        ...
+    def __init__(self, min_correspondences: typing.SupportsInt | typing.SupportsIndex = 6, ransac_iterations: typing.SupportsInt | typing.SupportsIndex = 100, ransac_threshold_px: typing.SupportsFloat | typing.SupportsIndex = 3.0, ransac_confidence: typing.SupportsFloat | typing.SupportsIndex = 0.999, min_inliers: typing.SupportsInt | typing.SupportsIndex = 6, refine: bool = True, huber_scale_px: typing.SupportsFloat | typing.SupportsIndex = 1.0, pixel_sigma_px: typing.SupportsFloat | typing.SupportsIndex = 0.5) -> None:
+        """
+        Parameters
+        ----------
+        min_correspondences : int
+            Fewer correspondences give too_few_correspondences (>= 4).
+        ransac_iterations : int
+            Most RANSAC samples drawn (>= 1); fewer when the confidence is reached.
+        ransac_threshold_px : float
+            Reprojection error (pixels, Euclidean) below which a correspondence is an inlier.
+        ransac_confidence : float
+            Probability in (0, 1) that RANSAC drew an outlier-free sample when it stops early.
+        min_inliers : int
+            Fewer inliers give ransac_failed (>= 3).
+        refine : bool
+            Refine the RANSAC pose over its inliers with Ceres (Huber loss).
+        huber_scale_px : float
+            Scale of the refinement's Huber loss, pixels.
+        pixel_sigma_px : float
+            Keypoint noise, pixels; scales the reported covariance.
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def huber_scale_px(self) -> float:
+        """
+        Huber scale of the refinement, pixels.
+        """
+    @huber_scale_px.setter
+    def huber_scale_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_correspondences(self) -> int:
+        """
+        Fewer correspondences give too_few_correspondences.
+        """
+    @min_correspondences.setter
+    def min_correspondences(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_inliers(self) -> int:
+        """
+        Fewer inliers give ransac_failed.
+        """
+    @min_inliers.setter
+    def min_inliers(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def pixel_sigma_px(self) -> float:
+        """
+        Keypoint noise that scales the covariance, pixels.
+        """
+    @pixel_sigma_px.setter
+    def pixel_sigma_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def ransac_confidence(self) -> float:
+        """
+        RANSAC's early-stopping confidence, in (0, 1).
+        """
+    @ransac_confidence.setter
+    def ransac_confidence(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def ransac_iterations(self) -> int:
+        """
+        Most RANSAC samples drawn.
+        """
+    @ransac_iterations.setter
+    def ransac_iterations(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def ransac_threshold_px(self) -> float:
+        """
+        Inlier reprojection threshold, pixels.
+        """
+    @ransac_threshold_px.setter
+    def ransac_threshold_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def refine(self) -> bool:
+        """
+        Whether the Ceres refinement runs.
+        """
+    @refine.setter
+    def refine(self, arg0: bool) -> None:
+        ...
+class EkfConfig:
+    """
+    Process noise and gate of the EKF.
+    """
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 1]"], float]:
+        ...
+    def __init__(self, process_noise_density: numpy.typing.ArrayLike = None, gate_chi2: typing.SupportsFloat | typing.SupportsIndex = 22.46) -> None:
+        """
+        Parameters
+        ----------
+        process_noise_density : (12,) array_like, optional
+            Per-second noise densities of the tangent blocks [p, v, theta, omega]: Q = diag(d^2) dt.
+            None keeps the defaults (1e-4 for p, v and theta, 1e-3 for omega).
+        gate_chi2 : float
+            Pose updates whose squared Mahalanobis innovation exceeds this are rejected (6 dof;
+            22.46 is the 0.999 quantile).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def gate_chi2(self) -> float:
+        """
+        Chi-square gate of the pose update (6 dof).
+        """
+    @gate_chi2.setter
+    def gate_chi2(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def process_noise_density(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 1]"]:
+        """
+        Noise densities (12,) of [p, v, theta, omega], per sqrt(s).
+        """
+    @process_noise_density.setter
+    def process_noise_density(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+class PoseEstimate:
+    """
+    A camera pose from 2D-3D correspondences.
+    
+    position: camera position in the asteroid frame (m); attitude: quaternion [w, x, y, z], camera
+    to asteroid; covariance (6, 6) of [dp (m), dtheta (rad, body frame, q = q_hat (x) exp(dtheta))];
+    inliers: indices into the correspondences; rms_reprojection_px over the inliers.
+    """
+    def __getstate__(self) -> tuple[PoseStatus, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 6]"], list[int], float]:
+        ...
+    def __init__(self, status: PoseStatus = ..., position: numpy.typing.ArrayLike = [0.0, 0.0, 0.0], attitude: numpy.typing.ArrayLike = [1.0, 0.0, 0.0, 0.0], covariance: numpy.typing.ArrayLike = ..., inliers: numpy.typing.ArrayLike = None, rms_reprojection_px: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        A pose measurement, e.g. to feed Ekf.update_pose from elsewhere.
+        
+        The defaults are those of a failed estimate; a measurement passes status=PoseStatus.ok.
+        
+        Parameters
+        ----------
+        status : PoseStatus
+        position : (3,) array_like
+        attitude : (4,) array_like
+            Quaternion [w, x, y, z], camera to asteroid; normalised.
+        covariance : (6, 6) array_like
+            Symmetric covariance of [dp, dtheta].
+        inliers : sequence of int, optional
+        rms_reprojection_px : float
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def attitude(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
+        """
+        Quaternion (4,) [w, x, y, z], camera to asteroid.
+        """
+    @property
+    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 6]"]:
+        """
+        Covariance (6, 6) of [dp, dtheta]; a large diagonal when not ok.
+        """
+    @property
+    def inliers(self) -> list[int]:
+        """
+        Indices of the inlier correspondences.
+        """
+    @property
+    def ok(self) -> bool:
+        """
+        True when status is PoseStatus.ok.
+        """
+    @property
+    def position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        Camera position (3,) in the asteroid frame, m.
+        """
+    @property
+    def rms_reprojection_px(self) -> float:
+        """
+        RMS reprojection error over the inliers, pixels.
+        """
+    @property
+    def status(self) -> PoseStatus:
+        """
+        PoseStatus.
+        """
+class Ekf:
+    """
+    Extended Kalman filter on x = [p, v, q, omega] with a multiplicative attitude error.
+    
+    The error state is [dp, dv, dtheta, domega] (12), q = q_hat (x) exp(dtheta). predict() runs
+    Dynamics.step with the commanded torque and propagates the covariance with the step's exact
+    tangent-space Jacobian; update_pose() fuses a PoseEstimate (Joseph form, chi-square gate).
+    """
+    def __init__(self, dynamics: Dynamics, config: EkfConfig = ...) -> None:
+        ...
+    def initialize(self, x: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike) -> None:
+        """
+        Start the filter.
+        
+        Parameters
+        ----------
+        x : (13,) array_like
+            Initial state [p, v, q, omega]; q must be a unit quaternion.
+        covariance : (12, 12) array_like
+            Symmetric positive definite error-state covariance.
+        """
+    def predict(self, torque: numpy.typing.ArrayLike, dt: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        Propagate over dt (s, > 0) under the commanded body torque (3,), N m (saturated).
+        """
+    def update_pose(self, pose: PoseEstimate) -> UpdateStatus:
+        """
+        Fuse a pose measurement.
+        
+        Parameters
+        ----------
+        pose : PoseEstimate
+        
+        Returns
+        -------
+        UpdateStatus
+            skipped when the pose is not ok or unusable (non-finite, covariance not positive
+            definite), rejected when the innovation fails the gate; the state is then unchanged.
+        """
+    @property
+    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 12]"]:
+        """
+        Error-state covariance (12, 12).
+        """
+    @property
+    def initialized(self) -> bool:
+        """
+        Whether initialize() was called.
+        """
+    @property
+    def last_innovation_chi2(self) -> float:
+        """
+        Squared Mahalanobis distance of the last update's innovation; NaN after a skipped update and before the first one.
+        """
+    @property
+    def state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[13, 1]"]:
+        """
+        Estimated state (13,).
+        """
+class FrameRecord:
+    """
+    What the reliability tests read of one frame.
+    """
+    def __getstate__(self) -> tuple[float, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[13, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"], numpy.typing.NDArray[numpy.int64], int]:
+        ...
+    def __init__(self, time_s: typing.SupportsFloat | typing.SupportsIndex = 0.0, estimate: numpy.typing.ArrayLike = None, pixels: numpy.typing.ArrayLike = None, landmarks: numpy.typing.ArrayLike = None, pose_status: PoseStatus | None = None) -> None:
+        """
+        Parameters
+        ----------
+        time_s : float
+        estimate : (13,) array_like, optional
+            The perception's state estimate x̂ (zeros when not given).
+        pixels : (N, 2) array_like, optional
+            Every detection of the frame, (u, v).
+        landmarks : (N,) array_like of int, optional
+            Per detection the associated landmark index, or -1 (all -1 when not given).
+        pose_status : PoseStatus, optional
+            Status of the frame's PnP (PoseStatus.ok when not given).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def estimate(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[13, 1]"]:
+        """
+        State estimate (13,) (a copy: assign to change it).
+        """
+    @estimate.setter
+    def estimate(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+    @property
+    def landmarks(self) -> numpy.typing.NDArray[numpy.int64]:
+        """
+        Per detection: landmark index or -1, int64 (N,) (a copy).
+        """
+    @landmarks.setter
+    def landmarks(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+    @property
+    def pixels(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        """
+        Detections (N, 2) (a copy); keep `landmarks` the same length.
+        """
+    @pixels.setter
+    def pixels(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+    @property
+    def pose_status(self) -> typing.Any:
+        """
+        PoseStatus of the frame's PnP.
+        """
+    @pose_status.setter
+    def pose_status(self, arg1: PoseStatus) -> None:
+        ...
+    @property
+    def time_s(self) -> float:
+        """
+        Time, s.
+        """
+    @time_s.setter
+    def time_s(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ReliabilityConfig:
+    """
+    Scales and tolerance of the paper's six tests.
+    """
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"], float, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]]:
+        ...
+    def __init__(self, scales: numpy.typing.ArrayLike = [15.0, 5.0, 20.0, 1.0, 2.0, 0.01], stationary_tolerance_px: typing.SupportsFloat | typing.SupportsIndex = 0.001, interframe_weights: numpy.typing.ArrayLike = [0.02, 1.0, 1.0, 0.1]) -> None:
+        """
+        Parameters
+        ----------
+        scales : (6,) array_like
+            c1..c6 of the normalisation r1 = 1 - tanh(s1 / c1), rj = tanh(sj / cj); all > 0.
+        stationary_tolerance_px : float
+            s2 counts detections within this distance of one in the previous frame (>= 0).
+        interframe_weights : (4,) array_like
+            Weights of s6 for the tangent blocks [dp, dv, dtheta, domega] (see reliability.h).
+        """
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def interframe_weights(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
+        """
+        Weights (4,) of s6's tangent blocks [dp, dv, dtheta, domega].
+        """
+    @property
+    def scales(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        c1..c6 (6,) (a copy: assign to change it).
+        """
+    @scales.setter
+    def scales(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+    @property
+    def stationary_tolerance_px(self) -> float:
+        """
+        Tolerance of s2, px.
+        """
+    @stationary_tolerance_px.setter
+    def stationary_tolerance_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ReliabilityContext:
+    """
+    What a reliability test may read besides the window.
+    
+    Attributes `map` (LandmarkMap) and `camera` (PinholeCamera). The context a registry lends to a
+    test written in Python is valid during statistic() only (attributes read then stay valid).
+    """
+    def __init__(self, map: LandmarkMap, camera: PinholeCamera) -> None:
+        """
+        A context over a map and a camera.
+        """
+    @property
+    def camera(self) -> typing.Any:
+        """
+        The PinholeCamera.
+        """
+    @property
+    def map(self) -> typing.Any:
+        """
+        The LandmarkMap.
+        """
+class ReliabilityTest:
+    """
+    A reliability test s_j over a window of frames.
+    
+    Subclass it in Python to add a test to a ReliabilityRegistry next to the C++ ones: call
+    super().__init__(), define name() -> str and statistic(window, context) -> float (window: a list
+    of FrameRecord, oldest first; context: a ReliabilityContext with `map` and `camera`), and
+    optionally higher_is_healthy() -> bool (default False: the test rises under a fault).
+    """
+    def __init__(self) -> None:
+        """
+        For subclasses written in Python.
+        """
+    def __repr__(self) -> str:
+        ...
+    def higher_is_healthy(self) -> bool:
+        """
+        True when high values are healthy: normalised 1 - tanh(s / c) instead of tanh(s / c).
+        """
+    def name(self) -> str:
+        """
+        The test's name, unique within a registry.
+        """
+    def statistic(self, window: collections.abc.Sequence[FrameRecord], context: ReliabilityContext) -> float:
+        """
+        The raw statistic s_j of a window.
+        
+        Parameters
+        ----------
+        window : list of FrameRecord
+            Oldest first.
+        context : ReliabilityContext
+        
+        Returns
+        -------
+        float
+        """
+class ReliabilityRegistry:
+    """
+    The reliability tests of the FDI, over a window of W frames.
+    
+    Tests written in C++ and in Python (subclasses of ReliabilityTest) sit side by side; each has a
+    scale c_j for its normalisation to [0, 1], where every r_j rises under a fault.
+    """
+    @staticmethod
+    def paper(config: ReliabilityConfig = ...) -> ReliabilityRegistry:
+        """
+        The paper's s1..s6 (names feature_count, stationary_pixels, ego_motion, sharpness, optical_flow, interframe), W = 2.
+        """
+    def __init__(self, window: typing.SupportsInt | typing.SupportsIndex = 2) -> None:
+        """
+        An empty registry over windows of `window` frames (>= 1).
+        """
+    def __len__(self) -> int:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def add(self, test: ReliabilityTest, scale: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        Append a test.
+        
+        Parameters
+        ----------
+        test : ReliabilityTest
+            Kept alive by the registry (a Python subclass too).
+        scale : float
+            Its normalisation scale c (> 0).
+        
+        Raises CffdiError for None, a non-positive scale or a name already registered.
+        """
+    def evaluate(self, window: collections.abc.Sequence[FrameRecord], map: LandmarkMap, camera: PinholeCamera) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        The normalised tests r (D,) of a window: normalise(statistics(window, map, camera)).
+        """
+    def normalise(self, statistics: numpy.typing.ArrayLike) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        r (D,) from s (D,): 1 - tanh(s / c) for the healthy-high tests, tanh(s / c) for the others.
+        """
+    def statistics(self, window: collections.abc.Sequence[FrameRecord], map: LandmarkMap, camera: PinholeCamera) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Raw statistics s (D,) of a window.
+        
+        Parameters
+        ----------
+        window : list of FrameRecord
+            Exactly `window` frames, oldest first.
+        map : LandmarkMap
+        camera : PinholeCamera
+        
+        Returns
+        -------
+        (D,) ndarray
+        """
+    @property
+    def names(self) -> list[str]:
+        """
+        Test names, in order.
+        """
+    @property
+    def scales(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Normalisation scales (D,).
+        """
+    @property
+    def size(self) -> int:
+        """
+        Number of tests D.
+        """
+    @property
+    def window(self) -> int:
+        """
+        Frames per window W.
+        """
+class ImageDetectionConfig:
+    """
+    Settings of the Shi-Tomasi corner detector of image mode.
+    """
+    def __getstate__(self) -> tuple[int, float, float, int, bool]:
+        ...
+    def __init__(self, *, max_features: typing.SupportsInt | typing.SupportsIndex = 1500, quality_level: typing.SupportsFloat | typing.SupportsIndex = 0.01, min_distance_px: typing.SupportsFloat | typing.SupportsIndex = 4.0, block_size: typing.SupportsInt | typing.SupportsIndex = 5, subpixel: bool = True) -> None:
+        """
+        Parameters (keyword only; checked by detect_corners)
+        ----------
+        max_features : int
+            Most corners returned, the strongest first (> 0).
+        quality_level : float
+            Corners weaker than this fraction of the strongest one are dropped, in (0, 1].
+        min_distance_px : float
+            Smallest distance between two corners, pixels (> 0).
+        block_size : int
+            Side of the window of the structure tensor, pixels (> 0).
+        subpixel : bool
+            Refine the corners with Förstner's operator (the better of a corner and a round-blob
+            fit; cv::cornerSubPix, a corner fit only, misplaces the landmarks' round marks).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def block_size(self) -> int:
+        """
+        Structure-tensor window side, pixels.
+        """
+    @block_size.setter
+    def block_size(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_features(self) -> int:
+        """
+        Most corners returned.
+        """
+    @max_features.setter
+    def max_features(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_distance_px(self) -> float:
+        """
+        Smallest distance between corners, pixels.
+        """
+    @min_distance_px.setter
+    def min_distance_px(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def quality_level(self) -> float:
+        """
+        Relative corner strength threshold, (0, 1].
+        """
+    @quality_level.setter
+    def quality_level(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def subpixel(self) -> bool:
+        """
+        Subpixel refinement (Förstner's operator) on/off.
+        """
+    @subpixel.setter
+    def subpixel(self, arg0: bool) -> None:
+        ...
+class ImageNoiseConfig:
+    """
+    The image sensor's noise.
+    """
+    def __getstate__(self) -> tuple[float]:
+        ...
+    def __init__(self, *, read_noise_dn: typing.SupportsFloat | typing.SupportsIndex = 2.0) -> None:
+        """
+        Parameters (keyword only; checked by apply_image_effects)
+        ----------
+        read_noise_dn : float
+            Standard deviation of the Gaussian read noise, grey levels (>= 0; 0 adds none).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def read_noise_dn(self) -> float:
+        """
+        Read-noise standard deviation, grey levels.
+        """
+    @read_noise_dn.setter
+    def read_noise_dn(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class RecoveryConfig:
+    """
+    How the pipeline recovers when the motion outruns the EKF.
+    """
+    def __init__(self, gate_px: typing.SupportsFloat | typing.SupportsIndex = 30.0, max_rejections: typing.SupportsInt | typing.SupportsIndex = 2, reset_rate_sigma: typing.SupportsFloat | typing.SupportsIndex = 0.3) -> None:
+        """
+        Parameters
+        ----------
+        gate_px : float
+            Association gate of the second attempt when PnP fails on the normal gate.
+        max_rejections : int
+            Consecutive good poses rejected by the EKF's gate before the filter restarts at the pose.
+        reset_rate_sigma : float
+            Standard deviation (rad/s) of the body rate after a restart.
+        """
+    @property
+    def gate_px(self) -> float:
+        """
+        Recovery association gate, px.
+        """
+    @property
+    def max_rejections(self) -> int:
+        """
+        Rejections before a restart.
+        """
+    @property
+    def reset_rate_sigma(self) -> float:
+        """
+        Rate uncertainty after a restart, rad/s.
+        """
+class PipelineConfig:
+    """
+    Settings of every stage of the perception pipeline.
+    """
+    def __init__(self, detection: GeometricDetectionConfig = ..., association: AssociationConfig = ..., pnp: PnpConfig = ..., ekf: EkfConfig = ..., image: ImageDetectionConfig = ..., recovery: RecoveryConfig = ...) -> None:
+        """
+        Each stage's config; the detection config's view angle and gain also shape the association.
+        """
+    @property
+    def association(self) -> AssociationConfig:
+        """
+        AssociationConfig.
+        """
+    @property
+    def detection(self) -> GeometricDetectionConfig:
+        """
+        GeometricDetectionConfig.
+        """
+    @property
+    def ekf(self) -> EkfConfig:
+        """
+        EkfConfig.
+        """
+    @property
+    def image(self) -> ImageDetectionConfig:
+        """
+        ImageDetectionConfig.
+        """
+    @property
+    def pnp(self) -> PnpConfig:
+        """
+        PnpConfig.
+        """
+    @property
+    def recovery(self) -> RecoveryConfig:
+        """
+        RecoveryConfig.
+        """
+class FrameResult:
+    """
+    What the pipeline made of one frame.
+    """
+    @property
+    def associated(self) -> int:
+        """
+        Detections matched to a landmark.
+        """
+    @property
+    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 12]"]:
+        """
+        EKF error-state covariance (12, 12).
+        """
+    @property
+    def detections(self) -> int:
+        """
+        Number of detections.
+        """
+    @property
+    def estimate(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[13, 1]"]:
+        """
+        EKF state after the update (13,).
+        """
+    @property
+    def filter_reset(self) -> bool:
+        """
+        Whether the EKF restarted at this frame's pose.
+        """
+    @property
+    def landmarks(self) -> list[int]:
+        """
+        Per detection: the associated landmark index or -1.
+        """
+    @property
+    def pose(self) -> PoseEstimate:
+        """
+        The PnP PoseEstimate.
+        """
+    @property
+    def prior(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[13, 1]"]:
+        """
+        EKF prediction for this frame (13,).
+        """
+    @property
+    def recovery_gate(self) -> bool:
+        """
+        Whether the association needed the recovery gate.
+        """
+    @property
+    def reliability(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Normalised reliability tests r (empty until the window is full).
+        """
+    @property
+    def statistics(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Raw reliability statistics s (empty until the window is full).
+        """
+    @property
+    def time_s(self) -> float:
+        """
+        Time of the frame, s.
+        """
+    @property
+    def update(self) -> UpdateStatus:
+        """
+        UpdateStatus of the EKF's pose update.
+        """
+class PerceptionPipeline:
+    """
+    The perception pipeline of one camera frame.
+    
+    Detections -> association through the EKF's predicted pose -> PnP RANSAC + Ceres refinement
+    -> EKF update -> reliability tests over the last W frames. Call predict() between frames with
+    the commanded torques, then process() (detected pixels) or process_image() (an 8-bit image).
+    """
+    def __init__(self, map: LandmarkMap, camera: PinholeCamera, dynamics: Dynamics, config: PipelineConfig, registry: ReliabilityRegistry) -> None:
+        ...
+    def initialize(self, x0: numpy.typing.ArrayLike, p0: numpy.typing.ArrayLike) -> None:
+        """
+        Start the EKF at x0 (13,) with error covariance p0 (12, 12); empties the window.
+        """
+    def predict(self, torque: numpy.typing.ArrayLike, dt: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        Propagate the EKF over dt (s) under the commanded torque (3,).
+        """
+    def process(self, pixels: numpy.typing.ArrayLike, time_s: typing.SupportsFloat | typing.SupportsIndex) -> FrameResult:
+        """
+        Run one frame on detected pixels.
+        
+        Parameters
+        ----------
+        pixels : (N, 2) array_like
+            Detections (u, v).
+        time_s : float
+        
+        Returns
+        -------
+        FrameResult
+        """
+    def process_image(self, image: numpy.ndarray[typing.Any, numpy.dtype[typing.Any]], time_s: typing.SupportsFloat | typing.SupportsIndex) -> FrameResult:
+        """
+        Detect corners on a (H, W) uint8 image, then run the frame; returns a FrameResult.
+        """
+    @property
+    def camera(self) -> PinholeCamera:
+        """
+        The PinholeCamera.
+        """
+    @property
+    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 12]"]:
+        """
+        EKF covariance (12, 12).
+        """
+    @property
+    def estimate(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[13, 1]"]:
+        """
+        EKF state (13,).
+        """
+    @property
+    def registry(self) -> ReliabilityRegistry:
+        """
+        The ReliabilityRegistry.
+        """
+def _benchmark_reliability(map: LandmarkMap, camera: PinholeCamera, x_previous: numpy.typing.ArrayLike, x: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, config: GeometricDetectionConfig, registry: ReliabilityRegistry, repeats: typing.SupportsInt | typing.SupportsIndex) -> dict:
+    """
+    Benchmark helper (benchmarks/bench_reliability.py), not API.
+    
+    Repeats, in C++ with the GIL released: detectable_landmarks at x (healthy), two FrameRecords
+    (estimates x_previous and x, the detected landmarks projected at each) and registry.evaluate.
+    
+    Returns
+    -------
+    dict
+        Mean microseconds per repeat of each part ('detectable_us', 'records_us', 'evaluate_us',
+        'total_us'), the number detected and the last reliability vector.
+    """
+def apply_image_effects(image: numpy.typing.ArrayLike, fault: FaultScenario, noise: ImageNoiseConfig, rng: Rng) -> numpy.typing.NDArray[numpy.uint8]:
+    """
+    The sensor's noise and the fault's image-domain effects, on a copy of the image.
+    
+    In this order: read noise N(0, read_noise_dn^2) on every pixel (rounded, clipped to 0..255);
+    for visually_deprived, brightness below window.low * 255 becomes 0 and above
+    window.high * 255 becomes 255; for sensor_damage, the lens disc takes one uniform random grey
+    level in [0, 191] (its scene is lost), Poisson(spurious_rate) saturated 3 x 3 speckles at
+    uniform random places inside it, and saturated 3 x 3 blocks at fault.stuck_pixels (the same
+    every call, so the detector finds them at the same place every frame).
+    
+    Parameters
+    ----------
+    image : (H, W) ndarray of uint8
+        Not modified.
+    fault : FaultScenario
+    noise : ImageNoiseConfig
+    rng : Rng
+        Advanced by the draws (none when read_noise_dn = 0 and there is no lens disc).
+    
+    Returns
+    -------
+    (H, W) ndarray of uint8
+        A new image.
+    """
+def associate(pixels: numpy.typing.ArrayLike, map: LandmarkMap, camera: PinholeCamera, predicted: numpy.typing.ArrayLike, detection: GeometricDetectionConfig = ..., config: AssociationConfig = ...) -> numpy.typing.NDArray[numpy.int64]:
+    """
+    Match detections to landmarks through the predicted state.
+    
+    The landmarks in the field of view and facing the camera at `predicted` are projected;
+    detections and projections are paired when each is the other's nearest within the gate
+    (a sort-and-sweep along u, O((N + M) log(N + M))).
+    
+    Parameters
+    ----------
+    pixels : (N, 2) array_like
+        Detections (u, v).
+    map : LandmarkMap
+    camera : PinholeCamera
+    predicted : (13,) array_like
+        The predicted state (never the truth, in the pipeline).
+    detection : GeometricDetectionConfig
+        Its max_view_angle_rad decides which landmarks face the camera.
+    config : AssociationConfig
+    
+    Returns
+    -------
+    (N,) ndarray of int64
+        Per detection the landmark index, or -1.
+    """
+def detect_corners(image: numpy.typing.ArrayLike, config: ImageDetectionConfig = ...) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+    """
+    Shi-Tomasi corners of a grey image, refined to subpixel accuracy.
+    
+    Parameters
+    ----------
+    image : (H, W) ndarray of uint8
+        Row v, column u; copied only if not C-contiguous.
+    config : ImageDetectionConfig
+    
+    Returns
+    -------
+    (N, 2) ndarray
+        Corners (u, v) in pixels, pixel centres at integers; the strongest first. A constant
+        image (all black, all white) gives N = 0.
+    """
+def detect_geometric(map: LandmarkMap, camera: PinholeCamera, x: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, config: GeometricDetectionConfig, fault: FaultScenario, rng: Rng, visibility: MeshVisibility | None = None) -> Detections:
+    """
+    The full geometric detection at the truth state x (the paper's eq. (detectfeature)).
+    
+    The detectable landmarks, less those lost to motion blur under δ1, with N(0, pixel_noise_px^2)
+    pixel noise per axis; under δ2, plus Poisson(spurious_rate) spurious features uniform in the lens
+    disc and every stuck pixel (exact), all with truth id -1.
+    
+    Parameters
+    ----------
+    map : LandmarkMap
+    camera : PinholeCamera
+    x : (13,) array_like
+    sun_direction : (3,) array_like
+    config : GeometricDetectionConfig
+    fault : FaultScenario
+    rng : Rng
+        Advanced by the draws.
+    visibility : MeshVisibility, optional
+    
+    Returns
+    -------
+    Detections
+    """
+def detectable_landmarks(map: LandmarkMap, camera: PinholeCamera, x: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, config: GeometricDetectionConfig = ..., fault: FaultScenario = ..., visibility: MeshVisibility | None = None) -> numpy.typing.NDArray[numpy.int64]:
+    """
+    The landmarks of Q(x, e) before the random effects, in increasing order.
+    
+    In the field of view, facing the camera, not occluded or shadowed (when `visibility` is given),
+    inside the fault's brightness window and, under δ2, outside the lens disc.
+    
+    Parameters
+    ----------
+    map : LandmarkMap
+    camera : PinholeCamera
+    x : (13,) array_like
+        State [p, v, q, omega].
+    sun_direction : (3,) array_like
+        Towards the sun, asteroid frame (normalised here).
+    config : GeometricDetectionConfig
+    fault : FaultScenario
+    visibility : MeshVisibility, optional
+        The mesh's occlusion and shadows; None uses the fast approximation.
+    
+    Returns
+    -------
+    (M,) ndarray of int64
+        Landmark indices.
+    """
+def dynamic_scene_torque(fault: FaultScenario, rate: numpy.typing.ArrayLike, wheel_torque: numpy.typing.ArrayLike, inertia: numpy.typing.ArrayLike) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+    """
+    The disturbance torque of δ1, body frame, N m.
+    
+    tau_z = -u_z + J_zz (spin_rate - omega_z) / SPIN_TIME_CONSTANT, zero about x and y, and zero
+    altogether unless the fault is a dynamic scene of positive severity.
+    
+    Parameters
+    ----------
+    fault : FaultScenario
+    rate : (3,) array_like
+        Body rate omega, rad/s.
+    wheel_torque : (3,) array_like
+        The reaction wheels' torque u, N m.
+    inertia : (3,) or (3, 3) array_like
+        Principal moments or the inertia matrix, kg m^2.
+    
+    Returns
+    -------
+    (3,) ndarray
+    """
+def estimate_pose(points: numpy.typing.ArrayLike, pixels: numpy.typing.ArrayLike, camera: PinholeCamera, config: PnpConfig = ..., prior: numpy.typing.ArrayLike = None) -> PoseEstimate:
+    """
+    Camera pose from 2D-3D correspondences: RANSAC (OpenCV), then Ceres with a Huber loss.
+    
+    Releases the GIL.
+    
+    Parameters
+    ----------
+    points : (N, 3) array_like
+        Landmark positions in the asteroid frame, m.
+    pixels : (N, 2) array_like
+        Their detected pixels (u, v). Rows with NaN give PoseStatus.non_finite.
+    camera : PinholeCamera
+    config : PnpConfig
+    prior : (13,) array_like, optional
+        A state (e.g. the EKF prediction) whose pose competes with RANSAC's model: it is used only
+        when it explains strictly more correspondences.
+    
+    Returns
+    -------
+    PoseEstimate
+    """
+def estimate_pose_opencv_only(points: numpy.typing.ArrayLike, pixels: numpy.typing.ArrayLike, camera: PinholeCamera) -> PoseEstimate:
+    """
+    Camera pose from OpenCV's solvePnP (iterative, all points, no RANSAC, no refinement).
+    
+    The peer of estimate_pose in the benchmarks; its covariance uses the residuals' own scale.
+    Releases the GIL.
+    
+    Parameters
+    ----------
+    points : (N, 3) array_like
+    pixels : (N, 2) array_like
+    camera : PinholeCamera
+    
+    Returns
+    -------
+    PoseEstimate
+    """
+def fault_from_name(name: str) -> FaultKind:
+    """
+    The FaultKind of a summary.json name; raises CffdiError for an unknown name.
+    """
+def fault_name(kind: FaultKind) -> str:
+    """
+    The summary.json name of a FaultKind: 'none', 'dynamic_scene', 'sensor_damage' or 'visually_deprived'.
+    """
+def make_ego_motion_test() -> ReliabilityTest:
+    """
+    s3 = |v̂_k| + sqrt(2) H |ω̂_k|, H the image height in pixels.
+    """
+def make_feature_count_test() -> ReliabilityTest:
+    """
+    s1 = |Q_k|, the number of landmarks associated at the last frame (higher is healthy).
+    """
+def make_interframe_test(block_weights: numpy.typing.ArrayLike = [1.0, 1.0, 1.0, 1.0]) -> ReliabilityTest:
+    """
+    s6 = |W (x̂_k ⊖ x̂_{k-1})|, W weighing the tangent blocks [dp, dv, dtheta, domega].
+    """
+def make_optical_flow_test() -> ReliabilityTest:
+    """
+    s5: the summed image displacement of the landmarks seen in both frames, over s1.
+    """
+def make_sharpness_test() -> ReliabilityTest:
+    """
+    s4: the mean blur streak |H_blur v_app| (pixels) over the landmarks of the last frame.
+    """
 def make_state(position: numpy.typing.ArrayLike, velocity: numpy.typing.ArrayLike, attitude: numpy.typing.ArrayLike, rate: numpy.typing.ArrayLike) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[13, 1]"]:
     """
     Assemble a state [p, v, q, omega]; the quaternion is normalised.
@@ -367,6 +1892,14 @@ def make_state(position: numpy.typing.ArrayLike, velocity: numpy.typing.ArrayLik
     Returns
     -------
     (13,) ndarray
+    """
+def make_stationary_pixels_test(tolerance_px: typing.SupportsFloat | typing.SupportsIndex) -> ReliabilityTest:
+    """
+    s2: detections of the last frame within tolerance_px of a detection of the frame before.
+    """
+def pose_status_name(status: PoseStatus) -> str:
+    """
+    The name of a PoseStatus: 'ok', 'too_few_correspondences', 'ransac_failed', 'refinement_failed' or 'non_finite'.
     """
 def quat_angle_between(a: numpy.typing.ArrayLike, b: numpy.typing.ArrayLike) -> float:
     """
@@ -438,6 +1971,26 @@ def rotation_to_quat(rotation: numpy.typing.ArrayLike) -> typing.Annotated[numpy
     -------
     (4,) ndarray
     """
+def sample_fault_scenario(kind: FaultKind, severity: typing.SupportsFloat | typing.SupportsIndex, camera: PinholeCamera, healthy: IlluminationWindow, rng: Rng) -> FaultScenario:
+    """
+    One draw of a fault's randomised scenario (the distributions of faults.h).
+    
+    Parameters
+    ----------
+    kind : FaultKind
+    severity : float
+        In [0, 1]; 0 gives a scenario without effect, FaultKind.none the healthy scenario.
+    camera : PinholeCamera
+        Its image size bounds the lens disc of δ2.
+    healthy : IlluminationWindow
+        The healthy window, which δ3 narrows.
+    rng : Rng
+        Advanced by the draw.
+    
+    Returns
+    -------
+    FaultScenario
+    """
 def skew(v: numpy.typing.ArrayLike) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
     """
     Skew-symmetric matrix of a 3-vector.
@@ -477,5 +2030,15 @@ def state_plus(x: numpy.typing.ArrayLike, dx: numpy.typing.ArrayLike) -> typing.
     -------
     (13,) ndarray
     """
+def update_status_name(status: UpdateStatus) -> str:
+    """
+    The name of an UpdateStatus: 'accepted', 'rejected' or 'skipped'.
+    """
+FAULT_KIND_COUNT: int = 4
+MILD_SEVERITY: float = 0.35
+SEVERE_SPIN_RATE: float = 0.5
+SEVERE_SPURIOUS_RATE: float = 25.0
+SEVERE_STUCK_COUNT: int = 30
+SPIN_TIME_CONSTANT: float = 0.3
 STATE_SIZE: int = 13
 TANGENT_SIZE: int = 12

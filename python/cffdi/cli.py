@@ -1,5 +1,7 @@
 """The ``cffdi`` command line: ``cffdi run`` flies an episode, ``cffdi validate`` checks
-scenario files. Exit status 0 on success, 1 on a bad scenario or a failed run, 2 on bad usage.
+scenario files, ``cffdi distributions`` draws the reliability-test distributions of two views
+(the paper's Fig. 3). Exit status 0 on success, 1 on a bad scenario or a failed run, 2 on bad
+usage.
 """
 
 from __future__ import annotations
@@ -33,6 +35,17 @@ def _parser() -> argparse.ArgumentParser:
 
     validate = sub.add_parser("validate", help="check scenario files and name every bad key")
     validate.add_argument("scenarios", type=Path, nargs="+", help="scenario TOML files")
+
+    dist = sub.add_parser(
+        "distributions", help="plot p(r | x, do(delta_j)) for two views (the paper's Fig. 3)"
+    )
+    dist.add_argument("scenario", type=Path, help="scenario TOML file")
+    dist.add_argument("--out", type=Path, required=True, help="output PNG file")
+    dist.add_argument("--samples", type=int, default=300, help="draws per fault and view")
+    dist.add_argument("--seed", type=int, default=0, help="seed of the draws")
+    dist.add_argument(
+        "--severity", type=float, default=1.0, help="fault severity in [0, 1] (default severe)"
+    )
     return parser
 
 
@@ -52,8 +65,48 @@ def _validate(paths: Sequence[Path]) -> int:
     return status
 
 
+def _distributions(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from cffdi.distributions import fault_distributions
+    from cffdi.plots import plot_distributions
+    from cffdi.scenario import load_scenario
+    from cffdi.simulation import build_simulation
+
+    if args.samples < 2:
+        print("cffdi distributions: --samples must be at least 2", file=sys.stderr)
+        return 2
+    base = load_scenario(args.scenario)
+    view1 = build_simulation(base)
+    # View 2: a quarter orbit on, looking 10 degrees off the centre, so the scene differs.
+    phase = base.orbit.phase_deg + 90.0
+    view2 = build_simulation(
+        base.with_overrides(
+            {
+                "orbit.phase_deg": phase - 360.0 if phase > 360.0 else phase,
+                "spacecraft.initial_pointing_error_deg": 10.0,
+            }
+        ),
+        shape=view1.shape,
+    )
+    views, titles = [], []
+    for i, sim in enumerate((view1, view2)):
+        views.append(
+            fault_distributions(sim, sim.initial_state, args.severity, args.samples, args.seed)
+        )
+        titles.append(f"view {i + 1}")
+    path = plot_distributions(views, titles, args.out)
+    for title, samples in zip(titles, views, strict=True):
+        for fault, r in samples.items():
+            means = " ".join(f"{m:.3f}" for m in np.mean(r, axis=0))
+            print(f"{title} {fault:>17}: mean r = {means}")
+    print(f"  wrote {path}")
+    return 0
+
+
 def _run(args: argparse.Namespace) -> int:
-    from cffdi.episode import METHODS, run_episode, write_outputs
+    from cffdi.episode import METHODS, run_episode
+    from cffdi.outputs import write_outputs
     from cffdi.scenario import load_scenario
     from cffdi.simulation import build_simulation
 
@@ -80,9 +133,11 @@ def _run(args: argparse.Namespace) -> int:
         files.append(plot_episode(result, args.out / "episode.png"))
     s = result.summary
     print(
-        f"{s['scenario']}: {s['frames']} frames over {s['duration_s']:.1f} s, "
-        f"pointing error rms {s['pointing_error_rms_deg']:.4f} deg, "
-        f"tracking error rms {s['tracking_error_rms']:.2e}"
+        f"{s['scenario']} ({s['mode']}, fault {s['true_fault']}): {s['frames']} frames over "
+        f"{s['duration_s']:.1f} s, PnP success {100 * s['pnp_success_rate']:.1f}%, "
+        f"position error rms {s['position_error_rms_m']:.3f} m, attitude error rms "
+        f"{s['attitude_error_rms_deg']:.4f} deg, pointing error rms "
+        f"{s['pointing_error_rms_deg']:.4f} deg"
     )
     for path in files:
         print(f"  wrote {path}")
@@ -95,6 +150,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "validate":
             return _validate(args.scenarios)
+        if args.command == "distributions":
+            return _distributions(args)
         return _run(args)
     except CffdiError as exc:
         print(f"cffdi {args.command}: {exc}", file=sys.stderr)

@@ -1,13 +1,11 @@
-"""One closed-loop episode: truth dynamics, the nominal attitude controller and, per camera
-frame, a row of the time series; the summary and the time series follow DESIGN.md's contract.
+"""One closed-loop episode: truth dynamics, the fault, the perception pipeline and the nominal
+attitude controller acting on the pipeline's estimate; one time-series row per camera frame and
+a summary with DESIGN.md's keys.
 """
 
 from __future__ import annotations
 
-import csv
-import json
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -16,11 +14,57 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
-from cffdi._core import NadirPointingController, state_difference
+from cffdi._core import (
+    FaultKind,
+    FaultScenario,
+    FrameResult,
+    NadirPointingController,
+    PoseStatus,
+    Rng,
+    dynamic_scene_torque,
+    fault_name,
+    quat_angle_between,
+    sample_fault_scenario,
+    state_difference,
+    state_plus,
+)
 from cffdi.errors import CffdiError
+from cffdi.sensing import perceive
 from cffdi.simulation import Simulation
 
 METHODS = ("none",)
+TESTS = [f"r{j}" for j in range(1, 7)]
+STATISTICS = [f"s{j}" for j in range(1, 7)]
+
+
+def state_columns(prefix: str) -> list[str]:
+    """Names of a state's columns, in state order."""
+    return [
+        *(f"{prefix}p_{a}_m" for a in "xyz"),
+        *(f"{prefix}v_{a}_m_s" for a in "xyz"),
+        *(f"{prefix}q_{a}" for a in "wxyz"),
+        *(f"{prefix}omega_{a}_rad_s" for a in "xyz"),
+    ]
+
+
+COLUMNS = [
+    "t_s",
+    *state_columns(""),
+    *state_columns("est_"),
+    *(f"torque_{a}_nm" for a in "xyz"),
+    "fault_active",
+    "detections",
+    "associated",
+    "inliers",
+    "pose_status",
+    "update_status",
+    "position_error_m",
+    "attitude_error_deg",
+    "pointing_error_deg",
+    "tracking_error",
+    *STATISTICS,
+    *TESTS,
+]
 
 
 @dataclass
@@ -39,24 +83,9 @@ class EpisodeResult:
         except ValueError:
             raise CffdiError(f"no column {name!r}; columns are {self.columns}") from None
 
-
-def state_columns() -> list[str]:
-    """Names of the truth-state columns, in state order."""
-    return [
-        *(f"p_{a}_m" for a in "xyz"),
-        *(f"v_{a}_m_s" for a in "xyz"),
-        *(f"q_{a}" for a in "wxyz"),
-        *(f"omega_{a}_rad_s" for a in "xyz"),
-    ]
-
-
-COLUMNS = [
-    "t_s",
-    *state_columns(),
-    *(f"torque_{a}_nm" for a in "xyz"),
-    "pointing_error_deg",
-    "tracking_error",
-]
+    def reliability(self) -> NDArray[np.float64]:
+        """The normalised tests r1..r6, one row per frame (NaN before the window fills)."""
+        return self.rows[:, [self.columns.index(t) for t in TESTS]]
 
 
 def tracking_error(sim: Simulation, x: NDArray[np.float64]) -> float:
@@ -68,6 +97,18 @@ def tracking_error(sim: Simulation, x: NDArray[np.float64]) -> float:
     return float(np.linalg.norm(state_difference(x, sim.controller.reference(x))))
 
 
+@dataclass
+class _Clock:
+    """Wall time per frame of each part of the loop, in milliseconds."""
+
+    perception: list[float] = field(default_factory=list)
+    control: list[float] = field(default_factory=list)
+    dynamics: list[float] = field(default_factory=list)
+
+    def medians(self) -> dict[str, float]:
+        return {k: float(np.median(v)) if v else 0.0 for k, v in vars(self).items()}
+
+
 def run_episode(
     sim: Simulation,
     *,
@@ -77,64 +118,126 @@ def run_episode(
 ) -> EpisodeResult:
     """Fly the scenario's closed loop for its duration; `seed` overrides the scenario's.
 
-    The process noise is drawn from one numpy Generator seeded here, so a seed gives the same
-    numbers on every run. `progress=None` shows a bar only on a terminal.
+    Every random draw comes from generators seeded here from one seed (numpy for the process
+    noise and the initial estimate, the C++ Rng for detection, fault draws and image effects), so
+    a seed gives the same numbers on every run. `progress=None` shows a bar on a terminal only.
     """
     if method not in METHODS:
         raise CffdiError(f"method must be one of {METHODS}, got {method!r}")
-    scenario = sim.scenario
-    seed = scenario.seed if seed is None else int(seed)
+    seed = sim.scenario.seed if seed is None else int(seed)
     if seed < 0:
         raise CffdiError(f"seed must be >= 0, got {seed}")
-    rng = np.random.default_rng(seed)
-    dt = sim.dynamics_dt_s
-    x = sim.initial_state.copy()
-    rows = np.empty((sim.frame_count, len(COLUMNS)))
-    torque = sim.controller.torque(x)
-    times: dict[str, list[float]] = {"dynamics": [], "control": []}
+    streams = np.random.SeedSequence(seed).generate_state(3)
+    rng = np.random.default_rng(streams[0])
+    sensor_rng = Rng(int(streams[1]))
+    fault_rng = Rng(int(streams[2]))
+    healthy = sample_fault_scenario(FaultKind.none, 0.0, sim.camera, sim.healthy_window, fault_rng)
+    fault: FaultScenario | None = None
 
-    # tqdm's disable=None means: show the bar only when writing to a terminal.
+    pipeline = sim.make_pipeline()
+    x = sim.initial_state.copy()
+    sigma0 = _initial_sigma(sim)
+    pipeline.initialize(state_plus(x, rng.normal(0.0, sigma0)), np.diag(sigma0**2))
+
+    rows = np.full((sim.frame_count, len(COLUMNS)), np.nan)
+    clock = _Clock()
+    torque = np.zeros(3)
     disable = None if progress is None else not progress
-    frames = tqdm(range(sim.frame_count), desc="episode", unit="frame", disable=disable)
-    for k in frames:
-        rows[k] = _row(sim, k * sim.steps_per_frame * dt, x, torque)
+    for k in tqdm(range(sim.frame_count), desc="episode", unit="frame", disable=disable):
+        t = k * sim.steps_per_frame * sim.dynamics_dt_s
+        active = sim.fault_active(t)
+        if active and fault is None:
+            fault = sample_fault_scenario(
+                sim.fault_kind, sim.fault_severity, sim.camera, sim.healthy_window, fault_rng
+            )
+        scenario_now = fault if active and fault is not None else healthy
+        result, ms = perceive(sim, pipeline, x, scenario_now, t, sensor_rng)
+        clock.perception.append(ms)
+        rows[k] = _row(sim, t, x, result, torque, active)
         if k + 1 < sim.frame_count:
-            x, torque = _fly_one_frame(sim, x, rng, times)
+            x, torque = _fly_one_frame(sim, pipeline, x, scenario_now, active, rng, clock)
 
     result = EpisodeResult(columns=list(COLUMNS), rows=rows, summary={})
-    result.summary = _summary(sim, method, seed, result, times)
+    result.summary = _summary(sim, method, seed, result, clock)
     return result
+
+
+def _initial_sigma(sim: Simulation) -> NDArray[np.float64]:
+    """Standard deviations of the EKF's initial error [p, v, θ, ω]."""
+    per = sim.scenario.perception
+    return np.repeat(
+        [
+            max(per.initial_position_sigma_m, 1e-6),
+            1e-3,
+            max(np.radians(per.initial_attitude_sigma_deg), 1e-9),
+            1e-4,
+        ],
+        3,
+    )
 
 
 def _fly_one_frame(
     sim: Simulation,
+    pipeline: Any,
     x: NDArray[np.float64],
+    fault: FaultScenario,
+    active: bool,
     rng: np.random.Generator,
-    times: dict[str, list[float]],
+    clock: _Clock,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Integrate from one camera frame to the next, the controller running at the dynamics rate."""
+    """Integrate to the next frame; the controller runs at the dynamics rate on the estimate."""
     dt = sim.dynamics_dt_s
+    inertia = sim.dynamics.spacecraft.inertia_kg_m2
     t_control = t_dynamics = 0.0
     torque = np.zeros(3)
     for _ in range(sim.steps_per_frame):
         t0 = time.perf_counter()
-        torque = sim.controller.torque(x)  # saturated by the wheels model
+        torque = sim.controller.torque(pipeline.estimate)  # saturated by the wheels model
         t1 = time.perf_counter()
-        noise = rng.normal(0.0, sim.process_noise_sigma)
-        x = sim.dynamics.step(x, torque, dt, noise)
+        disturbance = (
+            dynamic_scene_torque(fault, x[10:13], torque, inertia) if active else np.zeros(3)
+        )
+        x = sim.dynamics.step(x, torque, dt, rng.normal(0.0, sim.process_noise_sigma), disturbance)
+        pipeline.predict(torque, dt)
         t2 = time.perf_counter()
         t_control += t1 - t0
         t_dynamics += t2 - t1
-    times["control"].append(1e3 * t_control)
-    times["dynamics"].append(1e3 * t_dynamics)
+    clock.control.append(1e3 * t_control)
+    clock.dynamics.append(1e3 * t_dynamics)
     return x, torque
 
 
 def _row(
-    sim: Simulation, t: float, x: NDArray[np.float64], torque: NDArray[np.float64]
-) -> list[float]:
-    pointing = np.degrees(NadirPointingController.pointing_error(x))
-    return [t, *x, *torque, pointing, tracking_error(sim, x)]
+    sim: Simulation,
+    t: float,
+    x: NDArray[np.float64],
+    result: FrameResult,
+    torque: NDArray[np.float64],
+    active: bool,
+) -> NDArray[np.float64]:
+    est = np.asarray(result.estimate)
+    s = np.asarray(result.statistics) if len(result.statistics) else np.full(6, np.nan)
+    r = np.asarray(result.reliability) if len(result.reliability) else np.full(6, np.nan)
+    return np.array(
+        [
+            t,
+            *x,
+            *est,
+            *torque,
+            float(active),
+            result.detections,
+            result.associated,
+            len(result.pose.inliers),
+            int(result.pose.status),
+            int(result.update),
+            float(np.linalg.norm(est[0:3] - x[0:3])),
+            float(np.degrees(quat_angle_between(est[6:10], x[6:10]))),
+            float(np.degrees(NadirPointingController.pointing_error(x))),
+            tracking_error(sim, x),
+            *s[:6],
+            *r[:6],
+        ]
+    )
 
 
 def _rms(values: NDArray[np.float64]) -> float:
@@ -142,52 +245,32 @@ def _rms(values: NDArray[np.float64]) -> float:
 
 
 def _summary(
-    sim: Simulation,
-    method: str,
-    seed: int,
-    result: EpisodeResult,
-    times: dict[str, list[float]],
+    sim: Simulation, method: str, seed: int, result: EpisodeResult, clock: _Clock
 ) -> dict[str, Any]:
     scenario = sim.scenario
+    fault = scenario.fault
     pointing = result.column("pointing_error_deg")
+    ranges = np.linalg.norm(result.rows[:, 1:4], axis=1)
+    r = result.reliability()
+    has_fault = fault.kind != "none"
     return {
         "scenario": scenario.name,
         "method": method,
         "seed": seed,
         "mode": scenario.mode,
-        "true_fault": "none",
-        "severity": "none",
-        "fault_onset_s": None,
+        "true_fault": fault_name(sim.fault_kind),
+        "severity": fault.severity if has_fault else "none",
+        "severity_level": sim.fault_severity if has_fault else 0.0,
+        "fault_onset_s": fault.onset_s if has_fault else None,
         "duration_s": float(result.column("t_s")[-1]),
         "frames": int(result.rows.shape[0]),
+        "pnp_success_rate": float(np.mean(result.column("pose_status") == int(PoseStatus.ok))),
+        "position_error_rms_m": _rms(result.column("position_error_m")),
+        "attitude_error_rms_deg": _rms(result.column("attitude_error_deg")),
+        "mean_range_m": float(np.mean(ranges)),
         "tracking_error_rms": _rms(result.column("tracking_error")),
         "pointing_error_rms_deg": _rms(pointing),
         "pointing_error_max_deg": float(np.max(pointing)),
-        "step_time_ms": {name: float(np.median(v)) if v else 0.0 for name, v in times.items()},
+        "reliability_mean": {t: float(np.nanmean(r[:, j])) for j, t in enumerate(TESTS)},
+        "step_time_ms": clock.medians(),
     }
-
-
-def write_outputs(result: EpisodeResult, out_dir: Path) -> list[Path]:
-    """Write summary.json and timeseries.csv into `out_dir` (created if needed)."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    summary_path = out_dir / "summary.json"
-    series_path = out_dir / "timeseries.csv"
-    summary_path.write_text(json.dumps(result.summary, indent=2, sort_keys=False) + "\n")
-    with series_path.open("w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(result.columns)
-        writer.writerows(_format_rows(result.rows))
-    return [summary_path, series_path]
-
-
-def _format_rows(rows: NDArray[np.float64]) -> Sequence[list[str]]:
-    return [[repr(float(v)) for v in row] for row in rows]
-
-
-def read_timeseries(path: Path) -> tuple[list[str], NDArray[np.float64]]:
-    """Read a timeseries.csv written by :func:`write_outputs`."""
-    with path.open(newline="") as f:
-        reader = csv.reader(f)
-        columns = next(reader)
-        rows = np.array([[float(v) for v in row] for row in reader], dtype=np.float64)
-    return columns, rows.reshape(-1, len(columns))

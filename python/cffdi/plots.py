@@ -1,7 +1,8 @@
-"""Plots of an episode: what a person looks at first after a run."""
+"""Plots of an episode and of reliability-test distributions: what a person looks at first."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import matplotlib
@@ -11,8 +12,24 @@ matplotlib.use("Agg")  # files only: the CLI runs headless on CI and on servers
 import matplotlib.pyplot as plt
 import numpy as np
 from numpy.typing import NDArray
+from scipy.stats import gaussian_kde
 
-from cffdi.episode import EpisodeResult
+from cffdi.episode import TESTS, EpisodeResult
+
+FAULT_COLOURS = {
+    "none": "tab:green",
+    "dynamic_scene": "tab:blue",
+    "sensor_damage": "tab:red",
+    "visually_deprived": "tab:orange",
+}
+TEST_NAMES = [
+    "r1 features",
+    "r2 stationary",
+    "r3 ego motion",
+    "r4 sharpness",
+    "r5 flow",
+    "r6 inter-frame",
+]
 
 
 def save_view(image: NDArray[np.uint8], path: Path, title: str = "") -> Path:
@@ -30,25 +47,75 @@ def save_view(image: NDArray[np.uint8], path: Path, title: str = "") -> Path:
 
 
 def plot_episode(result: EpisodeResult, path: Path) -> Path:
-    """Pointing error, commanded torque and body rates against time."""
+    """Estimation errors, reliability tests, feature counts and torque against time."""
     t = result.column("t_s")
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), dpi=110, sharex=True)
-    pointing = np.maximum(result.column("pointing_error_deg"), 1e-6)
-    axes[0].semilogy(t, pointing, color="tab:blue")
-    axes[0].set_ylabel("pointing error [deg]")
-    for axis, color in zip("xyz", ("tab:red", "tab:green", "tab:blue"), strict=True):
-        axes[1].plot(t, 1e3 * result.column(f"torque_{axis}_nm"), color=color, label=axis)
-        axes[2].plot(t, 1e3 * result.column(f"omega_{axis}_rad_s"), color=color, label=axis)
-    axes[1].set_ylabel("torque [mN m]")
-    axes[2].set_ylabel("body rate [mrad/s]")
-    axes[2].set_xlabel("time [s]")
-    axes[1].legend(loc="upper right", ncols=3, fontsize=8)
-    summary = result.summary
-    fig.suptitle(
-        f"{summary['scenario']} - method {summary['method']} - seed {summary['seed']}", fontsize=10
+    fig, axes = plt.subplots(4, 1, figsize=(8.5, 10), dpi=110, sharex=True)
+    ax = axes[0]
+    ax.plot(t, result.column("position_error_m"), color="tab:blue", label="position [m]")
+    ax.plot(
+        t, result.column("attitude_error_deg") * 100, color="tab:red", label="attitude [deg x 100]"
     )
+    ax.set_ylabel("estimation error")
+    ax.legend(loc="upper right", fontsize=8)
+    r = result.reliability()
+    for j, name in enumerate(TESTS):
+        axes[1].plot(t, r[:, j], label=name)
+    axes[1].set_ylabel("reliability r")
+    axes[1].set_ylim(-0.02, 1.02)
+    axes[1].legend(loc="upper right", ncols=6, fontsize=8)
+    for name in ("detections", "associated", "inliers"):
+        axes[2].plot(t, result.column(name), label=name)
+    axes[2].set_ylabel("features")
+    axes[2].legend(loc="upper right", ncols=3, fontsize=8)
+    for axis, color in zip("xyz", ("tab:red", "tab:green", "tab:blue"), strict=True):
+        axes[3].plot(t, 1e3 * result.column(f"torque_{axis}_nm"), color=color, label=axis)
+    axes[3].set_ylabel("torque [mN m]")
+    axes[3].set_xlabel("time [s]")
+    axes[3].legend(loc="upper right", ncols=3, fontsize=8)
+    summary = result.summary
+    onset = summary.get("fault_onset_s")
     for ax in axes:
         ax.grid(alpha=0.3)
+        if onset is not None:
+            ax.axvline(onset, color="k", ls="--", lw=0.8)
+    fig.suptitle(
+        f"{summary['scenario']} ({summary['mode']}): fault {summary['true_fault']} "
+        f"{summary['severity']}, method {summary['method']}, seed {summary['seed']}",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def _density(ax: plt.Axes, samples: NDArray[np.float64], colour: str, label: str) -> None:
+    grid = np.linspace(0.0, 1.0, 400)
+    spread = float(np.std(samples))
+    if spread < 1e-6:
+        # A test constant over every draw has no density to estimate: mark its value.
+        ax.axvline(float(np.mean(samples)), color=colour, lw=2, label=label)
+        return
+    ax.plot(grid, gaussian_kde(samples)(grid), color=colour, label=label)
+
+
+def plot_distributions(
+    views: Sequence[Mapping[str, NDArray[np.float64]]], titles: Sequence[str], path: Path
+) -> Path:
+    """The paper's Fig. 3: per-test densities of r under each fault, one row per view.
+
+    `views[i][fault]` is an (N, 6) array of normalised tests drawn under that fault.
+    """
+    fig, axes = plt.subplots(len(views), 6, figsize=(16, 3.2 * len(views)), dpi=100, squeeze=False)
+    for row, (samples, title) in enumerate(zip(views, titles, strict=True)):
+        for j in range(6):
+            ax = axes[row, j]
+            for fault, r in samples.items():
+                _density(ax, r[:, j], FAULT_COLOURS.get(fault, "k"), fault)
+            ax.set_xlim(0.0, 1.0)
+            ax.set_title(f"{title}: {TEST_NAMES[j]}", fontsize=9)
+            ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -11,12 +11,26 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cffdi._core import (
+    MILD_SEVERITY,
+    AssociationConfig,
     AttitudeGains,
     Dynamics,
+    EkfConfig,
     Environment,
+    FaultKind,
+    GeometricDetectionConfig,
+    IlluminationWindow,
+    ImageNoiseConfig,
+    LandmarkMap,
     NadirPointingController,
+    PerceptionPipeline,
     PinholeCamera,
+    PipelineConfig,
+    PnpConfig,
+    ReliabilityConfig,
+    ReliabilityRegistry,
     SpacecraftParams,
+    fault_from_name,
 )
 from cffdi.scenario import Scenario
 from cffdi.world.albedo import AlbedoModel
@@ -42,11 +56,44 @@ class Simulation:
     sun_direction: Vector
     initial_state: Vector
     process_noise_sigma: Vector
+    landmark_map: LandmarkMap
+    pipeline_config: PipelineConfig
+    reliability_config: ReliabilityConfig
+    healthy_window: IlluminationWindow
+    image_noise: ImageNoiseConfig
 
     @cached_property
     def renderer(self) -> Renderer:
         """Ray-casting renderer of the body through the scenario's camera."""
         return Renderer(self.shape, self.albedo, self.camera)
+
+    def make_pipeline(self) -> PerceptionPipeline:
+        """A fresh perception pipeline (EKF, reliability window) for one episode."""
+        return PerceptionPipeline(
+            self.landmark_map,
+            self.camera,
+            self.dynamics,
+            self.pipeline_config,
+            ReliabilityRegistry.paper(self.reliability_config),
+        )
+
+    @property
+    def fault_kind(self) -> FaultKind:
+        """The scenario's fault δ_j."""
+        return fault_from_name(self.scenario.fault.kind)
+
+    @property
+    def fault_severity(self) -> float:
+        """Severity in [0, 1]: mild 0.35, severe 1, or the scenario's custom level."""
+        fault = self.scenario.fault
+        return {"mild": MILD_SEVERITY, "severe": 1.0}.get(fault.severity, fault.severity_level)
+
+    def fault_active(self, t: float) -> bool:
+        """Whether the scenario's fault acts at time t."""
+        fault = self.scenario.fault
+        if fault.kind == "none" or t < fault.onset_s - 1e-9:
+            return False
+        return fault.duration_s == 0.0 or t < fault.onset_s + fault.duration_s - 1e-9
 
     @property
     def dynamics_dt_s(self) -> float:
@@ -139,6 +186,40 @@ def build_simulation(scenario: Scenario, shape: ShapeModel | None = None) -> Sim
         ],
         3,
     ).astype(np.float64)
+    per = scenario.perception
+    window = IlluminationWindow(low=per.illumination_low, high=per.illumination_high)
+    detection = GeometricDetectionConfig(
+        pixel_noise_px=scenario.camera.pixel_noise_px,
+        max_view_angle_rad=float(np.radians(per.max_view_angle_deg)),
+        gain=scenario.camera.gain,
+        blur_scale_px=per.blur_scale_px,
+    )
+    density = np.repeat(
+        [
+            per.ekf_position_noise,
+            per.ekf_velocity_noise,
+            per.ekf_attitude_noise,
+            per.ekf_rate_noise,
+        ],
+        3,
+    ).astype(np.float64)
+    pipeline_config = PipelineConfig(
+        detection=detection,
+        association=AssociationConfig(gate_px=per.association_gate_px),
+        pnp=PnpConfig(
+            ransac_threshold_px=per.ransac_threshold_px,
+            ransac_iterations=per.ransac_iterations,
+            min_inliers=per.min_inliers,
+            huber_scale_px=per.huber_scale_px,
+            pixel_sigma_px=max(scenario.camera.pixel_noise_px, 0.1),
+        ),
+        ekf=EkfConfig(process_noise_density=density),
+    )
+    reliability = ReliabilityConfig(
+        scales=np.asarray(scenario.reliability.scales, dtype=np.float64),
+        stationary_tolerance_px=scenario.reliability.stationary_tolerance_px,
+        interframe_weights=np.asarray(scenario.reliability.interframe_weights, dtype=np.float64),
+    )
     return Simulation(
         scenario=scenario,
         shape=shape,
@@ -150,4 +231,9 @@ def build_simulation(scenario: Scenario, shape: ShapeModel | None = None) -> Sim
         sun_direction=sun_direction / np.linalg.norm(sun_direction),
         initial_state=x0,
         process_noise_sigma=sigma,
+        landmark_map=LandmarkMap(landmarks.points, landmarks.normals, landmarks.albedo),
+        pipeline_config=pipeline_config,
+        reliability_config=reliability,
+        healthy_window=window,
+        image_noise=ImageNoiseConfig(read_noise_dn=per.read_noise_dn),
     )

@@ -130,6 +130,19 @@ TEST(Dynamics, SaturationKeepsTheDirection) {
   EXPECT_TRUE(d.saturate(Eigen::Vector3d(0.001, 0, 0)).isApprox(Eigen::Vector3d(0.001, 0, 0)));
 }
 
+TEST(Dynamics, DisturbanceTorqueBypassesTheWheelLimits) {
+  const Dynamics d = make_dynamics();
+  const State x = circular_state(1000.0, Eigen::Vector3d::Zero());
+  const Eigen::Vector3d big(0.0, 0.0, 0.05);  // five times the wheels' limit
+  const State wheels_only = d.step(x, big, 0.1);
+  const State disturbed = d.step(x, Eigen::Vector3d::Zero(), 0.1, StateTangent::Zero(), big);
+  EXPECT_NEAR(wheels_only[kRate + 2], 0.01 / 0.3 * 0.1, 1e-9);
+  EXPECT_NEAR(disturbed[kRate + 2], 0.05 / 0.3 * 0.1, 1e-9);
+  // Wheel torque and disturbance add.
+  const State both = d.step(x, big, 0.1, StateTangent::Zero(), big);
+  EXPECT_NEAR(both[kRate + 2], 0.06 / 0.3 * 0.1, 1e-9);
+}
+
 TEST(Dynamics, SrpPushesAwayFromTheSun) {
   const Dynamics d = make_dynamics();
   const Eigen::Vector3d a = d.solar_radiation_acceleration();

@@ -10,7 +10,8 @@ import pytest
 
 from cffdi import CffdiError
 from cffdi.cli import main
-from cffdi.episode import COLUMNS, read_timeseries, run_episode, write_outputs
+from cffdi.episode import COLUMNS, run_episode
+from cffdi.outputs import read_timeseries, write_outputs
 from cffdi.scenario import Scenario
 from cffdi.simulation import Simulation, build_simulation
 
@@ -22,6 +23,9 @@ SUMMARY_KEYS = {
     "true_fault",
     "severity",
     "fault_onset_s",
+    "pnp_success_rate",
+    "position_error_rms_m",
+    "attitude_error_rms_deg",
     "tracking_error_rms",
     "step_time_ms",
 }
@@ -44,8 +48,8 @@ def test_a_seed_gives_the_same_numbers(default_simulation: Simulation) -> None:
     a = run_episode(default_simulation, seed=3, progress=False)
     b = run_episode(default_simulation, seed=3, progress=False)
     c = run_episode(default_simulation, seed=4, progress=False)
-    np.testing.assert_array_equal(a.rows, b.rows)
-    assert not np.array_equal(a.rows, c.rows)
+    np.testing.assert_array_equal(np.nan_to_num(a.rows), np.nan_to_num(b.rows))
+    assert not np.array_equal(np.nan_to_num(a.rows), np.nan_to_num(c.rows))
 
 
 def test_initial_pointing_error_is_removed_by_the_controller(
@@ -65,7 +69,8 @@ def test_outputs_round_trip(tmp_path: Path, default_simulation: Simulation) -> N
     assert [f.name for f in files] == ["summary.json", "timeseries.csv"]
     columns, rows = read_timeseries(tmp_path / "out" / "timeseries.csv")
     assert columns == COLUMNS
-    np.testing.assert_array_equal(rows, result.rows)
+    np.testing.assert_array_equal(np.isnan(rows), np.isnan(result.rows))
+    np.testing.assert_array_equal(np.nan_to_num(rows), np.nan_to_num(result.rows))
     assert json.loads((tmp_path / "out" / "summary.json").read_text()) == result.summary
 
 

@@ -65,6 +65,10 @@ class Dynamics {
   // The same step followed by process noise w applied in the tangent space: x' = step ⊕ w.
   State step(const State& x, const Eigen::Vector3d& torque, double dt,
              const StateTangent& process_noise) const;
+  // The same with an external disturbance torque (body frame, N m) that the wheels do not
+  // limit, e.g. the dynamic-scene fault of faults.h: torque + disturbance drive the body.
+  State step(const State& x, const Eigen::Vector3d& torque, double dt,
+             const StateTangent& process_noise, const Eigen::Vector3d& disturbance) const;
   // f(x) and g(x) of the control-affine discrete form.
   State drift(const State& x, double dt) const;
   Eigen::Matrix<double, 13, 3> input_matrix(const State& x, double dt) const;

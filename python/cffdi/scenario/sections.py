@@ -19,6 +19,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
+from cffdi.scenario.perception import FaultConfig, PerceptionConfig, ReliabilityConfig
 from cffdi.scenario.schema import config_section, cross_check, section, section_to_dict, setting
 
 Vec3 = tuple[float, float, float]
@@ -113,10 +114,14 @@ class CameraConfig:
     width: int = setting(512, "Image width.", unit="px", ge=64, le=4096)
     height: int = setting(512, "Image height (H of the paper's tests).", unit="px", ge=64, le=4096)
     fov_deg: float = setting(30.0, "Horizontal field of view.", unit="deg", gt=1.0, lt=120.0)
-    exposure_s: float = setting(0.01, "Exposure time t_exp.", unit="s", gt=0.0)
+    exposure_s: float = setting(0.04, "Exposure time t_exp.", unit="s", gt=0.0)
     gain: float = setting(550.0, "Renderer gain from radiance to pixel value.", gt=0.0)
     pixel_noise_px: float = setting(
-        0.5, "Standard deviation of the measured keypoint locations.", unit="px", ge=0.0
+        0.2,
+        "Geometric mode: standard deviation of the detected keypoints; 0.2 px is the image "
+        "mode's corner detector on the landmark marks (benchmarks/bench_detectors.py).",
+        unit="px",
+        ge=0.0,
     )
 
 
@@ -193,6 +198,9 @@ class Scenario:
     spacecraft: SpacecraftConfig = section(SpacecraftConfig, "Rigid-body parameters.")
     controller: ControllerConfig = section(ControllerConfig, "The attitude controller.")
     noise: NoiseConfig = section(NoiseConfig, "Process noise of the truth dynamics.")
+    fault: FaultConfig = section(FaultConfig, "The fault injected into the truth simulation.")
+    perception: PerceptionConfig = section(PerceptionConfig, "The perception pipeline.")
+    reliability: ReliabilityConfig = section(ReliabilityConfig, "The reliability tests.")
     source: Path | None = dataclasses.field(default=None, compare=False)
 
     def to_dict(self) -> dict[str, Any]:
@@ -258,6 +266,17 @@ def _orbit_radius(radius_m: float, long_axis_m: float) -> str | None:
         f"{radius_m:g} m is inside the body: it must exceed half of "
         f"world.long_axis_m = {long_axis_m:g} m, i.e. {0.5 * long_axis_m:g} m"
     )
+
+
+@cross_check(
+    "perception.illumination_low",
+    "perception.illumination_high",
+    doc="illumination_low is below illumination_high.",
+)
+def _illumination(low: float, high: float) -> str | None:
+    if low < high:
+        return None
+    return f"{low:g} must be below perception.illumination_high = {high:g}"
 
 
 @cross_check(

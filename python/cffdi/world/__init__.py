@@ -10,6 +10,7 @@ it. Typical use::
 """
 
 from cffdi.world.albedo import ALBEDO_MAX, ALBEDO_MIN, AlbedoModel, fractal_noise
+from cffdi.world.exposure import blur_streak_px, render_exposure, subframe_count
 from cffdi.world.landmarks import LANDMARK_ALBEDO_RANGE, Landmarks, sample_landmarks
 from cffdi.world.orbit import OrbitState, initial_state, orbit_plane_basis, sun_terminator_orbit
 from cffdi.world.render import (
@@ -18,6 +19,7 @@ from cffdi.world.render import (
     CameraLike,
     RenderedFrame,
     Renderer,
+    landmark_visibility,
 )
 from cffdi.world.shape import (
     DEFAULT_BULK_DENSITY_KG_M3,
@@ -42,11 +44,15 @@ __all__ = [
     "RenderedFrame",
     "Renderer",
     "ShapeModel",
+    "blur_streak_px",
     "fractal_noise",
     "generate_apophis_like",
     "initial_state",
+    "landmark_visibility",
     "load_shape",
     "orbit_plane_basis",
+    "render_exposure",
     "sample_landmarks",
+    "subframe_count",
     "sun_terminator_orbit",
 ]

@@ -1,0 +1,473 @@
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "arguments.h"
+#include "cffdi/backend.h"
+
+namespace py = pybind11;
+using cffdi::Ekf;
+using cffdi::EkfConfig;
+using cffdi::InvalidArgument;
+using cffdi::PnpConfig;
+using cffdi::PoseEstimate;
+using cffdi::PoseStatus;
+using cffdi::UpdateStatus;
+using cffdi::bindings::ArrayLike;
+using cffdi::bindings::finite_arg;
+using cffdi::bindings::matrix_arg;
+using cffdi::bindings::rows_arg;
+using cffdi::bindings::vector_arg;
+
+namespace {
+
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+using Matrix12d = Eigen::Matrix<double, 12, 12>;
+
+// Attribute checks name the attribute the way a keyword argument is named, so the same message
+// serves the constructor and the setter.
+double positive_arg(double value, const char* name) {
+  if (!(std::isfinite(value) && value > 0.0)) {
+    throw InvalidArgument(std::string("argument '") + name + "': must be positive and finite, got " +
+                          std::to_string(value));
+  }
+  return value;
+}
+
+int at_least_arg(int value, int minimum, const char* name) {
+  if (value < minimum) {
+    throw InvalidArgument(std::string("argument '") + name + "': must be >= " +
+                          std::to_string(minimum) + ", got " + std::to_string(value));
+  }
+  return value;
+}
+
+double confidence_arg(double value) {
+  if (!(std::isfinite(value) && value > 0.0 && value < 1.0)) {
+    throw InvalidArgument("argument 'ransac_confidence': must lie in (0, 1), got " +
+                          std::to_string(value));
+  }
+  return value;
+}
+
+Eigen::Matrix<double, 12, 1> density_arg(const py::handle& obj) {
+  const auto d = vector_arg<12>(obj, "process_noise_density");
+  if ((d.array() < 0.0).any()) {
+    throw InvalidArgument("argument 'process_noise_density': entries must be >= 0");
+  }
+  return d;
+}
+
+std::vector<int> inliers_arg(const py::handle& obj) {
+  std::vector<int> out;
+  if (obj.is_none()) return out;
+  const py::array raw = py::array::ensure(obj);
+  if (!raw || raw.ndim() != 1 || (raw.size() > 0 && raw.dtype().kind() != 'i' &&
+                                  raw.dtype().kind() != 'u')) {
+    throw InvalidArgument("argument 'inliers': expected a 1-D sequence of integer indices");
+  }
+  const auto a = py::array_t<long long, py::array::c_style | py::array::forcecast>::ensure(raw);
+  out.reserve(static_cast<std::size_t>(a.size()));
+  for (py::ssize_t i = 0; i < a.size(); ++i) {
+    if (a.data()[i] < 0) throw InvalidArgument("argument 'inliers': indices must be >= 0");
+    out.push_back(static_cast<int>(a.data()[i]));
+  }
+  return out;
+}
+
+Matrix6d covariance6_arg(const py::handle& obj) {
+  Matrix6d c = matrix_arg<6, 6>(obj, "covariance");
+  if ((c - c.transpose()).cwiseAbs().maxCoeff() > 1e-9 * std::max(1.0, c.cwiseAbs().maxCoeff())) {
+    throw InvalidArgument("argument 'covariance': must be symmetric");
+  }
+  return c;
+}
+
+std::string pnp_repr(const PnpConfig& c) {
+  std::ostringstream s;
+  s << "PnpConfig(min_correspondences=" << c.min_correspondences
+    << ", ransac_iterations=" << c.ransac_iterations
+    << ", ransac_threshold_px=" << c.ransac_threshold_px
+    << ", ransac_confidence=" << c.ransac_confidence << ", min_inliers=" << c.min_inliers
+    << ", refine=" << (c.refine ? "True" : "False") << ", huber_scale_px=" << c.huber_scale_px
+    << ", pixel_sigma_px=" << c.pixel_sigma_px << ")";
+  return s.str();
+}
+
+}  // namespace
+
+void bind_backend(py::module_& m) {
+  py::enum_<PoseStatus>(m, "PoseStatus", R"doc(Outcome of a pose estimate (backend.h).
+
+Member names are those of pose_status_name: ok, too_few_correspondences, ransac_failed,
+refinement_failed, non_finite. Only ``ok`` carries a pose; the others are reliability signals.
+)doc")
+      .value("ok", PoseStatus::Ok, "A refined pose with its covariance.")
+      .value("too_few_correspondences", PoseStatus::TooFewCorrespondences,
+             "Fewer correspondences than PnpConfig.min_correspondences.")
+      .value("ransac_failed", PoseStatus::RansacFailed,
+             "No model explained PnpConfig.min_inliers correspondences.")
+      .value("refinement_failed", PoseStatus::RefinementFailed,
+             "The refinement did not converge, or the inliers leave the pose undetermined "
+             "(collinear or coincident landmarks).")
+      .value("non_finite", PoseStatus::NonFinite, "An input row or the result was NaN or infinite.");
+  m.def("pose_status_name", &cffdi::pose_status_name, py::arg("status"),
+        "The name of a PoseStatus: 'ok', 'too_few_correspondences', 'ransac_failed', "
+        "'refinement_failed' or 'non_finite'.");
+
+  py::enum_<UpdateStatus>(m, "UpdateStatus", R"doc(Outcome of an EKF pose update.
+
+accepted: fused; rejected: the innovation failed the chi-square gate (state unchanged);
+skipped: the pose was not ok or carried no usable information (state unchanged).
+)doc")
+      .value("accepted", UpdateStatus::Accepted, "The pose was fused.")
+      .value("rejected", UpdateStatus::Rejected, "The chi-square gate rejected the innovation.")
+      .value("skipped", UpdateStatus::Skipped, "No usable pose; the state stays as predicted.");
+  m.def("update_status_name", &cffdi::update_status_name, py::arg("status"),
+        "The name of an UpdateStatus: 'accepted', 'rejected' or 'skipped'.");
+
+  const PnpConfig pnp_default{};
+  py::class_<PnpConfig>(m, "PnpConfig", "Settings of the PnP RANSAC and its Ceres refinement.")
+      .def(py::init([](int min_correspondences, int ransac_iterations, double ransac_threshold_px,
+                       double ransac_confidence, int min_inliers, bool refine,
+                       double huber_scale_px, double pixel_sigma_px) {
+             PnpConfig c;
+             c.min_correspondences = at_least_arg(min_correspondences, 4, "min_correspondences");
+             c.ransac_iterations = at_least_arg(ransac_iterations, 1, "ransac_iterations");
+             c.ransac_threshold_px = positive_arg(ransac_threshold_px, "ransac_threshold_px");
+             c.ransac_confidence = confidence_arg(ransac_confidence);
+             c.min_inliers = at_least_arg(min_inliers, 3, "min_inliers");
+             c.refine = refine;
+             c.huber_scale_px = positive_arg(huber_scale_px, "huber_scale_px");
+             c.pixel_sigma_px = positive_arg(pixel_sigma_px, "pixel_sigma_px");
+             return c;
+           }),
+           py::arg("min_correspondences") = pnp_default.min_correspondences,
+           py::arg("ransac_iterations") = pnp_default.ransac_iterations,
+           py::arg("ransac_threshold_px") = pnp_default.ransac_threshold_px,
+           py::arg("ransac_confidence") = pnp_default.ransac_confidence,
+           py::arg("min_inliers") = pnp_default.min_inliers,
+           py::arg("refine") = pnp_default.refine,
+           py::arg("huber_scale_px") = pnp_default.huber_scale_px,
+           py::arg("pixel_sigma_px") = pnp_default.pixel_sigma_px,
+           R"doc(Parameters
+----------
+min_correspondences : int
+    Fewer correspondences give too_few_correspondences (>= 4).
+ransac_iterations : int
+    Most RANSAC samples drawn (>= 1); fewer when the confidence is reached.
+ransac_threshold_px : float
+    Reprojection error (pixels, Euclidean) below which a correspondence is an inlier.
+ransac_confidence : float
+    Probability in (0, 1) that RANSAC drew an outlier-free sample when it stops early.
+min_inliers : int
+    Fewer inliers give ransac_failed (>= 3).
+refine : bool
+    Refine the RANSAC pose over its inliers with Ceres (Huber loss).
+huber_scale_px : float
+    Scale of the refinement's Huber loss, pixels.
+pixel_sigma_px : float
+    Keypoint noise, pixels; scales the reported covariance.
+)doc")
+      .def_property(
+          "min_correspondences", [](const PnpConfig& c) { return c.min_correspondences; },
+          [](PnpConfig& c, int v) { c.min_correspondences = at_least_arg(v, 4, "min_correspondences"); },
+          "Fewer correspondences give too_few_correspondences.")
+      .def_property(
+          "ransac_iterations", [](const PnpConfig& c) { return c.ransac_iterations; },
+          [](PnpConfig& c, int v) { c.ransac_iterations = at_least_arg(v, 1, "ransac_iterations"); },
+          "Most RANSAC samples drawn.")
+      .def_property(
+          "ransac_threshold_px", [](const PnpConfig& c) { return c.ransac_threshold_px; },
+          [](PnpConfig& c, double v) { c.ransac_threshold_px = positive_arg(v, "ransac_threshold_px"); },
+          "Inlier reprojection threshold, pixels.")
+      .def_property(
+          "ransac_confidence", [](const PnpConfig& c) { return c.ransac_confidence; },
+          [](PnpConfig& c, double v) { c.ransac_confidence = confidence_arg(v); },
+          "RANSAC's early-stopping confidence, in (0, 1).")
+      .def_property(
+          "min_inliers", [](const PnpConfig& c) { return c.min_inliers; },
+          [](PnpConfig& c, int v) { c.min_inliers = at_least_arg(v, 3, "min_inliers"); },
+          "Fewer inliers give ransac_failed.")
+      .def_readwrite("refine", &PnpConfig::refine, "Whether the Ceres refinement runs.")
+      .def_property(
+          "huber_scale_px", [](const PnpConfig& c) { return c.huber_scale_px; },
+          [](PnpConfig& c, double v) { c.huber_scale_px = positive_arg(v, "huber_scale_px"); },
+          "Huber scale of the refinement, pixels.")
+      .def_property(
+          "pixel_sigma_px", [](const PnpConfig& c) { return c.pixel_sigma_px; },
+          [](PnpConfig& c, double v) { c.pixel_sigma_px = positive_arg(v, "pixel_sigma_px"); },
+          "Keypoint noise that scales the covariance, pixels.")
+      .def("__repr__", &pnp_repr)
+      .def(py::pickle(
+          [](const PnpConfig& c) {
+            return py::make_tuple(c.min_correspondences, c.ransac_iterations,
+                                  c.ransac_threshold_px, c.ransac_confidence, c.min_inliers,
+                                  c.refine, c.huber_scale_px, c.pixel_sigma_px);
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 8) throw InvalidArgument("argument 'state': not a pickled PnpConfig");
+            PnpConfig c;
+            c.min_correspondences = t[0].cast<int>();
+            c.ransac_iterations = t[1].cast<int>();
+            c.ransac_threshold_px = t[2].cast<double>();
+            c.ransac_confidence = t[3].cast<double>();
+            c.min_inliers = t[4].cast<int>();
+            c.refine = t[5].cast<bool>();
+            c.huber_scale_px = t[6].cast<double>();
+            c.pixel_sigma_px = t[7].cast<double>();
+            return c;
+          }));
+
+  py::class_<EkfConfig>(m, "EkfConfig", "Process noise and gate of the EKF.")
+      .def(py::init([](const ArrayLike& density, double gate) {
+             EkfConfig c;
+             if (!density.is_none()) c.process_noise_density = density_arg(density);
+             c.gate_chi2 = positive_arg(gate, "gate_chi2");
+             return c;
+           }),
+           py::arg_v("process_noise_density", py::none(), "None"),
+           py::arg("gate_chi2") = EkfConfig{}.gate_chi2,
+           R"doc(Parameters
+----------
+process_noise_density : (12,) array_like, optional
+    Per-second noise densities of the tangent blocks [p, v, theta, omega]: Q = diag(d^2) dt.
+    None keeps the defaults (1e-4 for p, v and theta, 1e-3 for omega).
+gate_chi2 : float
+    Pose updates whose squared Mahalanobis innovation exceeds this are rejected (6 dof;
+    22.46 is the 0.999 quantile).
+)doc")
+      .def_property(
+          "process_noise_density",
+          [](const EkfConfig& c) { return Eigen::Matrix<double, 12, 1>(c.process_noise_density); },
+          [](EkfConfig& c, const ArrayLike& v) { c.process_noise_density = density_arg(v); },
+          "Noise densities (12,) of [p, v, theta, omega], per sqrt(s).")
+      .def_property(
+          "gate_chi2", [](const EkfConfig& c) { return c.gate_chi2; },
+          [](EkfConfig& c, double v) { c.gate_chi2 = positive_arg(v, "gate_chi2"); },
+          "Chi-square gate of the pose update (6 dof).")
+      .def("__repr__",
+           [](const EkfConfig& c) {
+             std::ostringstream s;
+             s << "EkfConfig(process_noise_density=[";
+             for (int i = 0; i < 12; ++i) s << (i ? ", " : "") << c.process_noise_density[i];
+             s << "], gate_chi2=" << c.gate_chi2 << ")";
+             return s.str();
+           })
+      .def(py::pickle(
+          [](const EkfConfig& c) {
+            return py::make_tuple(Eigen::Matrix<double, 12, 1>(c.process_noise_density),
+                                  c.gate_chi2);
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 2) throw InvalidArgument("argument 'state': not a pickled EkfConfig");
+            EkfConfig c;
+            c.process_noise_density = t[0].cast<Eigen::Matrix<double, 12, 1>>();
+            c.gate_chi2 = t[1].cast<double>();
+            return c;
+          }));
+
+  py::class_<PoseEstimate>(m, "PoseEstimate", R"doc(A camera pose from 2D-3D correspondences.
+
+position: camera position in the asteroid frame (m); attitude: quaternion [w, x, y, z], camera
+to asteroid; covariance (6, 6) of [dp (m), dtheta (rad, body frame, q = q_hat (x) exp(dtheta))];
+inliers: indices into the correspondences; rms_reprojection_px over the inliers.
+)doc")
+      .def(py::init([](PoseStatus status, const ArrayLike& position, const ArrayLike& attitude,
+                       const ArrayLike& covariance, const ArrayLike& inliers, double rms) {
+             PoseEstimate e;
+             e.status = status;
+             e.position = vector_arg<3>(position, "position");
+             e.attitude = vector_arg<4>(attitude, "attitude");
+             const double qn = e.attitude.norm();
+             if (!(qn > 0.5 && qn < 2.0)) {
+               throw InvalidArgument("argument 'attitude': must be a (near) unit quaternion");
+             }
+             e.attitude /= qn;
+             e.covariance = covariance6_arg(covariance);
+             e.inliers = inliers_arg(inliers);
+             e.rms_reprojection_px = finite_arg(rms, "rms_reprojection_px");
+             return e;
+           }),
+           py::arg_v("status", PoseStatus::TooFewCorrespondences,
+                     "PoseStatus.too_few_correspondences"),
+           py::arg_v("position", Eigen::Vector3d(Eigen::Vector3d::Zero()), "[0.0, 0.0, 0.0]"),
+           py::arg_v("attitude", Eigen::Vector4d(1.0, 0.0, 0.0, 0.0), "[1.0, 0.0, 0.0, 0.0]"),
+           py::arg_v("covariance", PoseEstimate{}.covariance, "1e12 * numpy.eye(6)"),
+           py::arg_v("inliers", py::none(), "None"), py::arg("rms_reprojection_px") = 0.0,
+           R"doc(A pose measurement, e.g. to feed Ekf.update_pose from elsewhere.
+
+The defaults are those of a failed estimate; a measurement passes status=PoseStatus.ok.
+
+Parameters
+----------
+status : PoseStatus
+position : (3,) array_like
+attitude : (4,) array_like
+    Quaternion [w, x, y, z], camera to asteroid; normalised.
+covariance : (6, 6) array_like
+    Symmetric covariance of [dp, dtheta].
+inliers : sequence of int, optional
+rms_reprojection_px : float
+)doc")
+      .def_readonly("status", &PoseEstimate::status, "PoseStatus.")
+      .def_readonly("position", &PoseEstimate::position, "Camera position (3,) in the asteroid frame, m.")
+      .def_readonly("attitude", &PoseEstimate::attitude,
+                    "Quaternion (4,) [w, x, y, z], camera to asteroid.")
+      .def_readonly("covariance", &PoseEstimate::covariance,
+                    "Covariance (6, 6) of [dp, dtheta]; a large diagonal when not ok.")
+      .def_readonly("inliers", &PoseEstimate::inliers, "Indices of the inlier correspondences.")
+      .def_readonly("rms_reprojection_px", &PoseEstimate::rms_reprojection_px,
+                    "RMS reprojection error over the inliers, pixels.")
+      .def_property_readonly("ok", &PoseEstimate::ok, "True when status is PoseStatus.ok.")
+      .def("__repr__",
+           [](const PoseEstimate& e) {
+             std::ostringstream s;
+             s << "PoseEstimate(status=" << cffdi::pose_status_name(e.status) << ", position=["
+               << e.position.x() << ", " << e.position.y() << ", " << e.position.z()
+               << "], inliers=" << e.inliers.size() << ", rms_reprojection_px="
+               << e.rms_reprojection_px << ")";
+             return s.str();
+           })
+      .def(py::pickle(
+          [](const PoseEstimate& e) {
+            return py::make_tuple(e.status, e.position, e.attitude, e.covariance, e.inliers,
+                                  e.rms_reprojection_px);
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 6) throw InvalidArgument("argument 'state': not a pickled PoseEstimate");
+            PoseEstimate e;
+            e.status = t[0].cast<PoseStatus>();
+            e.position = t[1].cast<Eigen::Vector3d>();
+            e.attitude = t[2].cast<Eigen::Vector4d>();
+            e.covariance = t[3].cast<Matrix6d>();
+            e.inliers = t[4].cast<std::vector<int>>();
+            e.rms_reprojection_px = t[5].cast<double>();
+            return e;
+          }));
+
+  m.def(
+      "estimate_pose",
+      [](const ArrayLike& points, const ArrayLike& pixels, const cffdi::PinholeCamera& camera,
+         const PnpConfig& config, const ArrayLike& prior) {
+        // NaN rows are camera data, not caller errors: they come back as PoseStatus.non_finite.
+        const auto p3 = rows_arg<3>(points, "points", false);
+        const auto p2 = rows_arg<2>(pixels, "pixels", false);
+        if (p3.rows() != p2.rows()) {
+          throw InvalidArgument("argument 'pixels': expected " + std::to_string(p3.rows()) +
+                                " rows like 'points', got " + std::to_string(p2.rows()));
+        }
+        cffdi::State x;
+        const bool has_prior = !prior.is_none();
+        if (has_prior) x = vector_arg<13>(prior, "prior");
+        py::gil_scoped_release release;
+        return cffdi::estimate_pose(p3, p2, camera, config, has_prior ? &x : nullptr);
+      },
+      py::arg("points"), py::arg("pixels"), py::arg("camera"),
+      py::arg_v("config", PnpConfig{}, "PnpConfig()"), py::arg_v("prior", py::none(), "None"),
+      R"doc(Camera pose from 2D-3D correspondences: RANSAC (OpenCV), then Ceres with a Huber loss.
+
+Releases the GIL.
+
+Parameters
+----------
+points : (N, 3) array_like
+    Landmark positions in the asteroid frame, m.
+pixels : (N, 2) array_like
+    Their detected pixels (u, v). Rows with NaN give PoseStatus.non_finite.
+camera : PinholeCamera
+config : PnpConfig
+prior : (13,) array_like, optional
+    A state (e.g. the EKF prediction) whose pose competes with RANSAC's model: it is used only
+    when it explains strictly more correspondences.
+
+Returns
+-------
+PoseEstimate
+)doc");
+
+  m.def(
+      "estimate_pose_opencv_only",
+      [](const ArrayLike& points, const ArrayLike& pixels, const cffdi::PinholeCamera& camera) {
+        const auto p3 = rows_arg<3>(points, "points", false);
+        const auto p2 = rows_arg<2>(pixels, "pixels", false);
+        if (p3.rows() != p2.rows()) {
+          throw InvalidArgument("argument 'pixels': expected " + std::to_string(p3.rows()) +
+                                " rows like 'points', got " + std::to_string(p2.rows()));
+        }
+        py::gil_scoped_release release;
+        return cffdi::estimate_pose_opencv_only(p3, p2, camera);
+      },
+      py::arg("points"), py::arg("pixels"), py::arg("camera"),
+      R"doc(Camera pose from OpenCV's solvePnP (iterative, all points, no RANSAC, no refinement).
+
+The peer of estimate_pose in the benchmarks; its covariance uses the residuals' own scale.
+Releases the GIL.
+
+Parameters
+----------
+points : (N, 3) array_like
+pixels : (N, 2) array_like
+camera : PinholeCamera
+
+Returns
+-------
+PoseEstimate
+)doc");
+
+  py::class_<Ekf>(m, "Ekf", R"doc(Extended Kalman filter on x = [p, v, q, omega] with a multiplicative attitude error.
+
+The error state is [dp, dv, dtheta, domega] (12), q = q_hat (x) exp(dtheta). predict() runs
+Dynamics.step with the commanded torque and propagates the covariance with the step's exact
+tangent-space Jacobian; update_pose() fuses a PoseEstimate (Joseph form, chi-square gate).
+)doc")
+      .def(py::init<const cffdi::Dynamics&, const EkfConfig&>(), py::arg("dynamics"),
+           py::arg_v("config", EkfConfig{}, "EkfConfig()"))
+      .def(
+          "initialize",
+          [](Ekf& e, const ArrayLike& x, const ArrayLike& covariance) {
+            e.initialize(vector_arg<13>(x, "x"), matrix_arg<12, 12>(covariance, "covariance"));
+          },
+          py::arg("x"), py::arg("covariance"),
+          R"doc(Start the filter.
+
+Parameters
+----------
+x : (13,) array_like
+    Initial state [p, v, q, omega]; q must be a unit quaternion.
+covariance : (12, 12) array_like
+    Symmetric positive definite error-state covariance.
+)doc")
+      .def(
+          "predict",
+          [](Ekf& e, const ArrayLike& torque, double dt) {
+            e.predict(vector_arg<3>(torque, "torque"), finite_arg(dt, "dt"));
+          },
+          py::arg("torque"), py::arg("dt"),
+          "Propagate over dt (s, > 0) under the commanded body torque (3,), N m (saturated).")
+      .def("update_pose", &Ekf::update_pose, py::arg("pose"),
+           R"doc(Fuse a pose measurement.
+
+Parameters
+----------
+pose : PoseEstimate
+
+Returns
+-------
+UpdateStatus
+    skipped when the pose is not ok or unusable (non-finite, covariance not positive
+    definite), rejected when the innovation fails the gate; the state is then unchanged.
+)doc")
+      .def_property_readonly(
+          "state", [](const Ekf& e) { return cffdi::State(e.state()); }, "Estimated state (13,).")
+      .def_property_readonly(
+          "covariance", [](const Ekf& e) { return Matrix12d(e.covariance()); },
+          "Error-state covariance (12, 12).")
+      .def_property_readonly("initialized", &Ekf::initialized, "Whether initialize() was called.")
+      .def_property_readonly("last_innovation_chi2", &Ekf::last_innovation_chi2,
+                             "Squared Mahalanobis distance of the last update's innovation; NaN "
+                             "after a skipped update and before the first one.");
+}

@@ -1,0 +1,351 @@
+// Faults, their randomised scenarios, and the random generator every draw goes through.
+#include <cmath>
+#include <random>
+#include <sstream>
+
+#include "arguments.h"
+#include "cffdi/faults.h"
+
+namespace py = pybind11;
+using cffdi::FaultKind;
+using cffdi::FaultScenario;
+using cffdi::IlluminationWindow;
+using cffdi::InvalidArgument;
+using cffdi::bindings::ArrayLike;
+using cffdi::bindings::finite_arg;
+using cffdi::bindings::rows_arg;
+using cffdi::bindings::vector_arg;
+using cffdi::bindings::matrix_arg;
+
+namespace {
+
+std::uint64_t seed_arg(const py::int_& seed) {
+  // pybind11 would turn a negative or oversized int into a generic TypeError; say what is wrong.
+  if (seed < py::int_(0) || seed >= py::int_(1).attr("__lshift__")(64)) {
+    throw InvalidArgument("argument 'seed': expected an integer in [0, 2**64), got " +
+                          std::string(py::str(seed)));
+  }
+  return seed.cast<std::uint64_t>();
+}
+
+std::string rng_state(const std::mt19937_64& rng) {
+  std::ostringstream s;
+  s << rng;
+  return s.str();
+}
+
+std::mt19937_64 rng_from_state(const std::string& state) {
+  std::mt19937_64 rng;
+  std::istringstream s(state);
+  s >> rng;
+  if (s.fail()) throw InvalidArgument("argument 'state': not a state of Rng (std::mt19937_64)");
+  return rng;
+}
+
+double severity_arg(double s) {
+  if (!(std::isfinite(s) && s >= 0.0 && s <= 1.0)) {
+    throw InvalidArgument("argument 'severity': must lie in [0, 1], got " + std::to_string(s));
+  }
+  return s;
+}
+
+double non_negative_arg(double value, const char* name) {
+  finite_arg(value, name);
+  if (value < 0.0) {
+    throw InvalidArgument(std::string("argument '") + name + "': must be >= 0, got " +
+                          std::to_string(value));
+  }
+  return value;
+}
+
+Eigen::Matrix3d inertia_arg(const ArrayLike& obj) {
+  const py::array a = py::array::ensure(obj);
+  if (a && a.ndim() == 1) return vector_arg<3>(obj, "inertia").asDiagonal();
+  return matrix_arg<3, 3>(obj, "inertia");
+}
+
+py::tuple scenario_state(const FaultScenario& f) {
+  return py::make_tuple(static_cast<int>(f.kind), f.severity, f.spin_rate_rad_s,
+                        Eigen::Vector2d(f.lens_centre_px), f.lens_radius_px, f.spurious_rate,
+                        Eigen::Matrix<double, Eigen::Dynamic, 2>(f.stuck_pixels), f.window.low,
+                        f.window.high);
+}
+
+FaultScenario scenario_from_state(const py::tuple& t) {
+  if (t.size() != 9) throw InvalidArgument("argument 'state': not a pickled FaultScenario");
+  const int kind = t[0].cast<int>();
+  if (kind < 0 || kind >= cffdi::kFaultKindCount) {
+    throw InvalidArgument("argument 'state': unknown FaultKind value " + std::to_string(kind));
+  }
+  FaultScenario f;
+  f.kind = static_cast<FaultKind>(kind);
+  f.severity = severity_arg(t[1].cast<double>());
+  f.spin_rate_rad_s = t[2].cast<double>();
+  f.lens_centre_px = t[3].cast<Eigen::Vector2d>();
+  f.lens_radius_px = t[4].cast<double>();
+  f.spurious_rate = t[5].cast<double>();
+  f.stuck_pixels = t[6].cast<Eigen::Matrix<double, Eigen::Dynamic, 2>>();
+  f.window.low = t[7].cast<double>();
+  f.window.high = t[8].cast<double>();
+  return f;
+}
+
+}  // namespace
+
+void bind_faults(py::module_& m) {
+  m.attr("MILD_SEVERITY") = cffdi::kMildSeverity;
+  m.attr("SEVERE_SPIN_RATE") = cffdi::kSevereSpinRate;
+  m.attr("SPIN_TIME_CONSTANT") = cffdi::kSpinTimeConstant;
+  m.attr("SEVERE_SPURIOUS_RATE") = cffdi::kSevereSpuriousRate;
+  m.attr("SEVERE_STUCK_COUNT") = cffdi::kSevereStuckCount;
+  m.attr("FAULT_KIND_COUNT") = cffdi::kFaultKindCount;
+
+  py::class_<std::mt19937_64>(m, "Rng", R"doc(The seeded random generator that every draw of cffdi goes through.
+
+A 64-bit Mersenne Twister (C++'s std::mt19937_64): the same seed gives the same numbers on every
+platform, and the C++ functions that take an Rng advance this very generator, so a sequence of
+calls is reproducible. It pickles (its full state), so a campaign can checkpoint and resume
+mid-stream. Not thread-safe: give each thread its own.
+)doc")
+      .def(py::init([](const py::int_& seed) { return std::mt19937_64(seed_arg(seed)); }),
+           py::arg("seed") = 0,
+           R"doc(Parameters
+----------
+seed : int
+    In [0, 2**64).
+)doc")
+      .def(
+          "next_uint64", [](std::mt19937_64& r) { return static_cast<std::uint64_t>(r()); },
+          "The next raw 64-bit output, an int in [0, 2**64).")
+      .def(
+          "uniform",
+          [](std::mt19937_64& r) { return std::uniform_real_distribution<double>(0.0, 1.0)(r); },
+          "A float uniform in [0, 1).")
+      .def(
+          "discard",
+          [](std::mt19937_64& r, long long n) {
+            if (n < 0) throw InvalidArgument("argument 'n': must be >= 0, got " + std::to_string(n));
+            r.discard(static_cast<unsigned long long>(n));
+          },
+          py::arg("n"), "Advance the generator by n raw outputs.")
+      .def(
+          "copy", [](const std::mt19937_64& r) { return std::mt19937_64(r); },
+          "An independent generator in the same state.")
+      .def("__copy__", [](const std::mt19937_64& r) { return std::mt19937_64(r); })
+      .def(
+          "__deepcopy__", [](const std::mt19937_64& r, const py::dict&) { return std::mt19937_64(r); },
+          py::arg("memo"))
+      .def(
+          "__eq__",
+          [](const std::mt19937_64& a, const py::object& b) {
+            return py::isinstance<std::mt19937_64>(b) && a == b.cast<const std::mt19937_64&>();
+          },
+          py::arg("other"), "True when both generators are in the same state.")
+      .def(py::pickle([](const std::mt19937_64& r) { return py::make_tuple(rng_state(r)); },
+                      [](const py::tuple& t) {
+                        if (t.size() != 1) throw InvalidArgument("argument 'state': not a pickled Rng");
+                        return rng_from_state(t[0].cast<std::string>());
+                      }))
+      .def("__repr__", [](const std::mt19937_64&) { return std::string("Rng(<mt19937_64 state>)"); });
+
+  py::enum_<FaultKind>(m, "FaultKind", R"doc(The fault hypotheses δ0..δ3 (faults.h).
+
+Member names are the names of summary.json: none, dynamic_scene, sensor_damage,
+visually_deprived (see fault_name and fault_from_name).
+)doc")
+      .value("none", FaultKind::None, "δ0, the healthy pipeline.")
+      .value("dynamic_scene", FaultKind::DynamicScene, "δ1: the scene spins about the optical axis.")
+      .value("sensor_damage", FaultKind::SensorDamage, "δ2: a broken lens region, spurious and stuck pixels.")
+      .value("visually_deprived", FaultKind::VisuallyDeprived,
+             "δ3: the illumination window narrows.");
+
+  m.def("fault_name", &cffdi::fault_name, py::arg("kind"),
+        "The summary.json name of a FaultKind: 'none', 'dynamic_scene', 'sensor_damage' or "
+        "'visually_deprived'.");
+  m.def("fault_from_name", &cffdi::fault_from_name, py::arg("name"),
+        "The FaultKind of a summary.json name; raises CffdiError for an unknown name.");
+
+  py::class_<IlluminationWindow>(m, "IlluminationWindow", R"doc(Window [low, high] of detectable brightness.
+
+Brightness is normalised: b = gain * albedo * max(0, n . s) / 255, the renderer's pixel value
+over 255. The healthy camera's window is [0.08, 0.97]; δ3 narrows it.
+)doc")
+      .def(py::init([](double low, double high) {
+             IlluminationWindow w;
+             w.low = finite_arg(low, "low");
+             w.high = finite_arg(high, "high");
+             if (!(w.low < w.high)) {
+               throw InvalidArgument("arguments 'low', 'high': expected low < high, got [" +
+                                     std::to_string(low) + ", " + std::to_string(high) + "]");
+             }
+             return w;
+           }),
+           py::arg("low") = IlluminationWindow{}.low, py::arg("high") = IlluminationWindow{}.high,
+           R"doc(Parameters
+----------
+low, high : float
+    Bounds of the normalised brightness, low < high.
+)doc")
+      .def_property(
+          "low", [](const IlluminationWindow& w) { return w.low; },
+          [](IlluminationWindow& w, double v) { w.low = finite_arg(v, "low"); },
+          "Lower bound: darker landmarks are not detected.")
+      .def_property(
+          "high", [](const IlluminationWindow& w) { return w.high; },
+          [](IlluminationWindow& w, double v) { w.high = finite_arg(v, "high"); },
+          "Upper bound: brighter (saturated) landmarks are not detected.")
+      .def("__repr__",
+           [](const IlluminationWindow& w) {
+             std::ostringstream s;
+             s << "IlluminationWindow(low=" << w.low << ", high=" << w.high << ")";
+             return s.str();
+           })
+      .def(py::pickle([](const IlluminationWindow& w) { return py::make_tuple(w.low, w.high); },
+                      [](const py::tuple& t) {
+                        IlluminationWindow w;
+                        w.low = t[0].cast<double>();
+                        w.high = t[1].cast<double>();
+                        return w;
+                      }));
+
+  py::class_<FaultScenario>(m, "FaultScenario", R"doc(One draw of a fault's random parameters (faults.h).
+
+The default is the healthy scenario. Draw one with sample_fault_scenario; the attributes may
+also be set by hand (each setter checks its value).
+)doc")
+      .def(py::init([]() {
+             FaultScenario f;
+             f.stuck_pixels.resize(0, 2);
+             return f;
+           }),
+           "The healthy scenario: kind none, severity 0, no lens region, the healthy window.")
+      .def_property(
+          "kind", [](const FaultScenario& f) { return f.kind; },
+          [](FaultScenario& f, FaultKind k) { f.kind = k; }, "The FaultKind.")
+      .def_property(
+          "severity", [](const FaultScenario& f) { return f.severity; },
+          [](FaultScenario& f, double s) { f.severity = severity_arg(s); },
+          "Severity in [0, 1]: 0 no effect, MILD_SEVERITY mild, 1 severe.")
+      .def_property(
+          "spin_rate_rad_s", [](const FaultScenario& f) { return f.spin_rate_rad_s; },
+          [](FaultScenario& f, double v) { f.spin_rate_rad_s = finite_arg(v, "spin_rate_rad_s"); },
+          "δ1: the spin rate about +z_C that the disturbance drives the body to, rad/s (signed).")
+      .def_property(
+          "lens_centre_px",
+          [](const FaultScenario& f) { return Eigen::Vector2d(f.lens_centre_px); },
+          [](FaultScenario& f, const ArrayLike& c) {
+            f.lens_centre_px = vector_arg<2>(c, "lens_centre_px");
+          },
+          "δ2: centre (u, v) of the broken lens disc, pixels, shape (2,).")
+      .def_property(
+          "lens_radius_px", [](const FaultScenario& f) { return f.lens_radius_px; },
+          [](FaultScenario& f, double v) { f.lens_radius_px = non_negative_arg(v, "lens_radius_px"); },
+          "δ2: radius of the broken lens disc, pixels (0: no disc).")
+      .def_property(
+          "spurious_rate", [](const FaultScenario& f) { return f.spurious_rate; },
+          [](FaultScenario& f, double v) { f.spurious_rate = non_negative_arg(v, "spurious_rate"); },
+          "δ2: mean number of spurious features per frame inside the disc (Poisson).")
+      .def_property(
+          "stuck_pixels",
+          [](const FaultScenario& f) { return Eigen::Matrix<double, Eigen::Dynamic, 2>(f.stuck_pixels); },
+          [](FaultScenario& f, const ArrayLike& p) { f.stuck_pixels = rows_arg<2>(p, "stuck_pixels"); },
+          "δ2: stuck pixels (N, 2) as (u, v), detected at exactly these places every frame.")
+      .def_property(
+          "window", [](const FaultScenario& f) { return f.window; },
+          [](FaultScenario& f, const IlluminationWindow& w) { f.window = w; },
+          "The IlluminationWindow in effect (δ3 narrows it; a copy: assign to change it).")
+      .def(
+          "in_lens",
+          [](const FaultScenario& f, const ArrayLike& pixel) -> py::object {
+            const py::array a = py::array::ensure(pixel);
+            if (a && a.ndim() == 2) {
+              const auto px = rows_arg<2>(pixel, "pixel", false);
+              py::array_t<bool> out(px.rows());
+              auto o = out.mutable_unchecked<1>();
+              for (Eigen::Index i = 0; i < px.rows(); ++i) o(i) = f.in_lens(px.row(i).transpose());
+              return std::move(out);
+            }
+            return py::bool_(f.in_lens(vector_arg<2>(pixel, "pixel", false)));
+          },
+          py::arg("pixel"),
+          R"doc(Whether pixels lie in the broken lens disc (closed; never for radius 0).
+
+Parameters
+----------
+pixel : (2,) or (N, 2) array_like
+    (u, v).
+
+Returns
+-------
+bool or (N,) ndarray of bool
+)doc")
+      .def("__repr__",
+           [](const FaultScenario& f) {
+             std::ostringstream s;
+             s << "FaultScenario(kind=" << cffdi::fault_name(f.kind) << ", severity=" << f.severity;
+             if (f.kind == FaultKind::DynamicScene) s << ", spin_rate_rad_s=" << f.spin_rate_rad_s;
+             if (f.kind == FaultKind::SensorDamage) {
+               s << ", lens_centre_px=[" << f.lens_centre_px.x() << ", " << f.lens_centre_px.y()
+                 << "], lens_radius_px=" << f.lens_radius_px << ", spurious_rate=" << f.spurious_rate
+                 << ", stuck_pixels=" << f.stuck_pixels.rows();
+             }
+             s << ", window=[" << f.window.low << ", " << f.window.high << "])";
+             return s.str();
+           })
+      .def(py::pickle(&scenario_state, &scenario_from_state));
+
+  m.def(
+      "sample_fault_scenario",
+      [](FaultKind kind, double severity, const cffdi::PinholeCamera& camera,
+         const IlluminationWindow& healthy, std::mt19937_64& rng) {
+        return cffdi::sample_fault_scenario(kind, severity_arg(severity), camera, healthy, rng);
+      },
+      py::arg("kind"), py::arg("severity"), py::arg("camera"), py::arg("healthy"), py::arg("rng"),
+      R"doc(One draw of a fault's randomised scenario (the distributions of faults.h).
+
+Parameters
+----------
+kind : FaultKind
+severity : float
+    In [0, 1]; 0 gives a scenario without effect, FaultKind.none the healthy scenario.
+camera : PinholeCamera
+    Its image size bounds the lens disc of δ2.
+healthy : IlluminationWindow
+    The healthy window, which δ3 narrows.
+rng : Rng
+    Advanced by the draw.
+
+Returns
+-------
+FaultScenario
+)doc");
+
+  m.def(
+      "dynamic_scene_torque",
+      [](const FaultScenario& fault, const ArrayLike& rate, const ArrayLike& wheel_torque,
+         const ArrayLike& inertia) {
+        return cffdi::dynamic_scene_torque(fault, vector_arg<3>(rate, "rate"),
+                                           vector_arg<3>(wheel_torque, "wheel_torque"),
+                                           inertia_arg(inertia));
+      },
+      py::arg("fault"), py::arg("rate"), py::arg("wheel_torque"), py::arg("inertia"),
+      R"doc(The disturbance torque of δ1, body frame, N m.
+
+tau_z = -u_z + J_zz (spin_rate - omega_z) / SPIN_TIME_CONSTANT, zero about x and y, and zero
+altogether unless the fault is a dynamic scene of positive severity.
+
+Parameters
+----------
+fault : FaultScenario
+rate : (3,) array_like
+    Body rate omega, rad/s.
+wheel_torque : (3,) array_like
+    The reaction wheels' torque u, N m.
+inertia : (3,) or (3, 3) array_like
+    Principal moments or the inertia matrix, kg m^2.
+
+Returns
+-------
+(3,) ndarray
+)doc");
+}

@@ -1,0 +1,428 @@
+// The geometric front-end: the landmark map, the detection model Q(x, e) and the association.
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+#include <pybind11/typing.h>
+
+#include "arguments.h"
+#include "cffdi/frontend.h"
+
+namespace py = pybind11;
+using cffdi::AssociationConfig;
+using cffdi::Detections;
+using cffdi::FaultScenario;
+using cffdi::GeometricDetectionConfig;
+using cffdi::InvalidArgument;
+using cffdi::LandmarkMap;
+using cffdi::MeshVisibility;
+using cffdi::PinholeCamera;
+using cffdi::bindings::ArrayLike;
+using cffdi::bindings::dynamic_vector_arg;
+using cffdi::bindings::finite_arg;
+using cffdi::bindings::rows_arg;
+using cffdi::bindings::vector_arg;
+
+namespace {
+
+// A 1-D boolean (or 0/1 integer) array as std::vector<bool>; None gives an empty vector.
+std::vector<bool> bool_vector_arg(const py::handle& obj, const char* name) {
+  if (obj.is_none()) return {};
+  const py::array raw = py::array::ensure(obj);
+  if (!raw) {
+    throw InvalidArgument(std::string("argument '") + name + "': expected a boolean array, got " +
+                          std::string(py::str(py::type::of(obj).attr("__name__"))));
+  }
+  const char kind = raw.dtype().kind();
+  if (kind != 'b' && kind != 'i' && kind != 'u') {
+    throw InvalidArgument(std::string("argument '") + name +
+                          "': expected a boolean dtype, got " + std::string(py::str(raw.dtype())));
+  }
+  if (raw.ndim() != 1) {
+    throw InvalidArgument(std::string("argument '") + name + "': expected shape (N,), got " +
+                          cffdi::bindings::shape_string(raw));
+  }
+  const auto a = py::array_t<bool, py::array::c_style | py::array::forcecast>::ensure(raw);
+  const bool* data = a.data();
+  return std::vector<bool>(data, data + a.shape(0));
+}
+
+py::array_t<bool> bool_array(const std::vector<bool>& v) {
+  py::array_t<bool> out(static_cast<py::ssize_t>(v.size()));
+  auto o = out.mutable_unchecked<1>();
+  for (std::size_t i = 0; i < v.size(); ++i) o(static_cast<py::ssize_t>(i)) = v[i];
+  return out;
+}
+
+py::array_t<std::int64_t> index_array(const std::vector<int>& v) {
+  py::array_t<std::int64_t> out(static_cast<py::ssize_t>(v.size()));
+  auto o = out.mutable_unchecked<1>();
+  for (std::size_t i = 0; i < v.size(); ++i) o(static_cast<py::ssize_t>(i)) = v[i];
+  return out;
+}
+
+// A 1-D array of landmark ids (>= -1); an empty array of any dtype is accepted, as np.array([])
+// is float64.
+std::vector<int> index_vector_arg(const py::handle& obj, const char* name) {
+  const py::array raw = py::array::ensure(obj);
+  const bool integer = raw && (raw.dtype().kind() == 'i' || raw.dtype().kind() == 'u');
+  if (!raw || raw.ndim() != 1 || (!integer && raw.size() > 0)) {
+    throw InvalidArgument(std::string("argument '") + name + "': expected a 1-D integer array");
+  }
+  const auto a = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(raw);
+  std::vector<int> out(static_cast<std::size_t>(a.shape(0)));
+  for (py::ssize_t i = 0; i < a.shape(0); ++i) {
+    const std::int64_t id = a.data()[i];
+    if (id < -1 || id > std::numeric_limits<int>::max()) {
+      throw InvalidArgument(std::string("argument '") + name + "': ids must be >= -1, got " +
+                            std::to_string(id));
+    }
+    out[static_cast<std::size_t>(i)] = static_cast<int>(id);
+  }
+  return out;
+}
+
+using OptionalVisibility = py::typing::Optional<MeshVisibility>;
+
+MeshVisibility visibility_arg(const OptionalVisibility& obj) {
+  if (obj.is_none()) return {};
+  if (!py::isinstance<MeshVisibility>(obj)) {
+    throw InvalidArgument("argument 'visibility': expected a MeshVisibility or None, got " +
+                          std::string(py::str(py::type::of(obj).attr("__name__"))));
+  }
+  return obj.cast<MeshVisibility>();
+}
+
+double positive_arg(double value, const char* name) {
+  finite_arg(value, name);
+  if (value <= 0.0) {
+    throw InvalidArgument(std::string("argument '") + name + "': must be > 0, got " +
+                          std::to_string(value));
+  }
+  return value;
+}
+
+double non_negative_arg(double value, const char* name) {
+  finite_arg(value, name);
+  if (value < 0.0) {
+    throw InvalidArgument(std::string("argument '") + name + "': must be >= 0, got " +
+                          std::to_string(value));
+  }
+  return value;
+}
+
+double view_angle_arg(double value) {
+  finite_arg(value, "max_view_angle_rad");
+  if (value <= 0.0 || value > M_PI) {
+    throw InvalidArgument("argument 'max_view_angle_rad': must lie in (0, pi], got " +
+                          std::to_string(value));
+  }
+  return value;
+}
+
+}  // namespace
+
+void bind_frontend(py::module_& m) {
+  py::class_<LandmarkMap>(m, "LandmarkMap", R"doc(The known keypoints M: surface points, outward normals, albedo.
+
+All in the asteroid frame. Normals must be unit vectors (within 1e-6; they are stored exactly
+unit) and albedo must lie in (0, 1].
+)doc")
+      .def(py::init([](const ArrayLike& points, const ArrayLike& normals, const ArrayLike& albedo) {
+             return LandmarkMap(rows_arg<3>(points, "points"), rows_arg<3>(normals, "normals"),
+                                dynamic_vector_arg(albedo, "albedo"));
+           }),
+           py::arg("points"), py::arg("normals"), py::arg("albedo"),
+           R"doc(Parameters
+----------
+points : (N, 3) array_like
+    Landmark positions, asteroid frame, m.
+normals : (N, 3) array_like
+    Outward unit normals.
+albedo : (N,) array_like
+    Albedo of each landmark's mark, in (0, 1].
+)doc")
+      .def_property_readonly(
+          "points", [](const LandmarkMap& map) { return Eigen::Matrix<double, Eigen::Dynamic, 3>(map.points); },
+          "Positions (N, 3), asteroid frame, m (a copy).")
+      .def_property_readonly(
+          "normals", [](const LandmarkMap& map) { return Eigen::Matrix<double, Eigen::Dynamic, 3>(map.normals); },
+          "Unit outward normals (N, 3) (a copy).")
+      .def_property_readonly(
+          "albedo", [](const LandmarkMap& map) { return Eigen::VectorXd(map.albedo); },
+          "Albedo (N,) (a copy).")
+      .def_property_readonly("size", &LandmarkMap::size, "Number of landmarks N.")
+      .def("__len__", &LandmarkMap::size)
+      .def("__repr__",
+           [](const LandmarkMap& map) { return "LandmarkMap(" + std::to_string(map.size()) + " landmarks)"; })
+      .def(py::pickle(
+          [](const LandmarkMap& map) {
+            return py::make_tuple(Eigen::Matrix<double, Eigen::Dynamic, 3>(map.points),
+                                  Eigen::Matrix<double, Eigen::Dynamic, 3>(map.normals),
+                                  Eigen::VectorXd(map.albedo));
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 3) throw InvalidArgument("argument 'state': not a pickled LandmarkMap");
+            return LandmarkMap(rows_arg<3>(t[0], "points"), rows_arg<3>(t[1], "normals"),
+                               dynamic_vector_arg(t[2], "albedo"));
+          }));
+
+  py::class_<GeometricDetectionConfig>(m, "GeometricDetectionConfig",
+                                       "Parameters of the geometric detection model (frontend.h).")
+      .def(py::init([](double noise, double angle, double gain, double blur) {
+             GeometricDetectionConfig c;
+             c.pixel_noise_px = non_negative_arg(noise, "pixel_noise_px");
+             c.max_view_angle_rad = view_angle_arg(angle);
+             c.gain = positive_arg(gain, "gain");
+             c.blur_scale_px = positive_arg(blur, "blur_scale_px");
+             return c;
+           }),
+           py::arg("pixel_noise_px") = GeometricDetectionConfig{}.pixel_noise_px,
+           py::arg("max_view_angle_rad") = GeometricDetectionConfig{}.max_view_angle_rad,
+           py::arg("gain") = GeometricDetectionConfig{}.gain,
+           py::arg("blur_scale_px") = GeometricDetectionConfig{}.blur_scale_px,
+           R"doc(Parameters
+----------
+pixel_noise_px : float
+    Standard deviation of a detected pixel per axis (>= 0).
+max_view_angle_rad : float
+    Largest angle between a landmark's normal and the line of sight, in (0, pi].
+gain : float
+    The renderer's gain, for the brightness b = gain albedo max(0, n . s) / 255 (> 0).
+blur_scale_px : float
+    δ1: a feature is lost with probability 1 - exp(-streak / blur_scale_px) (> 0).
+)doc")
+      .def_property(
+          "pixel_noise_px", [](const GeometricDetectionConfig& c) { return c.pixel_noise_px; },
+          [](GeometricDetectionConfig& c, double v) { c.pixel_noise_px = non_negative_arg(v, "pixel_noise_px"); },
+          "Pixel noise standard deviation per axis, px.")
+      .def_property(
+          "max_view_angle_rad", [](const GeometricDetectionConfig& c) { return c.max_view_angle_rad; },
+          [](GeometricDetectionConfig& c, double v) { c.max_view_angle_rad = view_angle_arg(v); },
+          "Largest angle off the normal at which a landmark is seen, rad.")
+      .def_property(
+          "gain", [](const GeometricDetectionConfig& c) { return c.gain; },
+          [](GeometricDetectionConfig& c, double v) { c.gain = positive_arg(v, "gain"); },
+          "Renderer gain used for the brightness.")
+      .def_property(
+          "blur_scale_px", [](const GeometricDetectionConfig& c) { return c.blur_scale_px; },
+          [](GeometricDetectionConfig& c, double v) { c.blur_scale_px = positive_arg(v, "blur_scale_px"); },
+          "δ1 blur scale, px.")
+      .def("__repr__",
+           [](const GeometricDetectionConfig& c) {
+             std::ostringstream s;
+             s << "GeometricDetectionConfig(pixel_noise_px=" << c.pixel_noise_px
+               << ", max_view_angle_rad=" << c.max_view_angle_rad << ", gain=" << c.gain
+               << ", blur_scale_px=" << c.blur_scale_px << ")";
+             return s.str();
+           })
+      .def(py::pickle(
+          [](const GeometricDetectionConfig& c) {
+            return py::make_tuple(c.pixel_noise_px, c.max_view_angle_rad, c.gain, c.blur_scale_px);
+          },
+          [](const py::tuple& t) {
+            GeometricDetectionConfig c;
+            c.pixel_noise_px = t[0].cast<double>();
+            c.max_view_angle_rad = t[1].cast<double>();
+            c.gain = t[2].cast<double>();
+            c.blur_scale_px = t[3].cast<double>();
+            return c;
+          }));
+
+  py::class_<MeshVisibility>(m, "MeshVisibility", R"doc(The mesh's per-landmark answers, for the truth simulation.
+
+Empty arrays mean "use the fast approximation" (facing implies visible, no cast shadows).
+)doc")
+      .def(py::init([](const ArrayLike& occluded, const ArrayLike& shadowed) {
+             MeshVisibility v;
+             v.occluded = bool_vector_arg(occluded, "occluded");
+             v.shadowed = bool_vector_arg(shadowed, "shadowed");
+             return v;
+           }),
+           py::arg("occluded") = py::none(), py::arg("shadowed") = py::none(),
+           R"doc(Parameters
+----------
+occluded : (N,) array_like of bool, optional
+    Line of sight from the camera blocked, per landmark of the map.
+shadowed : (N,) array_like of bool, optional
+    In a cast shadow, per landmark.
+)doc")
+      .def_property_readonly(
+          "occluded", [](const MeshVisibility& v) { return bool_array(v.occluded); },
+          "Per landmark: line of sight blocked (empty: not given).")
+      .def_property_readonly(
+          "shadowed", [](const MeshVisibility& v) { return bool_array(v.shadowed); },
+          "Per landmark: in a cast shadow (empty: not given).");
+
+  py::class_<Detections>(m, "Detections", "The detected features of one frame.")
+      .def(py::init([](const ArrayLike& pixels, const ArrayLike& truth) {
+             Detections d;
+             d.pixels = rows_arg<2>(pixels, "pixels");
+             d.truth_landmark = index_vector_arg(truth, "truth_landmark");
+             if (d.truth_landmark.size() != static_cast<std::size_t>(d.pixels.rows())) {
+               throw InvalidArgument("argument 'truth_landmark': expected one id per pixel row");
+             }
+             return d;
+           }),
+           py::arg("pixels"), py::arg("truth_landmark"),
+           R"doc(Parameters
+----------
+pixels : (N, 2) array_like
+    Detected pixels (u, v).
+truth_landmark : (N,) array_like of int
+    The true landmark of each detection, -1 for spurious and stuck ones.
+)doc")
+      .def_property_readonly(
+          "pixels", [](const Detections& d) { return Eigen::Matrix<double, Eigen::Dynamic, 2>(d.pixels); },
+          "Detected pixels (N, 2) as (u, v).")
+      .def_property_readonly(
+          "truth_landmark", [](const Detections& d) { return index_array(d.truth_landmark); },
+          "Truth only, for diagnostics: the landmark of each detection, -1 when it has none.")
+      .def("__len__", [](const Detections& d) { return d.pixels.rows(); })
+      .def("__repr__",
+           [](const Detections& d) { return "Detections(" + std::to_string(d.pixels.rows()) + ")"; })
+      .def(py::pickle(
+          [](const Detections& d) {
+            return py::make_tuple(Eigen::Matrix<double, Eigen::Dynamic, 2>(d.pixels),
+                                  index_array(d.truth_landmark));
+          },
+          [](const py::tuple& t) {
+            Detections d;
+            d.pixels = rows_arg<2>(t[0], "pixels");
+            d.truth_landmark = index_vector_arg(t[1], "truth_landmark");
+            return d;
+          }));
+
+  py::class_<AssociationConfig>(m, "AssociationConfig", "Parameters of the association.")
+      .def(py::init([](double gate) {
+             AssociationConfig c;
+             c.gate_px = positive_arg(gate, "gate_px");
+             return c;
+           }),
+           py::arg("gate_px") = AssociationConfig{}.gate_px,
+           "gate_px : float -- detections further than this from every prediction stay unmatched (> 0).")
+      .def_property(
+          "gate_px", [](const AssociationConfig& c) { return c.gate_px; },
+          [](AssociationConfig& c, double v) { c.gate_px = positive_arg(v, "gate_px"); },
+          "Association gate, px.")
+      .def("__repr__",
+           [](const AssociationConfig& c) {
+             std::ostringstream s;
+             s << "AssociationConfig(gate_px=" << c.gate_px << ")";
+             return s.str();
+           })
+      .def(py::pickle([](const AssociationConfig& c) { return py::make_tuple(c.gate_px); },
+                      [](const py::tuple& t) {
+                        AssociationConfig c;
+                        c.gate_px = t[0].cast<double>();
+                        return c;
+                      }));
+
+  m.def(
+      "detectable_landmarks",
+      [](const LandmarkMap& map, const PinholeCamera& camera, const ArrayLike& x,
+         const ArrayLike& sun, const GeometricDetectionConfig& config, const FaultScenario& fault,
+         const OptionalVisibility& visibility) {
+        return index_array(cffdi::detectable_landmarks(
+            map, camera, vector_arg<13>(x, "x"), vector_arg<3>(sun, "sun_direction"), config,
+            fault, visibility_arg(visibility)));
+      },
+      py::arg("map"), py::arg("camera"), py::arg("x"), py::arg("sun_direction"),
+      py::arg_v("config", GeometricDetectionConfig{}, "GeometricDetectionConfig()"),
+      py::arg_v("fault", FaultScenario{}, "FaultScenario()"),
+      py::arg("visibility") = py::none(),
+      R"doc(The landmarks of Q(x, e) before the random effects, in increasing order.
+
+In the field of view, facing the camera, not occluded or shadowed (when `visibility` is given),
+inside the fault's brightness window and, under δ2, outside the lens disc.
+
+Parameters
+----------
+map : LandmarkMap
+camera : PinholeCamera
+x : (13,) array_like
+    State [p, v, q, omega].
+sun_direction : (3,) array_like
+    Towards the sun, asteroid frame (normalised here).
+config : GeometricDetectionConfig
+fault : FaultScenario
+visibility : MeshVisibility, optional
+    The mesh's occlusion and shadows; None uses the fast approximation.
+
+Returns
+-------
+(M,) ndarray of int64
+    Landmark indices.
+)doc");
+
+  m.def(
+      "detect_geometric",
+      [](const LandmarkMap& map, const PinholeCamera& camera, const ArrayLike& x,
+         const ArrayLike& sun, const GeometricDetectionConfig& config, const FaultScenario& fault,
+         std::mt19937_64& rng, const OptionalVisibility& visibility) {
+        return cffdi::detect_geometric(map, camera, vector_arg<13>(x, "x"),
+                                       vector_arg<3>(sun, "sun_direction"), config, fault, rng,
+                                       visibility_arg(visibility));
+      },
+      py::arg("map"), py::arg("camera"), py::arg("x"), py::arg("sun_direction"), py::arg("config"),
+      py::arg("fault"), py::arg("rng"), py::arg("visibility") = py::none(),
+      R"doc(The full geometric detection at the truth state x (the paper's eq. (detectfeature)).
+
+The detectable landmarks, less those lost to motion blur under δ1, with N(0, pixel_noise_px^2)
+pixel noise per axis; under δ2, plus Poisson(spurious_rate) spurious features uniform in the lens
+disc and every stuck pixel (exact), all with truth id -1.
+
+Parameters
+----------
+map : LandmarkMap
+camera : PinholeCamera
+x : (13,) array_like
+sun_direction : (3,) array_like
+config : GeometricDetectionConfig
+fault : FaultScenario
+rng : Rng
+    Advanced by the draws.
+visibility : MeshVisibility, optional
+
+Returns
+-------
+Detections
+)doc");
+
+  m.def(
+      "associate",
+      [](const ArrayLike& pixels, const LandmarkMap& map, const PinholeCamera& camera,
+         const ArrayLike& predicted, const GeometricDetectionConfig& detection,
+         const AssociationConfig& config) {
+        return index_array(cffdi::associate(rows_arg<2>(pixels, "pixels"), map, camera,
+                                            vector_arg<13>(predicted, "predicted"), detection,
+                                            config));
+      },
+      py::arg("pixels"), py::arg("map"), py::arg("camera"), py::arg("predicted"),
+      py::arg_v("detection", GeometricDetectionConfig{}, "GeometricDetectionConfig()"),
+      py::arg_v("config", AssociationConfig{}, "AssociationConfig()"),
+      R"doc(Match detections to landmarks through the predicted state.
+
+The landmarks in the field of view and facing the camera at `predicted` are projected;
+detections and projections are paired when each is the other's nearest within the gate
+(a sort-and-sweep along u, O((N + M) log(N + M))).
+
+Parameters
+----------
+pixels : (N, 2) array_like
+    Detections (u, v).
+map : LandmarkMap
+camera : PinholeCamera
+predicted : (13,) array_like
+    The predicted state (never the truth, in the pipeline).
+detection : GeometricDetectionConfig
+    Its max_view_angle_rad decides which landmarks face the camera.
+config : AssociationConfig
+
+Returns
+-------
+(N,) ndarray of int64
+    Per detection the landmark index, or -1.
+)doc");
+}

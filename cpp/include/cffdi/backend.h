@@ -1,0 +1,115 @@
+// The perception back-end: the pose from 2D-3D correspondences (OpenCV's solvePnPRansac, then
+// a Ceres refinement with a robust loss) and an EKF on Eigen over x = [p, v, q, ω] with a
+// multiplicative attitude error, fusing the poses with the dynamics and the commanded torque.
+//
+// Frames and quaternions: geometry.h. A pose is the camera's position p in the asteroid frame
+// and its attitude q (camera to asteroid); OpenCV's (rvec, tvec) are the asteroid-to-camera
+// transform, R_cv = T(q) and t_cv = -T(q) p.
+//
+// Nothing here throws on bad data from the camera: too few correspondences, a degenerate
+// configuration or a non-finite result come back as a status (a degenerate PnP is a
+// reliability signal, not an abort). Programming errors (mismatched array sizes, a
+// non-positive threshold) throw InvalidArgument.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "cffdi/camera.h"
+#include "cffdi/dynamics.h"
+#include "cffdi/geometry.h"
+
+namespace cffdi {
+
+enum class PoseStatus {
+  Ok = 0,
+  TooFewCorrespondences = 1,
+  RansacFailed = 2,
+  RefinementFailed = 3,
+  NonFinite = 4,
+};
+std::string pose_status_name(PoseStatus status);
+
+struct PnpConfig {
+  int min_correspondences = 6;
+  int ransac_iterations = 100;
+  double ransac_threshold_px = 3.0;
+  double ransac_confidence = 0.999;
+  int min_inliers = 6;
+  bool refine = true;          // Ceres refinement of the RANSAC pose over its inliers
+  double huber_scale_px = 1.0;  // robust loss of the refinement
+  double pixel_sigma_px = 0.5;  // scales the covariance of the refined pose
+};
+
+struct PoseEstimate {
+  PoseStatus status = PoseStatus::TooFewCorrespondences;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  Quaternion attitude = Quaternion(1.0, 0.0, 0.0, 0.0);
+  // Covariance of [δp (m), δθ (rad, body frame)] from the refinement's Jacobian; a large
+  // diagonal when the status is not Ok.
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity() * 1e12;
+  std::vector<int> inliers;  // indices into the correspondences
+  double rms_reprojection_px = 0.0;
+  bool ok() const { return status == PoseStatus::Ok; }
+};
+
+// Pose from N correspondences (landmark points N x 3 in A, pixels N x 2). `prior` (a state, e.g.
+// the EKF prediction) is optional: its pose competes with RANSAC's model and is refined instead
+// only when it explains strictly more correspondences, so a wrong prior cannot bias the estimate.
+PoseEstimate estimate_pose(const Eigen::Matrix<double, Eigen::Dynamic, 3>& points,
+                           const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels,
+                           const PinholeCamera& camera, const PnpConfig& config,
+                           const State* prior = nullptr);
+
+// The pose from OpenCV's solvePnP alone (iterative, all points, no RANSAC, no refinement): the
+// peer of estimate_pose in the accuracy benchmark.
+PoseEstimate estimate_pose_opencv_only(const Eigen::Matrix<double, Eigen::Dynamic, 3>& points,
+                                       const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels,
+                                       const PinholeCamera& camera);
+
+struct EkfConfig {
+  // Per-second process noise densities of the tangent blocks [p, v, θ, ω]: Q = diag(σ^2) dt.
+  Eigen::Matrix<double, 12, 1> process_noise_density =
+      (Eigen::Matrix<double, 12, 1>() << Eigen::Vector3d::Constant(1e-4),
+       Eigen::Vector3d::Constant(1e-4), Eigen::Vector3d::Constant(1e-4),
+       Eigen::Vector3d::Constant(1e-3))
+          .finished();
+  // Measurements whose squared Mahalanobis distance exceeds this (chi-square, 6 dof) are
+  // rejected: 22.46 is the 0.999 quantile.
+  double gate_chi2 = 22.46;
+};
+
+enum class UpdateStatus { Accepted = 0, Rejected = 1, Skipped = 2 };
+std::string update_status_name(UpdateStatus status);
+
+// Extended Kalman filter with the error state [δp, δv, δθ, δω] (12), the attitude error
+// multiplicative in the body frame: q = q̂ ⊗ exp(δθ). The propagation uses Dynamics::step with
+// the commanded torque; the error-state transition is the step's Jacobian in the tangent space.
+// The covariance is kept symmetric positive definite (Joseph form, symmetrised).
+class Ekf {
+ public:
+  Ekf(const Dynamics& dynamics, const EkfConfig& config);
+
+  // Throws InvalidArgument for a non-finite state or a covariance that is not SPD.
+  void initialize(const State& x, const Eigen::Matrix<double, 12, 12>& covariance);
+  void predict(const Eigen::Vector3d& torque, double dt);
+  UpdateStatus update_pose(const PoseEstimate& pose);
+
+  const State& state() const { return x_; }
+  const Eigen::Matrix<double, 12, 12>& covariance() const { return p_; }
+  bool initialized() const { return initialized_; }
+  // Squared Mahalanobis distance of the last pose update's innovation (NaN when that update was
+  // skipped, and before the first one).
+  double last_innovation_chi2() const { return last_chi2_; }
+
+ private:
+  Dynamics dynamics_;
+  EkfConfig config_;
+  State x_ = State::Zero();
+  Eigen::Matrix<double, 12, 12> p_ = Eigen::Matrix<double, 12, 12>::Identity();
+  bool initialized_ = false;
+  double last_chi2_ = 0.0;
+};
+
+}  // namespace cffdi

@@ -1,0 +1,66 @@
+// The image-mode front-end: OpenCV feature detection on the rendered 8-bit image, and the faults
+// of faults.h applied to the image itself (the motion blur of δ1 is made by the renderer, which
+// averages sub-frame renders over the exposure).
+//
+// Detector: Shi-Tomasi corners (cv::goodFeaturesToTrack), refined to subpixel accuracy by
+// Förstner's operator, which fits both a corner model (edges through the point) and a round
+// blob model (gradients through the point) to the 7 x 7 window and keeps the better fit. The
+// landmark marks are blobs (a dark pit in a bright ring), on which cv::cornerSubPix, a corner
+// model only, walks off by about 2 px. benchmarks/bench_detectors.py, 12 frames like the
+// default scenario's (6 orbit phases x 2 attitudes, read noise 2 DN; 146 visible landmarks a
+// frame, 45% of them lit), recall within 1.5 px of the visible / of the lit landmarks,
+// spurious detections a frame, median localisation error, time a frame:
+//   GFTT + Förstner (this)        0.32 / 0.71    328   0.20 px   2.8 ms
+//   GFTT, no refinement           0.29 / 0.63    333   0.84 px   2.3 ms
+//   GFTT + cv::cornerSubPix       0.14 / 0.30    355   0.96 px   2.2 ms
+//   FAST t=10 + ORB descriptor    0.34 / 0.76   1015   0.45 px   1.8 ms
+//   FAST t=20 + ORB descriptor    0.32 / 0.70    541   0.45 px   1.2 ms
+//   ORB (FAST t=20)               0.26 / 0.57   1252   0.36 px   4.3 ms
+// GFTT + Förstner comes within 0.05 of FAST t=10's recall with a third of its spurious
+// detections and less than half its localisation error, and beats it with block 3 and a 3 px
+// minimum distance (0.78 of the lit at 492 spurious); the misses are marks on dimly lit
+// (n.s < 0.1) or grazing ground. FAST t=20 has FAST's error and 1.6x the spurious.
+// Sensor noise: each pixel gets N(0, read_noise_dn^2) before quantisation, so that corners of a
+// static scene jitter between frames as they would on a real detector.
+// δ3: brightness outside [low, high] (the scenario's window, in pixel value / 255) is clipped
+// to black below and to white above, after the read noise, which leaves the region flat.
+// δ2 (applied last, over everything): the lens disc takes one uniform random grey level in
+// [0, 191] per frame, so the scene inside is lost; Poisson(spurious_rate) saturated 3 x 3
+// speckles appear at uniform random places inside it each frame, and the stuck pixels are
+// saturated 3 x 3 blocks at fixed places, which the detector finds at the same subpixel
+// position every frame. (Independent random values per pixel, tried first, make the detector
+// fire all over the disc, about one corner per 40 px^2 instead of λ <= 25 a frame, and hide
+// the stuck blocks, which then move by 1-3 px between frames.)
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <random>
+
+#include "cffdi/faults.h"
+
+namespace cffdi {
+
+struct ImageDetectionConfig {
+  int max_features = 1500;
+  double quality_level = 0.01;
+  double min_distance_px = 4.0;
+  int block_size = 5;
+  bool subpixel = true;
+};
+
+struct ImageNoiseConfig {
+  double read_noise_dn = 2.0;
+};
+
+// Detected corners (N x 2, (u, v)) of a grey 8-bit image given as a row-major buffer of
+// height x width bytes. An all-black or all-white image gives no corners, never an error.
+Eigen::Matrix<double, Eigen::Dynamic, 2> detect_corners(const std::uint8_t* image, int height,
+                                                        int width,
+                                                        const ImageDetectionConfig& config);
+
+// Applies sensor noise and the fault's image-domain effects in place.
+void apply_image_effects(std::uint8_t* image, int height, int width, const FaultScenario& fault,
+                         const ImageNoiseConfig& noise, std::mt19937_64& rng);
+
+}  // namespace cffdi

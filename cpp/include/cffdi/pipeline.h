@@ -1,0 +1,108 @@
+// The perception pipeline of one camera frame, as flight software runs it:
+//
+//   detections (geometric model or OpenCV corners on the image)
+//     -> association with the map through the EKF's predicted pose   (frontend.h)
+//     -> PnP RANSAC + Ceres refinement on the correspondences          (backend.h)
+//     -> EKF update with the pose                                       (backend.h)
+//     -> reliability tests over the last W frames                      (reliability.h)
+//
+// Between frames the caller runs predict() with the torques it commanded, so the EKF carries
+// the dynamics model and the control input, as in the paper's predicted belief
+// p(x_k | x_{k-1}, u). The pipeline owns its buffers; process() allocates only its outputs.
+// A frame the back-end cannot use (too few correspondences, a failed PnP, a rejected update)
+// is reported in the FrameResult and still enters the reliability window.
+//
+// Recovery, for when the motion outruns the filter (the dynamic-scene fault spins the camera
+// faster than the EKF's model expects): if PnP fails on the correspondences of the normal gate,
+// the detections are associated again with the wider recovery gate and PnP runs once more
+// (RANSAC sorts out the extra mismatches); and after max_rejections consecutive good poses that
+// the EKF's gate rejected, the filter restarts at the PnP pose, keeping its velocity and rate
+// but with the rate's uncertainty reset to reset_rate_sigma, so it can learn the new motion.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <deque>
+#include <vector>
+
+#include "cffdi/backend.h"
+#include "cffdi/camera.h"
+#include "cffdi/dynamics.h"
+#include "cffdi/frontend.h"
+#include "cffdi/image_frontend.h"
+#include "cffdi/reliability.h"
+
+namespace cffdi {
+
+struct RecoveryConfig {
+  double gate_px = 30.0;
+  int max_rejections = 2;
+  double reset_rate_sigma = 0.3;  // rad/s
+};
+
+struct PipelineConfig {
+  GeometricDetectionConfig detection;  // its view angle and gain also shape the association
+  AssociationConfig association;
+  PnpConfig pnp;
+  EkfConfig ekf;
+  ImageDetectionConfig image;
+  RecoveryConfig recovery;
+};
+
+struct FrameResult {
+  double time_s = 0.0;
+  int detections = 0;
+  int associated = 0;
+  PoseEstimate pose;
+  UpdateStatus update = UpdateStatus::Skipped;
+  State prior = State::Zero();     // the EKF's prediction for this frame
+  State estimate = State::Zero();  // the EKF's state after the update
+  Eigen::Matrix<double, 12, 12> covariance = Eigen::Matrix<double, 12, 12>::Identity();
+  std::vector<int> landmarks;  // per detection: associated landmark or -1
+  bool recovery_gate = false;  // the association needed the recovery gate
+  bool filter_reset = false;   // the EKF restarted at this frame's pose
+  // The reliability tests of the window ending at this frame; empty until W frames were seen.
+  Eigen::VectorXd statistics;
+  Eigen::VectorXd reliability;
+};
+
+class PerceptionPipeline {
+ public:
+  PerceptionPipeline(LandmarkMap map, const PinholeCamera& camera, const Dynamics& dynamics,
+                     const PipelineConfig& config, ReliabilityRegistry registry);
+
+  // Starts the EKF at x0 with covariance p0 and empties the reliability window.
+  void initialize(const State& x0, const Eigen::Matrix<double, 12, 12>& p0);
+  // Propagates the EKF over dt under the commanded torque.
+  void predict(const Eigen::Vector3d& torque, double dt);
+  // Runs one frame on detected pixels (N x 2).
+  FrameResult process(const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels, double time_s);
+  // Detects corners on a grey row-major image (height x width bytes), then process().
+  FrameResult process_image(const std::uint8_t* image, int height, int width, double time_s);
+
+  const State& estimate() const { return ekf_.state(); }
+  const Eigen::Matrix<double, 12, 12>& covariance() const { return ekf_.covariance(); }
+  const LandmarkMap& map() const { return map_; }
+  const PinholeCamera& camera() const { return camera_; }
+  const ReliabilityRegistry& registry() const { return registry_; }
+  const PipelineConfig& config() const { return config_; }
+
+ private:
+  // Associates with the given gate and runs PnP on the matches; fills out.landmarks,
+  // out.associated and out.pose.
+  void associate_and_solve(const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels, double gate_px,
+                           FrameResult& out);
+  void reset_filter(const PoseEstimate& pose);
+
+  LandmarkMap map_;
+  PinholeCamera camera_;
+  PipelineConfig config_;
+  ReliabilityRegistry registry_;
+  Ekf ekf_;
+  std::deque<FrameRecord> window_;
+  int consecutive_rejections_ = 0;
+  Eigen::Matrix<double, Eigen::Dynamic, 3> points_;   // correspondence buffers, reused
+  Eigen::Matrix<double, Eigen::Dynamic, 2> matched_;
+};
+
+}  // namespace cffdi

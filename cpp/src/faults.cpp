@@ -1,0 +1,150 @@
+#include "cffdi/faults.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "cffdi/error.h"
+
+namespace cffdi {
+
+std::string fault_name(FaultKind kind) {
+  switch (kind) {
+    case FaultKind::None:
+      return "none";
+    case FaultKind::DynamicScene:
+      return "dynamic_scene";
+    case FaultKind::SensorDamage:
+      return "sensor_damage";
+    case FaultKind::VisuallyDeprived:
+      return "visually_deprived";
+  }
+  throw InvalidArgument("unknown FaultKind value " + std::to_string(static_cast<int>(kind)));
+}
+
+FaultKind fault_from_name(const std::string& name) {
+  for (int k = 0; k < kFaultKindCount; ++k) {
+    const auto kind = static_cast<FaultKind>(k);
+    if (fault_name(kind) == name) return kind;
+  }
+  throw InvalidArgument("unknown fault name '" + name +
+                        "', expected one of none, dynamic_scene, sensor_damage, "
+                        "visually_deprived");
+}
+
+bool FaultScenario::in_lens(const Eigen::Vector2d& pixel) const {
+  // A zero radius is "no lens region" (severity 0), not a single broken point.
+  return lens_radius_px > 0.0 &&
+         (pixel - lens_centre_px).squaredNorm() <= lens_radius_px * lens_radius_px;
+}
+
+namespace {
+
+double uniform(std::mt19937_64& rng, double low, double high) {
+  return std::uniform_real_distribution<double>(low, high)(rng);
+}
+
+// A uniform point of the disc (uniform in area, hence the square root).
+Eigen::Vector2d uniform_in_disc(const Eigen::Vector2d& centre, double radius,
+                                std::mt19937_64& rng) {
+  const double r = radius * std::sqrt(uniform(rng, 0.0, 1.0));
+  const double phi = uniform(rng, 0.0, 2.0 * M_PI);
+  return centre + r * Eigen::Vector2d(std::cos(phi), std::sin(phi));
+}
+
+void sample_dynamic_scene(FaultScenario& f, std::mt19937_64& rng) {
+  const double magnitude = uniform(rng, 0.25, 1.0) * f.severity * kSevereSpinRate;
+  const bool positive = std::bernoulli_distribution(0.5)(rng);
+  f.spin_rate_rad_s = positive ? magnitude : -magnitude;
+}
+
+void sample_sensor_damage(FaultScenario& f, const PinholeCamera& camera, std::mt19937_64& rng) {
+  const double w = camera.width();
+  const double h = camera.height();
+  f.lens_radius_px = uniform(rng, 0.15, 0.3) * f.severity * std::min(w, h);
+  // The image spans [-0.5, size - 0.5); shrinking it by the radius keeps the disc on it.
+  const double rho = f.lens_radius_px;
+  f.lens_centre_px = Eigen::Vector2d(uniform(rng, -0.5 + rho, w - 0.5 - rho),
+                                     uniform(rng, -0.5 + rho, h - 0.5 - rho));
+  f.spurious_rate = f.severity * kSevereSpuriousRate;
+  const int n_stuck =
+      static_cast<int>(std::lround(f.severity * kSevereStuckCount * uniform(rng, 0.5, 1.0)));
+  f.stuck_pixels.resize(n_stuck, 2);
+  for (int i = 0; i < n_stuck; ++i) {
+    // Stuck pixels are whole pixels (the image mode saturates pixel blocks there), so a draw is
+    // rounded to a pixel centre and redrawn when rounding leaves the disc. Any disc of radius
+    // >= sqrt(2)/2 holds a pixel centre, and a radius that small only occurs with n_stuck = 0
+    // for the default constants; the bound on the attempts only guards hand-made cameras.
+    Eigen::Vector2d p = f.lens_centre_px.array().round();
+    for (int attempt = 0; attempt < 64; ++attempt) {
+      const Eigen::Vector2d q = uniform_in_disc(f.lens_centre_px, rho, rng).array().round();
+      if (f.in_lens(q) && camera.in_image(q)) {
+        p = q;
+        break;
+      }
+    }
+    f.stuck_pixels.row(i) = p.transpose();
+  }
+}
+
+void sample_visually_deprived(FaultScenario& f, const IlluminationWindow& healthy,
+                              std::mt19937_64& rng) {
+  const double s = f.severity;
+  const double low = healthy.low + s * uniform(rng, 0.25, 0.4);
+  double high = healthy.high - s * uniform(rng, 0.25, 0.4);
+  // At s = 0 the healthy window is kept as it is, even one narrower than 0.05.
+  if (s > 0.0) high = std::max(high, low + 0.05);
+  f.window.low = low;
+  f.window.high = high;
+}
+
+}  // namespace
+
+FaultScenario sample_fault_scenario(FaultKind kind, double severity, const PinholeCamera& camera,
+                                    const IlluminationWindow& healthy, std::mt19937_64& rng) {
+  CFFDI_CHECK(std::isfinite(severity) && severity >= 0.0 && severity <= 1.0,
+              "severity must lie in [0, 1], got " << severity);
+  CFFDI_CHECK(std::isfinite(healthy.low) && std::isfinite(healthy.high) &&
+                  healthy.low < healthy.high,
+              "the healthy illumination window must be finite with low < high, got ["
+                  << healthy.low << ", " << healthy.high << "]");
+  FaultScenario f;
+  f.kind = kind;
+  f.window = healthy;
+  f.stuck_pixels.resize(0, 2);
+  switch (kind) {
+    case FaultKind::None:
+      // The healthy scenario has no severity to speak of; 0 keeps "no effect" unambiguous.
+      f.severity = 0.0;
+      break;
+    case FaultKind::DynamicScene:
+      f.severity = severity;
+      sample_dynamic_scene(f, rng);
+      break;
+    case FaultKind::SensorDamage:
+      f.severity = severity;
+      sample_sensor_damage(f, camera, rng);
+      break;
+    case FaultKind::VisuallyDeprived:
+      f.severity = severity;
+      sample_visually_deprived(f, healthy, rng);
+      break;
+    default:
+      throw InvalidArgument("unknown FaultKind value " +
+                            std::to_string(static_cast<int>(kind)));
+  }
+  return f;
+}
+
+Eigen::Vector3d dynamic_scene_torque(const FaultScenario& fault, const Eigen::Vector3d& rate,
+                                     const Eigen::Vector3d& wheel_torque,
+                                     const Eigen::Matrix3d& inertia) {
+  Eigen::Vector3d tau = Eigen::Vector3d::Zero();
+  // Severity 0 must be no effect at all: without this guard a zero spin rate would still
+  // cancel the wheels about z and damp the body rate to zero.
+  if (fault.kind != FaultKind::DynamicScene || fault.severity <= 0.0) return tau;
+  tau.z() = -wheel_torque.z() +
+            inertia(2, 2) * (fault.spin_rate_rad_s - rate.z()) / kSpinTimeConstant;
+  return tau;
+}
+
+}  // namespace cffdi

@@ -1,0 +1,122 @@
+"""Scenario sections of the perception system: the fault to inject, the pipeline's settings and
+the reliability tests' constants. The C++ headers they feed (faults.h, frontend.h, backend.h,
+reliability.h, image_frontend.h) document the models behind each key.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from cffdi.scenario.schema import config_section, setting
+
+FAULT_NAMES = ("none", "dynamic_scene", "sensor_damage", "visually_deprived")
+Vec6 = tuple[float, float, float, float, float, float]
+
+
+@config_section
+class FaultConfig:
+    """The fault do(δ_j) injected into the truth simulation; faults.h gives its distributions."""
+
+    kind: Literal["none", "dynamic_scene", "sensor_damage", "visually_deprived"] = setting(
+        "none", "Which fault, by its summary.json name.", choices=FAULT_NAMES
+    )
+    severity: Literal["mild", "severe", "custom"] = setting(
+        "severe",
+        'Severity: "mild" (0.35) or "severe" (1.0), or "custom" for severity_level.',
+        choices=("mild", "severe", "custom"),
+    )
+    severity_level: float = setting(
+        1.0, 'Severity in [0, 1] when severity = "custom".', ge=0.0, le=1.0
+    )
+    onset_s: float = setting(1.5, "Time the fault starts.", unit="s", ge=0.0)
+    duration_s: float = setting(
+        0.0, "How long the fault lasts; 0 lasts to the end of the episode.", unit="s", ge=0.0
+    )
+
+
+@config_section
+class PerceptionConfig:
+    """The front-end and back-end: detection, association, PnP with refinement, the EKF."""
+
+    max_view_angle_deg: float = setting(
+        69.0,
+        "Landmarks seen further than this from their normal are not detected.",
+        unit="deg",
+        gt=0.0,
+        lt=90.0,
+    )
+    illumination_low: float = setting(
+        0.08,
+        "Healthy window of detectable brightness, lower end (pixel value / 255).",
+        ge=0.0,
+        lt=1.0,
+    )
+    illumination_high: float = setting(
+        0.97, "Healthy window of detectable brightness, upper end.", gt=0.0, le=1.0
+    )
+    blur_scale_px: float = setting(
+        1.0,
+        "Geometric mode: a blur streak of s px loses a feature with 1 - exp(-s / scale).",
+        unit="px",
+        gt=0.0,
+    )
+    association_gate_px: float = setting(
+        6.0,
+        "Largest distance between a detection and a predicted landmark it is matched to.",
+        unit="px",
+        gt=0.0,
+    )
+    ransac_threshold_px: float = setting(
+        3.0, "Reprojection error of a RANSAC inlier.", unit="px", gt=0.0
+    )
+    ransac_iterations: int = setting(100, "RANSAC iterations.", ge=1)
+    min_inliers: int = setting(6, "Fewest inliers of an accepted PnP pose.", ge=4)
+    huber_scale_px: float = setting(
+        1.0, "Scale of the Huber loss of the Ceres refinement.", unit="px", gt=0.0
+    )
+    ekf_position_noise: float = setting(
+        1e-4, "EKF process noise density of the position.", unit="m/sqrt(s)", gt=0.0
+    )
+    ekf_velocity_noise: float = setting(
+        2e-4, "EKF process noise density of the velocity.", unit="m/s/sqrt(s)", gt=0.0
+    )
+    ekf_attitude_noise: float = setting(
+        2e-4, "EKF process noise density of the attitude.", unit="rad/sqrt(s)", gt=0.0
+    )
+    ekf_rate_noise: float = setting(
+        5e-3,
+        "EKF process noise density of the body rate.",
+        unit="rad/s/sqrt(s)",
+        gt=0.0,
+    )
+    initial_position_sigma_m: float = setting(
+        1.0, "Standard deviation of the EKF's initial position error.", unit="m", ge=0.0
+    )
+    initial_attitude_sigma_deg: float = setting(
+        0.05, "Standard deviation of the EKF's initial attitude error.", unit="deg", ge=0.0
+    )
+    read_noise_dn: float = setting(
+        2.0, "Image mode: sensor read noise added to each pixel.", unit="DN", ge=0.0
+    )
+
+
+@config_section
+class ReliabilityConfig:
+    """The reliability tests s1..s6 (reliability.h) over a window of W = 2 frames."""
+
+    scales: Vec6 = setting(
+        (15.0, 5.0, 20.0, 1.0, 2.0, 0.01),
+        "c1..c6 of the normalisation r1 = 1 - tanh(s1/c1), rj = tanh(sj/cj).",
+        gt=0.0,
+    )
+    interframe_weights: tuple[float, float, float, float] = setting(
+        (0.02, 1.0, 1.0, 0.1),
+        "Weights of s6's tangent blocks [dp (1/m), dv (s/m), dtheta (1/rad), domega (s/rad)].",
+        ge=0.0,
+    )
+    stationary_tolerance_px: float = setting(
+        1e-3, "Largest displacement of a stationary pixel between two frames.", unit="px", gt=0.0
+    )
+
+
+__all__ = ["FAULT_NAMES", "FaultConfig", "PerceptionConfig", "ReliabilityConfig"]

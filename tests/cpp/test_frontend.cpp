@@ -1,0 +1,518 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <set>
+
+#include "cffdi/error.h"
+#include "cffdi/frontend.h"
+
+namespace {
+
+using cffdi::Detections;
+using cffdi::FaultKind;
+using cffdi::FaultScenario;
+using cffdi::GeometricDetectionConfig;
+using cffdi::LandmarkMap;
+using cffdi::PinholeCamera;
+using cffdi::State;
+using Points = Eigen::Matrix<double, Eigen::Dynamic, 3>;
+using Pixels = Eigen::Matrix<double, Eigen::Dynamic, 2>;
+
+// The camera at the origin with the identity attitude (camera frame = asteroid frame), looking
+// along +z at a wall of landmarks at z = 1000 m whose normals face it; the sun is behind the
+// camera, so n · s = 1 and b = gain albedo / 255.
+PinholeCamera test_camera() { return PinholeCamera::from_fov(512, 512, 30.0 * M_PI / 180.0, 0.04); }
+
+State origin_state(const Eigen::Vector3d& velocity = Eigen::Vector3d::Zero(),
+                   const Eigen::Vector3d& rate = Eigen::Vector3d::Zero()) {
+  return cffdi::make_state(Eigen::Vector3d::Zero(), velocity, cffdi::quat_identity(), rate);
+}
+
+const Eigen::Vector3d kSun(0.0, 0.0, -1.0);
+
+LandmarkMap single(const Eigen::Vector3d& point, const Eigen::Vector3d& normal, double albedo) {
+  Points p(1, 3), n(1, 3);
+  p.row(0) = point.transpose();
+  n.row(0) = normal.transpose();
+  return LandmarkMap(p, n, Eigen::VectorXd::Constant(1, albedo));
+}
+
+// side x side landmarks spread over [-extent, extent]^2 at depth z, albedo 0.3 (b = 0.647).
+LandmarkMap wall(int side, double extent, double z = 1000.0, double albedo = 0.3) {
+  Points p(side * side, 3), n(side * side, 3);
+  for (int i = 0; i < side; ++i) {
+    for (int j = 0; j < side; ++j) {
+      const int k = i * side + j;
+      p.row(k) << -extent + 2.0 * extent * i / (side - 1), -extent + 2.0 * extent * j / (side - 1), z;
+      n.row(k) << 0.0, 0.0, -1.0;
+    }
+  }
+  return LandmarkMap(p, n, Eigen::VectorXd::Constant(side * side, albedo));
+}
+
+GeometricDetectionConfig noiseless() {
+  GeometricDetectionConfig c;
+  c.pixel_noise_px = 0.0;
+  return c;
+}
+
+std::vector<int> detect(const LandmarkMap& map, const State& x, const FaultScenario& fault = {},
+                        const cffdi::MeshVisibility& vis = {},
+                        const Eigen::Vector3d& sun = kSun) {
+  return cffdi::detectable_landmarks(map, test_camera(), x, sun, noiseless(), fault, vis);
+}
+
+TEST(FrontendMap, ValidatesItsInput) {
+  Points p = Points::Zero(2, 3), n(2, 3);
+  n << 0, 0, 1, 0, 1, 0;
+  const Eigen::VectorXd a = Eigen::VectorXd::Constant(2, 0.5);
+  EXPECT_NO_THROW(LandmarkMap(p, n, a));
+  EXPECT_THROW(LandmarkMap(p, n.topRows(1), a), cffdi::InvalidArgument);
+  EXPECT_THROW(LandmarkMap(p, n, a.head(1)), cffdi::InvalidArgument);
+  Points bad = p;
+  bad(1, 2) = std::nan("");
+  EXPECT_THROW(LandmarkMap(bad, n, a), cffdi::InvalidArgument);
+  Points long_normal = n;
+  long_normal(0, 2) = 1.0 + 1e-5;
+  EXPECT_THROW(LandmarkMap(p, long_normal, a), cffdi::InvalidArgument);
+  Points almost = n;
+  almost(0, 2) = 1.0 + 5e-7;
+  const LandmarkMap m(p, almost, a);
+  EXPECT_NEAR(m.normals.row(0).norm(), 1.0, 1e-15);
+  for (const double bad_albedo : {0.0, -0.1, 1.0001}) {
+    Eigen::VectorXd b = a;
+    b[1] = bad_albedo;
+    EXPECT_THROW(LandmarkMap(p, n, b), cffdi::InvalidArgument) << bad_albedo;
+  }
+  Eigen::VectorXd one = a;
+  one[0] = 1.0;
+  EXPECT_NO_THROW(LandmarkMap(p, n, one));
+  EXPECT_EQ(LandmarkMap(Points(0, 3), Points(0, 3), Eigen::VectorXd(0)).size(), 0);
+}
+
+TEST(FrontendDetectable, VisibleLandmarkIsDetected) {
+  const auto map = single({10.0, -20.0, 1000.0}, {0.0, 0.0, -1.0}, 0.3);
+  EXPECT_EQ(detect(map, origin_state()), std::vector<int>{0});
+}
+
+TEST(FrontendDetectable, BehindTheCameraIsNotDetected) {
+  // Facing the camera (its normal points at it) and lit, but behind it.
+  const auto map = single({0.0, 0.0, -1000.0}, {0.0, 0.0, 1.0}, 0.3);
+  const Eigen::Vector3d sun(0.0, 0.0, 1.0);
+  EXPECT_TRUE(detect(map, origin_state(), {}, {}, sun).empty());
+  // The same landmark mirrored in front of the camera is detected.
+  const auto front = single({0.0, 0.0, 1000.0}, {0.0, 0.0, -1.0}, 0.3);
+  EXPECT_EQ(detect(front, origin_state()).size(), 1u);
+}
+
+TEST(FrontendDetectable, OutsideTheFieldOfViewIsNotDetected) {
+  // Half field of view 15 degrees: tan(15°) 1000 = 268 m.
+  const auto map = single({300.0, 0.0, 1000.0}, {0.0, 0.0, -1.0}, 0.3);
+  EXPECT_TRUE(detect(map, origin_state()).empty());
+  const auto inside = single({260.0, 0.0, 1000.0}, {0.0, 0.0, -1.0}, 0.3);
+  EXPECT_EQ(detect(inside, origin_state()).size(), 1u);
+}
+
+TEST(FrontendDetectable, FacingAwayIsNotDetected) {
+  const auto away = single({0.0, 0.0, 1000.0}, {0.0, 0.0, 1.0}, 0.3);
+  EXPECT_TRUE(detect(away, origin_state()).empty());
+  // 80 degrees off the line of sight exceeds max_view_angle_rad = 1.2 (68.8 degrees).
+  const double a = 80.0 * M_PI / 180.0;
+  const auto grazing = single({0.0, 0.0, 1000.0}, {std::sin(a), 0.0, -std::cos(a)}, 0.9);
+  cffdi::FaultScenario wide;
+  wide.window = {0.0, 10.0};  // brightness is not what this test is about
+  EXPECT_TRUE(detect(grazing, origin_state(), wide).empty());
+  const double b = 60.0 * M_PI / 180.0;
+  const auto oblique = single({0.0, 0.0, 1000.0}, {std::sin(b), 0.0, -std::cos(b)}, 0.9);
+  EXPECT_EQ(detect(oblique, origin_state(), wide).size(), 1u);
+}
+
+TEST(FrontendDetectable, OutsideTheBrightnessWindowIsNotDetected) {
+  const Eigen::Vector3d q(0.0, 0.0, 1000.0), n(0.0, 0.0, -1.0);
+  // b = 550 albedo / 255: 0.0216 (dark), 2.16 (saturated), 0.647 (in [0.08, 0.97]).
+  EXPECT_TRUE(detect(single(q, n, 0.01), origin_state()).empty());
+  EXPECT_TRUE(detect(single(q, n, 1.0), origin_state()).empty());
+  EXPECT_EQ(detect(single(q, n, 0.3), origin_state()).size(), 1u);
+  // Night side: n · s < 0 gives b = 0.
+  const auto night = cffdi::detectable_landmarks(single(q, n, 0.3), test_camera(), origin_state(),
+                                                 -kSun, noiseless(), {});
+  EXPECT_TRUE(night.empty());
+  // The window is the fault scenario's: a narrower one removes the landmark.
+  FaultScenario deprived;
+  deprived.kind = FaultKind::VisuallyDeprived;
+  deprived.severity = 1.0;
+  deprived.window = {0.7, 0.9};
+  EXPECT_TRUE(detect(single(q, n, 0.3), origin_state(), deprived).empty());
+}
+
+TEST(FrontendDetectable, InTheLensRegionIsNotDetected) {
+  const auto map = single({0.0, 0.0, 1000.0}, {0.0, 0.0, -1.0}, 0.3);
+  const auto cam = test_camera();
+  FaultScenario damage;
+  damage.kind = FaultKind::SensorDamage;
+  damage.severity = 1.0;
+  damage.lens_centre_px = Eigen::Vector2d(cam.cx() + 5.0, cam.cy());
+  damage.lens_radius_px = 10.0;
+  EXPECT_TRUE(detect(map, origin_state(), damage).empty());
+  damage.lens_centre_px = Eigen::Vector2d(cam.cx() + 15.0, cam.cy());
+  EXPECT_EQ(detect(map, origin_state(), damage).size(), 1u);
+}
+
+TEST(FrontendDetectable, MeshVisibilityIsHonoured) {
+  const auto map = wall(3, 100.0);
+  EXPECT_EQ(detect(map, origin_state()).size(), 9u);
+  cffdi::MeshVisibility vis;
+  vis.occluded.assign(9, false);
+  vis.occluded[4] = true;
+  vis.shadowed.assign(9, false);
+  vis.shadowed[0] = true;
+  EXPECT_EQ(detect(map, origin_state(), {}, vis), (std::vector<int>{1, 2, 3, 5, 6, 7, 8}));
+  cffdi::MeshVisibility wrong;
+  wrong.occluded.assign(8, false);
+  EXPECT_THROW(detect(map, origin_state(), {}, wrong), cffdi::InvalidArgument);
+}
+
+TEST(FrontendDetectable, RejectsBadInput) {
+  const auto map = wall(3, 100.0);
+  const auto cam = test_camera();
+  State x = origin_state();
+  x[0] = std::nan("");
+  EXPECT_THROW(cffdi::detectable_landmarks(map, cam, x, kSun, {}, {}), cffdi::InvalidArgument);
+  EXPECT_THROW(cffdi::detectable_landmarks(map, cam, origin_state(), Eigen::Vector3d::Zero(), {}, {}),
+               cffdi::InvalidArgument);
+  GeometricDetectionConfig c;
+  c.blur_scale_px = 0.0;
+  EXPECT_THROW(cffdi::detectable_landmarks(map, cam, origin_state(), kSun, c, {}),
+               cffdi::InvalidArgument);
+  c = {};
+  c.pixel_noise_px = -1.0;
+  std::mt19937_64 rng(0);
+  EXPECT_THROW(cffdi::detect_geometric(map, cam, origin_state(), kSun, c, {}, rng),
+               cffdi::InvalidArgument);
+}
+
+TEST(FrontendGeometric, NoiselessDetectionIsTheProjectionOfTheDetectableSet) {
+  const auto map = wall(20, 250.0);
+  const auto cam = test_camera();
+  // A tilted attitude and an offset position, so that the frames are not trivially aligned.
+  const State x = cffdi::make_state({20.0, -10.0, 50.0}, {0.1, 0.0, 0.0},
+                                    cffdi::quat_exp(Eigen::Vector3d(0.02, -0.03, 0.3)),
+                                    {0.0, 0.0, 0.0});
+  const auto ids = cffdi::detectable_landmarks(map, cam, x, kSun, noiseless(), {});
+  ASSERT_GT(ids.size(), 100u);
+  EXPECT_TRUE(std::is_sorted(ids.begin(), ids.end()));
+  std::mt19937_64 rng(1);
+  const Detections d = cffdi::detect_geometric(map, cam, x, kSun, noiseless(), {}, rng);
+  ASSERT_EQ(d.truth_landmark, ids);
+  ASSERT_EQ(d.pixels.rows(), static_cast<Eigen::Index>(ids.size()));
+  const Points pc = PinholeCamera::to_camera_frame(map.points, x.segment<3>(0), x.segment<4>(6));
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    const Eigen::Vector2d expected = cam.project(pc.row(ids[k]).transpose());
+    EXPECT_NEAR((d.pixels.row(static_cast<Eigen::Index>(k)).transpose() - expected).norm(), 0.0,
+                1e-9);
+  }
+}
+
+TEST(FrontendGeometric, PixelNoiseHasTheConfiguredStandardDeviation) {
+  const auto map = single({10.0, 20.0, 1000.0}, {0.0, 0.0, -1.0}, 0.3);
+  const auto cam = test_camera();
+  const Eigen::Vector2d truth = cam.project(Eigen::Vector3d(10.0, 20.0, 1000.0));
+  GeometricDetectionConfig c;
+  c.pixel_noise_px = 0.5;
+  std::mt19937_64 rng(11);
+  const int n = 20000;
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero(), sum2 = Eigen::Vector2d::Zero();
+  for (int i = 0; i < n; ++i) {
+    const Detections d = cffdi::detect_geometric(map, cam, origin_state(), kSun, c, {}, rng);
+    ASSERT_EQ(d.pixels.rows(), 1);
+    const Eigen::Vector2d e = d.pixels.row(0).transpose() - truth;
+    sum += e;
+    sum2 += e.cwiseProduct(e);
+  }
+  const Eigen::Vector2d mean = sum / n;
+  const Eigen::Vector2d sd = (sum2 / n - mean.cwiseProduct(mean)).cwiseSqrt();
+  for (int a = 0; a < 2; ++a) {
+    EXPECT_NEAR(mean[a], 0.0, 5.0 * 0.5 / std::sqrt(n));
+    EXPECT_NEAR(sd[a], 0.5, 0.05 * 0.5);
+  }
+}
+
+TEST(FrontendGeometric, BlurLossFollowsTheStreakModel) {
+  // One landmark off the axis, a spin about z: its streak is t_exp fx ω r / z exactly.
+  const Eigen::Vector3d q(200.0, 0.0, 1000.0);
+  const auto map = single(q, {0.0, 0.0, -1.0}, 0.3);
+  const auto cam = test_camera();
+  const double omega = 0.3;
+  const Eigen::Vector3d v_app = -Eigen::Vector3d(0.0, 0.0, omega).cross(q);
+  const double streak = (cam.blur_matrix(q) * v_app).norm();
+  EXPECT_NEAR(streak, cam.exposure_s() * cam.fx() * omega * 200.0 / 1000.0, 1e-12);
+  FaultScenario spin;
+  spin.kind = FaultKind::DynamicScene;
+  spin.severity = 1.0;
+  spin.spin_rate_rad_s = omega;
+  const State x = origin_state(Eigen::Vector3d::Zero(), {0.0, 0.0, omega});
+  const double p_lost = 1.0 - std::exp(-streak / GeometricDetectionConfig{}.blur_scale_px);
+  std::mt19937_64 rng(12);
+  const int n = 20000;
+  int lost = 0;
+  for (int i = 0; i < n; ++i) {
+    lost += cffdi::detect_geometric(map, cam, x, kSun, noiseless(), spin, rng).pixels.rows() == 0;
+  }
+  EXPECT_NEAR(static_cast<double>(lost) / n, p_lost, 5.0 * std::sqrt(p_lost * (1 - p_lost) / n));
+  // The same rate without the fault loses nothing: blur loss belongs to δ1.
+  for (int i = 0; i < 100; ++i) {
+    EXPECT_EQ(cffdi::detect_geometric(map, cam, x, kSun, noiseless(), {}, rng).pixels.rows(), 1);
+  }
+}
+
+TEST(FrontendGeometric, BlurLossGrowsWithSpin) {
+  const auto map = wall(20, 250.0);
+  const auto cam = test_camera();
+  FaultScenario spin;
+  spin.kind = FaultKind::DynamicScene;
+  spin.severity = 1.0;
+  std::mt19937_64 rng(13);
+  double previous = 1e9;
+  for (const double omega : {0.0, 0.05, 0.15, 0.3, 0.6}) {
+    const State x = origin_state(Eigen::Vector3d::Zero(), {0.0, 0.0, omega});
+    double total = 0.0;
+    for (int i = 0; i < 50; ++i) {
+      total += static_cast<double>(
+          cffdi::detect_geometric(map, cam, x, kSun, noiseless(), spin, rng).pixels.rows());
+    }
+    const double mean = total / 50.0;
+    if (omega == 0.0) {
+      EXPECT_EQ(mean, 400.0);  // no motion, no streak, nothing lost
+    } else {
+      EXPECT_LT(mean, previous) << omega;
+    }
+    previous = mean;
+  }
+  EXPECT_LT(previous, 200.0);
+}
+
+FaultScenario damage_scenario(const PinholeCamera& cam, double rate) {
+  FaultScenario f;
+  f.kind = FaultKind::SensorDamage;
+  f.severity = 1.0;
+  f.lens_centre_px = Eigen::Vector2d(cam.cx() - 60.0, cam.cy() + 40.0);
+  f.lens_radius_px = 50.0;
+  f.spurious_rate = rate;
+  f.stuck_pixels.resize(3, 2);
+  f.stuck_pixels << 200.0, 290.0, 170.0, 300.0, 210.0, 320.0;
+  return f;
+}
+
+TEST(FrontendGeometric, SpuriousCountHasThePoissonMean) {
+  const auto cam = test_camera();
+  const LandmarkMap empty(Points(0, 3), Points(0, 3), Eigen::VectorXd(0));
+  const FaultScenario f = damage_scenario(cam, 12.5);
+  std::mt19937_64 rng(14);
+  const int n = 4000;
+  double sum = 0.0, sum2 = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const Detections d = cffdi::detect_geometric(empty, cam, origin_state(), kSun, {}, f, rng);
+    const double spurious = static_cast<double>(d.pixels.rows() - 3);
+    sum += spurious;
+    sum2 += spurious * spurious;
+    for (Eigen::Index k = 0; k < d.pixels.rows(); ++k) {
+      EXPECT_EQ(d.truth_landmark[static_cast<std::size_t>(k)], -1);
+      EXPECT_TRUE(f.in_lens(d.pixels.row(k).transpose()));
+    }
+  }
+  const double mean = sum / n;
+  EXPECT_NEAR(mean, 12.5, 5.0 * std::sqrt(12.5 / n));
+  EXPECT_NEAR(sum2 / n - mean * mean, 12.5, 0.1 * 12.5);  // Poisson: variance = mean
+}
+
+TEST(FrontendGeometric, StuckPixelsAreIdenticalAcrossFrames) {
+  const auto cam = test_camera();
+  const auto map = wall(20, 250.0);
+  const FaultScenario f = damage_scenario(cam, 5.0);
+  std::mt19937_64 rng(15);
+  for (int frame = 0; frame < 20; ++frame) {
+    const State x = origin_state({0.0, 0.0, 0.0}, {0.0, 0.0, 0.0});
+    const Detections d = cffdi::detect_geometric(map, cam, x, kSun, {}, f, rng);
+    for (Eigen::Index s = 0; s < 3; ++s) {
+      int found = 0;
+      for (Eigen::Index k = 0; k < d.pixels.rows(); ++k) {
+        if (d.pixels.row(k) == f.stuck_pixels.row(s)) {
+          ++found;
+          EXPECT_EQ(d.truth_landmark[static_cast<std::size_t>(k)], -1);
+        }
+      }
+      EXPECT_EQ(found, 1) << "frame " << frame << " stuck pixel " << s;
+    }
+    // No true landmark inside the disc survives.
+    for (Eigen::Index k = 0; k < d.pixels.rows(); ++k) {
+      const int id = d.truth_landmark[static_cast<std::size_t>(k)];
+      if (id >= 0) {
+        EXPECT_FALSE(f.in_lens(cam.project(map.points.row(id).transpose()))) << id;
+      }
+    }
+  }
+}
+
+TEST(FrontendGeometric, SeverityZeroScenariosDetectLikeTheHealthyOne) {
+  const auto cam = test_camera();
+  const auto map = wall(20, 250.0);
+  const State x = origin_state({0.5, 0.0, 0.0}, {0.0, 0.01, 0.3});
+  for (int k = 0; k < cffdi::kFaultKindCount; ++k) {
+    std::mt19937_64 draw(16);
+    const FaultScenario f =
+        cffdi::sample_fault_scenario(static_cast<FaultKind>(k), 0.0, cam, {}, draw);
+    std::mt19937_64 a(17), b(17);
+    const Detections healthy = cffdi::detect_geometric(map, cam, x, kSun, {}, {}, a);
+    const Detections faulty = cffdi::detect_geometric(map, cam, x, kSun, {}, f, b);
+    EXPECT_EQ(healthy.truth_landmark, faulty.truth_landmark) << k;
+    EXPECT_EQ(healthy.pixels, faulty.pixels) << k;
+  }
+}
+
+TEST(FrontendGeometric, VisuallyDeprivedNarrowsTheSet) {
+  const auto cam = test_camera();
+  // Albedo spread over (0, 1]: brightness 0.02 .. 2.2 across the wall.
+  LandmarkMap map = wall(20, 250.0);
+  for (Eigen::Index i = 0; i < map.size(); ++i) map.albedo[i] = 0.0025 * static_cast<double>(i + 1);
+  const auto healthy = detect(map, origin_state());
+  std::mt19937_64 rng(18);
+  for (int i = 0; i < 20; ++i) {
+    const FaultScenario f =
+        cffdi::sample_fault_scenario(FaultKind::VisuallyDeprived, 1.0, cam, {}, rng);
+    const auto deprived = detect(map, origin_state(), f);
+    EXPECT_LT(deprived.size(), healthy.size());
+    EXPECT_TRUE(std::includes(healthy.begin(), healthy.end(), deprived.begin(), deprived.end()));
+  }
+}
+
+// Brute-force mutual nearest neighbours, the reference for the sweep in associate.
+std::vector<int> brute_force_associate(const Pixels& pixels, const Pixels& predicted,
+                                       const std::vector<int>& ids, double gate) {
+  const auto nearest = [gate](const Eigen::Vector2d& p, const Pixels& set) {
+    int best = -1;
+    double best_d = gate;
+    for (Eigen::Index k = 0; k < set.rows(); ++k) {
+      const double d = (set.row(k).transpose() - p).norm();
+      if (d <= best_d && (best < 0 || d < best_d)) {
+        best = static_cast<int>(k);
+        best_d = d;
+      }
+    }
+    return best;
+  };
+  std::vector<int> out(static_cast<std::size_t>(pixels.rows()), -1);
+  for (Eigen::Index j = 0; j < pixels.rows(); ++j) {
+    const int k = nearest(pixels.row(j).transpose(), predicted);
+    if (k >= 0 && nearest(predicted.row(k).transpose(), pixels) == j) {
+      out[static_cast<std::size_t>(j)] = ids[static_cast<std::size_t>(k)];
+    }
+  }
+  return out;
+}
+
+TEST(FrontendAssociate, RecoversTheTruthAtTheTruthState) {
+  const auto cam = test_camera();
+  const auto map = wall(20, 250.0);  // neighbours 25 px apart
+  GeometricDetectionConfig c;
+  c.pixel_noise_px = 0.5;
+  std::mt19937_64 rng(19);
+  const FaultScenario damage = damage_scenario(cam, 25.0);
+  std::size_t total = 0, correct = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const State x = cffdi::make_state({5.0 * trial, -3.0 * trial, 0.0}, {0.0, 0.0, 0.0},
+                                      cffdi::quat_exp(Eigen::Vector3d(0.0, 0.0, 0.05 * trial)),
+                                      Eigen::Vector3d::Zero());
+    const Detections d = cffdi::detect_geometric(map, cam, x, kSun, c, damage, rng);
+    const auto ids = cffdi::associate(d.pixels, map, cam, x, c, {});
+    ASSERT_EQ(ids.size(), d.truth_landmark.size());
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      if (d.truth_landmark[k] >= 0) {
+        ++total;
+        correct += ids[k] == d.truth_landmark[k];
+      }
+    }
+  }
+  ASSERT_GT(total, 4000u);
+  // Spurious and stuck features (in the lens disc) may take the hidden landmarks there, but
+  // never a true detection's own landmark, which is nearer than any of them.
+  EXPECT_GE(static_cast<double>(correct), 0.99 * static_cast<double>(total));
+}
+
+TEST(FrontendAssociate, RejectsBeyondTheGate) {
+  const auto cam = test_camera();
+  const auto map = wall(20, 250.0);
+  const State x = origin_state();
+  std::mt19937_64 rng(20);
+  const Detections d = cffdi::detect_geometric(map, cam, x, kSun, noiseless(), {}, rng);
+  cffdi::AssociationConfig gate;
+  gate.gate_px = 6.0;
+  Pixels near = d.pixels;
+  near.col(0).array() += 5.0;
+  Pixels far = d.pixels;
+  far.col(0).array() += 4.0;
+  far.col(1).array() += 4.6;  // 6.09 px away, neighbours 25 px apart
+  const auto ids_near = cffdi::associate(near, map, cam, x, noiseless(), gate);
+  const auto ids_far = cffdi::associate(far, map, cam, x, noiseless(), gate);
+  EXPECT_EQ(ids_near, d.truth_landmark);
+  for (const int id : ids_far) EXPECT_EQ(id, -1);
+  gate.gate_px = 0.0;
+  EXPECT_THROW(cffdi::associate(near, map, cam, x, noiseless(), gate), cffdi::InvalidArgument);
+}
+
+TEST(FrontendAssociate, MatchesBruteForceMutualNearestNeighbours) {
+  const auto cam = test_camera();
+  // A random cloud: dense, so that many detections compete for one prediction.
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> xy(-250.0, 250.0);
+  const int n = 600;
+  Points p(n, 3), normals(n, 3);
+  for (int i = 0; i < n; ++i) {
+    p.row(i) << xy(rng), xy(rng), 1000.0;
+    normals.row(i) << 0.0, 0.0, -1.0;
+  }
+  const LandmarkMap map(p, normals, Eigen::VectorXd::Constant(n, 0.3));
+  const State x = origin_state();
+  Pixels predicted(0, 2);
+  std::vector<int> ids;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d pc = p.row(i).transpose();
+    if (!cam.in_fov(pc)) continue;
+    predicted.conservativeResize(predicted.rows() + 1, 2);
+    predicted.row(predicted.rows() - 1) = cam.project(pc).transpose();
+    ids.push_back(i);
+  }
+  std::uniform_real_distribution<double> u(-0.5, 511.5);
+  Pixels pixels(500, 2);
+  for (int j = 0; j < 500; ++j) pixels.row(j) << u(rng), u(rng);
+  const auto got = cffdi::associate(pixels, map, cam, x, noiseless(), {});
+  EXPECT_EQ(got, brute_force_associate(pixels, predicted, ids, 6.0));
+  EXPECT_GT(std::count_if(got.begin(), got.end(), [](int id) { return id >= 0; }), 50);
+  // A landmark is matched at most once.
+  std::set<int> used;
+  for (const int id : got) {
+    if (id >= 0) {
+      EXPECT_TRUE(used.insert(id).second);
+    }
+  }
+}
+
+TEST(FrontendAssociate, IgnoresLandmarksFacingAwayAtThePrediction) {
+  const auto cam = test_camera();
+  const auto map = single({0.0, 0.0, 1000.0}, {0.0, 0.0, 1.0}, 0.3);
+  Pixels pixels(1, 2);
+  pixels << cam.cx(), cam.cy();
+  EXPECT_EQ(cffdi::associate(pixels, map, cam, origin_state(), noiseless(), {}),
+            std::vector<int>{-1});
+  const auto facing = single({0.0, 0.0, 1000.0}, {0.0, 0.0, -1.0}, 0.3);
+  EXPECT_EQ(cffdi::associate(pixels, facing, cam, origin_state(), noiseless(), {}),
+            std::vector<int>{0});
+  // A NaN detection matches nothing and disturbs nothing.
+  Pixels with_nan(2, 2);
+  with_nan << std::nan(""), 3.0, cam.cx(), cam.cy();
+  EXPECT_EQ(cffdi::associate(with_nan, facing, cam, origin_state(), noiseless(), {}),
+            (std::vector<int>{-1, 0}));
+}
+
+}  // namespace
