@@ -89,14 +89,20 @@ def plot_episode(result: EpisodeResult, path: Path) -> Path:
     return path
 
 
-def _density(ax: plt.Axes, samples: NDArray[np.float64], colour: str, label: str) -> None:
+DENSITY_CEILING = 15.0  # a near-constant test is a spike; keep the others readable
+
+
+def _density(ax: plt.Axes, samples: NDArray[np.float64], colour: str, label: str) -> float:
+    """Draw one test's density; returns its peak (capped at the ceiling)."""
     grid = np.linspace(0.0, 1.0, 400)
     spread = float(np.std(samples))
-    if spread < 1e-6:
-        # A test constant over every draw has no density to estimate: mark its value.
+    if spread < 1e-3:
+        # A test (nearly) constant over every draw has no density to estimate: mark its value.
         ax.axvline(float(np.mean(samples)), color=colour, lw=2, label=label)
-        return
-    ax.plot(grid, gaussian_kde(samples)(grid), color=colour, label=label)
+        return 0.0
+    density = gaussian_kde(samples)(grid)
+    ax.plot(grid, density, color=colour, label=label)
+    return float(min(np.max(density), DENSITY_CEILING))
 
 
 def plot_distributions(
@@ -110,11 +116,18 @@ def plot_distributions(
     for row, (samples, title) in enumerate(zip(views, titles, strict=True)):
         for j in range(6):
             ax = axes[row, j]
-            for fault, r in samples.items():
-                _density(ax, r[:, j], FAULT_COLOURS.get(fault, "k"), fault)
+            peak = max(
+                [
+                    _density(ax, r[:, j], FAULT_COLOURS.get(fault, "k"), fault)
+                    for fault, r in samples.items()
+                ]
+            )
             ax.set_xlim(0.0, 1.0)
+            ax.set_ylim(0.0, 1.1 * peak if peak > 0 else 1.0)
+            ax.set_xlabel("r")
             ax.set_title(f"{title}: {TEST_NAMES[j]}", fontsize=9)
             ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("density")
     axes[0, 0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path)

@@ -135,3 +135,15 @@ def test_cli_run_reports_a_bad_scenario_without_a_traceback(tmp_path: Path, caps
         )
         == 2
     )
+
+
+def test_cli_distributions_draws_both_views(tmp_path: Path, capsys) -> None:
+    scenario = tmp_path / "small.toml"
+    scenario.write_text(SMALL)
+    out = tmp_path / "fig3.png"
+    assert main(["distributions", str(scenario), "--out", str(out), "--samples", "20"]) == 0
+    assert out.stat().st_size > 0
+    text = capsys.readouterr().out
+    for fault in ("none", "dynamic_scene", "sensor_damage", "visually_deprived"):
+        assert text.count(f"{fault}: mean r") == 2
+    assert main(["distributions", str(scenario), "--out", str(out), "--samples", "1"]) == 2
