@@ -1,0 +1,73 @@
+"""The structural causal model: its graph, the do-operator and the counterfactual query."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cffdi import CffdiError
+from cffdi.scm import CausalModel, ancestors
+
+
+def test_graph_is_the_papers() -> None:
+    m = CausalModel()
+    assert m.parents("r") == ["delta", "eps_r", "x", "x_prev"]
+    assert "e" not in m.parents("r")  # the environment acts on r only through delta
+    assert m.parents("delta") == ["e", "x"]
+    assert m.parents("x") == ["u", "x_prev"]
+    assert "e" in ancestors(m, "r")
+
+
+def test_do_cuts_incoming_edges_and_records_the_values() -> None:
+    m = CausalModel()
+    d = m.do(u=np.zeros(3), delta="sensor_damage")
+    assert d.parents("delta") == [] and d.parents("u") == []
+    assert ("e", "delta") in d.removed and ("x_prev", "u") in d.removed
+    assert "e" not in ancestors(d, "r")  # after do(delta), e no longer reaches r
+    assert d.interventions["delta"] == "sensor_damage"
+    assert m.parents("delta") == ["e", "x"]  # the original model is untouched
+    assert d.do(delta="none").interventions["delta"] == "none"
+    assert "removed by do()" in str(d) and "do('sensor_damage')" in str(d)
+    assert "color=orange" in d.to_dot()
+
+
+def test_bad_interventions_and_queries_are_named() -> None:
+    m = CausalModel()
+    with pytest.raises(CffdiError, match="exogenous"):
+        m.do(e=1.0)
+    with pytest.raises(CffdiError, match="no node"):
+        m.do(nonsense=1.0)
+    with pytest.raises(CffdiError, match="at least one"):
+        m.do()
+    with pytest.raises(CffdiError, match=r"\['u'\]"):
+        m.do(delta="none").query(lambda _: np.zeros((3, 6)), lambda s: s)
+
+
+def test_query_samples_and_fits() -> None:
+    rng = np.random.default_rng(0)
+    seen = {}
+
+    def sample(interventions):
+        seen.update(interventions)
+        return rng.normal(size=(30, 6))
+
+    class Fitted:
+        def __init__(self, samples):
+            self.mean = samples.mean(axis=0)
+
+        def log_density(self, r):
+            return -0.5 * np.sum((r - self.mean) ** 2, axis=1)
+
+    q = CausalModel().do(u=[0.0, 0.0, 0.0], delta="dynamic_scene").query(sample, Fitted)
+    assert q.samples.shape == (30, 6)
+    assert seen["delta"] == "dynamic_scene"
+    assert q.log_density(q.density.mean).shape == (1,)
+    with pytest.raises(CffdiError, match="N x D"):
+        CausalModel().do(u=0, delta="none").query(lambda _: np.zeros(6), Fitted)
+
+
+def test_draw_writes_a_picture(tmp_path: Path) -> None:
+    path = CausalModel().do(u=[0, 0, 0], delta="none").draw(tmp_path / "scm.png")
+    assert path.stat().st_size > 1000
