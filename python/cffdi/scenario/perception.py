@@ -119,4 +119,29 @@ class ReliabilityConfig:
     )
 
 
-__all__ = ["FAULT_NAMES", "FaultConfig", "PerceptionConfig", "ReliabilityConfig"]
+@config_section
+class FdiConfig:
+    """Fault detection and isolation: when it starts, the counterfactual model, the thresholds."""
+
+    start_s: float = setting(
+        1.0, "Diagnosis starts at this time, as in the paper.", unit="s", ge=0.0
+    )
+    samples: int = setting(
+        30, "Counterfactual draws N per hypothesis and FDI step (the paper's 30).", ge=2
+    )
+    density: Literal["gaussian", "kde"] = setting(
+        "gaussian",
+        "Density model of r under each hypothesis.",
+        choices=("gaussian", "kde"),
+    )
+    tau: float = setting(
+        100.0,
+        "Likelihood-ratio threshold: a fault is declared when max_j p(r|δ_j)/p(r|δ_0) > tau.",
+        gt=1.0,
+    )
+    weight_floor: float = setting(
+        1e-6, "Smallest hypothesis weight, so a belief can recover.", gt=0.0, lt=0.25
+    )
+
+
+__all__ = ["FAULT_NAMES", "FaultConfig", "FdiConfig", "PerceptionConfig", "ReliabilityConfig"]

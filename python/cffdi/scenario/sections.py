@@ -19,7 +19,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
-from cffdi.scenario.perception import FaultConfig, PerceptionConfig, ReliabilityConfig
+from cffdi.scenario.perception import (
+    FaultConfig,
+    FdiConfig,
+    PerceptionConfig,
+    ReliabilityConfig,
+)
 from cffdi.scenario.schema import config_section, cross_check, section, section_to_dict, setting
 
 Vec3 = tuple[float, float, float]
@@ -201,6 +206,7 @@ class Scenario:
     fault: FaultConfig = section(FaultConfig, "The fault injected into the truth simulation.")
     perception: PerceptionConfig = section(PerceptionConfig, "The perception pipeline.")
     reliability: ReliabilityConfig = section(ReliabilityConfig, "The reliability tests.")
+    fdi: FdiConfig = section(FdiConfig, "Fault detection and isolation.")
     source: Path | None = dataclasses.field(default=None, compare=False)
 
     def to_dict(self) -> dict[str, Any]:
