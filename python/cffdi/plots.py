@@ -78,9 +78,14 @@ def plot_episode(result: EpisodeResult, path: Path) -> Path:
         ax.grid(alpha=0.3)
         if onset is not None:
             ax.axvline(onset, color="k", ls="--", lw=0.8)
+    fault = (
+        "no fault"
+        if summary["true_fault"] == "none"
+        else f"fault {summary['true_fault']} ({summary['severity']})"
+    )
     fig.suptitle(
-        f"{summary['scenario']} ({summary['mode']}): fault {summary['true_fault']} "
-        f"{summary['severity']}, method {summary['method']}, seed {summary['seed']}",
+        f"{summary['scenario']} ({summary['mode']}): {fault}, method {summary['method']}, "
+        f"seed {summary['seed']}",
         fontsize=10,
     )
     fig.tight_layout()
