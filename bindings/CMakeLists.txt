@@ -6,8 +6,11 @@ pybind11_add_module(_core MODULE
   module.cpp
   bind_backend.cpp
   bind_camera.cpp
+  bind_counterfactual.cpp
+  bind_density.cpp
   bind_dynamics.cpp
   bind_faults.cpp
+  bind_fdi.cpp
   bind_frontend.cpp
   bind_geometry.cpp
   bind_image_frontend.cpp

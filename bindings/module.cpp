@@ -15,6 +15,9 @@ void bind_backend(py::module_& m);
 void bind_reliability(py::module_& m);
 void bind_image_frontend(py::module_& m);
 void bind_pipeline(py::module_& m);
+void bind_density(py::module_& m);
+void bind_counterfactual(py::module_& m);
+void bind_fdi(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "cffdi's C++ core (see the cffdi package and the headers in cpp/include/cffdi).";
@@ -44,4 +47,7 @@ PYBIND11_MODULE(_core, m) {
   bind_reliability(m);
   bind_image_frontend(m);
   bind_pipeline(m);
+  bind_density(m);
+  bind_counterfactual(m);
+  bind_fdi(m);
 }

@@ -4,8 +4,11 @@ add_library(cffdi_core STATIC
   src/backend.cpp
   src/camera.cpp
   src/control.cpp
+  src/counterfactual.cpp
+  src/density.cpp
   src/dynamics.cpp
   src/faults.cpp
+  src/fdi.cpp
   src/frontend.cpp
   src/geometry.cpp
   src/image_frontend.cpp

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'Detections', 'Dynamics', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FrameRecord', 'FrameResult', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'LandmarkMap', 'MILD_SEVERITY', 'MeshVisibility', 'NadirPointingController', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'PnpConfig', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'UpdateStatus', 'apply_image_effects', 'associate', 'detect_corners', 'detect_geometric', 'detectable_landmarks', 'dynamic_scene_torque', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'skew', 'state_difference', 'state_plus', 'update_status_name']
+__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'BandwidthRule', 'CounterfactualConfig', 'CounterfactualSampler', 'DEFAULT_REGULARIZATION', 'DensityModel', 'Detections', 'Dynamics', 'EffectDistribution', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FrameRecord', 'FrameResult', 'GaussianMixture', 'GaussianModel', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'InformationConfig', 'InformationMetrics', 'KernelDensity', 'LandmarkMap', 'MILD_SEVERITY', 'MeshVisibility', 'NadirPointingController', 'PassiveFdi', 'PassiveFdiConfig', 'PassiveFdiResult', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'PnpConfig', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'ThresholdBaselineConfig', 'UpdateStatus', 'apply_image_effects', 'associate', 'detect_corners', 'detect_geometric', 'detectability', 'detectable_landmarks', 'dynamic_scene_torque', 'ed_mixture', 'effect_distribution', 'effective_information', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'fit_gaussian', 'fit_kde', 'information_metrics', 'isolability', 'kl', 'kl_estimate', 'kl_gaussian', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'mixture_of', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'scott_factor', 'silverman_factor', 'skew', 'state_difference', 'state_plus', 'threshold_baseline', 'update_status_name', 'weighted_ei']
 class PinholeCamera:
     """
     Pinhole camera without distortion.
@@ -1669,6 +1669,685 @@ class PerceptionPipeline:
         """
         The ReliabilityRegistry.
         """
+class BandwidthRule:
+    """
+    Rule of thumb for a KDE's bandwidth factor.
+    
+    Members:
+    
+      Scott : n^(-1/(d+4)), scipy's default.
+    
+      Silverman : (n (d+2) / 4)^(-1/(d+4)).
+    """
+    Scott: typing.ClassVar[BandwidthRule]
+    Silverman: typing.ClassVar[BandwidthRule]
+    __members__: typing.ClassVar[dict[str, BandwidthRule]]
+    @typing.overload
+    def __eq__(self, other: BandwidthRule) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: BandwidthRule) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class DensityModel:
+    """
+    Density model of r under each hypothesis.
+    
+    Members:
+    
+      Gaussian : One Gaussian per hypothesis (closed-form KLs).
+    
+      Kde : A Gaussian KDE per hypothesis (plug-in KLs).
+    """
+    Gaussian: typing.ClassVar[DensityModel]
+    Kde: typing.ClassVar[DensityModel]
+    __members__: typing.ClassVar[dict[str, DensityModel]]
+    @typing.overload
+    def __eq__(self, other: DensityModel) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: DensityModel) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class GaussianModel:
+    """
+    A multivariate normal density N(mean, covariance) of r.
+    """
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+        ...
+    def __init__(self, mean: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike) -> None:
+        """
+        Parameters
+        ----------
+        mean : (D,) array_like
+        covariance : (D, D) array_like
+            Symmetric positive definite.
+        """
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    def log_density(self, points: numpy.typing.ArrayLike) -> typing.Any:
+        """
+        Natural log of the density.
+        
+        Parameters
+        ----------
+        points : (M, D) or (D,) array_like
+        
+        Returns
+        -------
+        (M,) ndarray, or a float for one point of shape (D,).
+        """
+    def sample(self, count: typing.SupportsInt | typing.SupportsIndex, rng: Rng) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        Draws from the density.
+        
+        Parameters
+        ----------
+        count : int
+        rng : Rng
+        
+        Returns
+        -------
+        (count, D) ndarray
+        """
+    @property
+    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        Covariance (D, D).
+        """
+    @property
+    def dimension(self) -> int:
+        """
+        D, the number of tests.
+        """
+    @property
+    def log_normalizer(self) -> float:
+        """
+        -0.5 (D log 2 pi + log det covariance).
+        """
+    @property
+    def mean(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Mean (D,).
+        """
+class KernelDensity:
+    """
+    A Gaussian kernel density estimate of r.
+    
+    (1/N) sum_i N(r; r_i, h^2 Sigma), Sigma the data covariance (ddof = 1) + regularization * I:
+    scipy.stats.gaussian_kde when regularization = 0. Built by fit_kde.
+    """
+    def log_density(self, points: numpy.typing.ArrayLike) -> typing.Any:
+        """
+        Natural log of the density.
+        
+        Parameters
+        ----------
+        points : (M, D) or (D,) array_like
+        
+        Returns
+        -------
+        (M,) ndarray, or a float for one point of shape (D,).
+        """
+    def log_density_leave_one_out(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Log density at every sample without its own kernel, (N,).
+        """
+    @property
+    def bandwidth_factor(self) -> float:
+        """
+        The factor h.
+        """
+    @property
+    def count(self) -> int:
+        """
+        N.
+        """
+    @property
+    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        Kernel covariance h^2 Sigma.
+        """
+    @property
+    def data_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        Data covariance (D, D), ddof = 1, regularised.
+        """
+    @property
+    def dimension(self) -> int:
+        """
+        D.
+        """
+    @property
+    def samples(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        The draws (N, D).
+        """
+class GaussianMixture:
+    """
+    sum_k w_k N(r; mu_k, Sigma_k), e.g. the ED of Remark 1.
+    """
+    def __init__(self, weights: numpy.typing.ArrayLike, components: collections.abc.Sequence[GaussianModel]) -> None:
+        """
+        Parameters
+        ----------
+        weights : (K,) array_like
+            >= 0, summing to 1 within 1e-9.
+        components : list of GaussianModel
+            K components of one dimension.
+        """
+    def log_density(self, points: numpy.typing.ArrayLike) -> typing.Any:
+        """
+        Natural log of the density.
+        
+        Parameters
+        ----------
+        points : (M, D) or (D,) array_like
+        
+        Returns
+        -------
+        (M,) ndarray, or a float for one point of shape (D,).
+        """
+    def sample(self, count: typing.SupportsInt | typing.SupportsIndex, rng: Rng) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        Draws (count, D) from the mixture.
+        """
+    @property
+    def components(self) -> list[GaussianModel]:
+        """
+        The K GaussianModels.
+        """
+    @property
+    def dimension(self) -> int:
+        """
+        D.
+        """
+    @property
+    def weights(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Weights (K,).
+        """
+class InformationConfig:
+    """
+    How the information metrics are estimated.
+    """
+    def __init__(self, model: DensityModel = ..., kl_draws: typing.SupportsInt | typing.SupportsIndex = 200, regularization: typing.SupportsFloat | typing.SupportsIndex = 1e-06) -> None:
+        """
+        Parameters
+        ----------
+        model : DensityModel
+            Density of r under each hypothesis (and of the ED).
+        kl_draws : int
+            Monte Carlo draws of each KL without a closed form.
+        regularization : float
+            Added to every fitted covariance's diagonal.
+        """
+    @property
+    def kl_draws(self) -> int:
+        """
+        Monte Carlo draws per KL.
+        """
+    @kl_draws.setter
+    def kl_draws(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def model(self) -> DensityModel:
+        """
+        DensityModel.
+        """
+    @model.setter
+    def model(self, arg0: DensityModel) -> None:
+        ...
+    @property
+    def regularization(self) -> float:
+        """
+        Covariance regularisation.
+        """
+    @regularization.setter
+    def regularization(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class InformationMetrics:
+    """
+    D_detect, D_isolate and EI per fault i = 1..M (index i - 1).
+    """
+    @property
+    def detect(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        D_detect^i = KL(p_i || ED), (M,).
+        """
+    @property
+    def ei(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        EI(u | delta_i) = detect + isolate, (M,).
+        """
+    @property
+    def isolate(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        D_isolate^i = sum_{j != i, j >= 1} KL(p_i || p_j), (M,).
+        """
+class EffectDistribution:
+    """
+    The fault-free baseline ED(r) over the admissible controls.
+    """
+    def log_density(self, points: numpy.typing.ArrayLike) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Log ED at points (M, D), (M,).
+        """
+    @property
+    def dimension(self) -> int:
+        """
+        D.
+        """
+    @property
+    def kde(self) -> KernelDensity:
+        """
+        The KDE (model Kde).
+        """
+    @property
+    def mixture(self) -> GaussianMixture:
+        """
+        The mixture (model Gaussian).
+        """
+    @property
+    def model(self) -> DensityModel:
+        """
+        DensityModel.
+        """
+class CounterfactualConfig:
+    """
+    Draws, frame timing and fault severity of the counterfactual sampler.
+    """
+    def __init__(self, samples: typing.SupportsInt | typing.SupportsIndex = 30, steps_per_frame: typing.SupportsInt | typing.SupportsIndex = 5, dt: typing.SupportsFloat | typing.SupportsIndex = 0.02, severity: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
+        """
+        Parameters
+        ----------
+        samples : int
+            Draws N per hypothesis (>= 1; the paper's 30).
+        steps_per_frame : int
+            RK4 steps from frame k-1 to frame k (>= 1).
+        dt : float
+            Seconds per step (> 0).
+        severity : float
+            Severity of the hypothesised faults, in [0, 1] (MILD_SEVERITY mild, 1 severe).
+        """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def dt(self) -> float:
+        """
+        Seconds per RK4 step.
+        """
+    @dt.setter
+    def dt(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def samples(self) -> int:
+        """
+        Draws N per hypothesis.
+        """
+    @samples.setter
+    def samples(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def severity(self) -> float:
+        """
+        Severity of the hypothesised faults, in [0, 1].
+        """
+    @severity.setter
+    def severity(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def steps_per_frame(self) -> int:
+        """
+        RK4 steps per frame.
+        """
+    @steps_per_frame.setter
+    def steps_per_frame(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class CounterfactualSampler:
+    """
+    Samples p(r | do(u), do(delta_j)), the paper's eq. (intervention).
+    
+    Abduction: the EKF belief N(x_hat, P) at frame k-1. Action: the torque u over the frame and
+    do(delta_j). Prediction: N draws of x_{k-1} from the belief, each with a fresh fault scenario
+    (sample_fault_scenario), propagated to x_k under u (under dynamic_scene the scene's spin is
+    added to the rate about +z_C and the disturbance holds it against the wheels), detected on the
+    geometric model without the mesh, and scored by the registry's tests. See counterfactual.h.
+    
+    Landmarks that no draw can detect (facing away from every sampled position, or darker than the
+    healthy window) are set aside first, which changes no number; the registry's tests see this
+    candidate map in their context. The sampler reuses its buffers across calls: use one sampler
+    per thread.
+    """
+    def __init__(self, map: LandmarkMap, camera: PinholeCamera, dynamics: Dynamics, detection: GeometricDetectionConfig, registry: ReliabilityRegistry, healthy: IlluminationWindow, config: CounterfactualConfig = ...) -> None:
+        """
+        Parameters
+        ----------
+        map : LandmarkMap
+        camera : PinholeCamera
+        dynamics : Dynamics
+        detection : GeometricDetectionConfig
+        registry : ReliabilityRegistry
+            Its window must be 2 frames (copied: tests in Python stay shared).
+        healthy : IlluminationWindow
+            The healthy camera's window, which visually_deprived narrows.
+        config : CounterfactualConfig
+        """
+    def __repr__(self) -> str:
+        ...
+    def sample(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, kind: FaultKind, sun_direction: numpy.typing.ArrayLike, rng: Rng) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        Draws of the normalised tests r under do(u), do(kind); releases the GIL.
+        
+        Parameters
+        ----------
+        x_prev_estimate : (13,) array_like
+            The EKF's estimate at frame k-1, [p, v, q, omega] (the abduction's mean).
+        covariance : (12, 12) array_like
+            Its covariance over the tangent space [dp, dv, dtheta, domega]; symmetric positive
+            semi-definite (zeros give a point belief).
+        torque : (3,) array_like
+            The control input u held over the frame, body frame, N m.
+        kind : FaultKind
+            The hypothesis delta_j.
+        sun_direction : (3,) array_like
+            Towards the sun, asteroid frame (any non-zero length).
+        rng : Rng
+            Advanced by the draws.
+        
+        Returns
+        -------
+        (N, D) ndarray
+            One row per draw, D = registry.size.
+        """
+    def sample_all(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, hypotheses: typing.Any, sun_direction: numpy.typing.ArrayLike, rng: Rng) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+        """
+        Draws under each hypothesis, with common belief draws; releases the GIL.
+        
+        The N belief samples are drawn once and shared by every hypothesis, so the differences
+        between the hypotheses' distributions come from the faults alone.
+        
+        Parameters
+        ----------
+        x_prev_estimate : (13,) array_like
+            The EKF's estimate at frame k-1, [p, v, q, omega] (the abduction's mean).
+        covariance : (12, 12) array_like
+            Its covariance over the tangent space [dp, dv, dtheta, domega]; symmetric positive
+            semi-definite (zeros give a point belief).
+        torque : (3,) array_like
+            The control input u held over the frame, body frame, N m.
+        hypotheses : sequence of FaultKind
+            Non-empty, in the order of the result.
+        sun_direction : (3,) array_like
+        rng : Rng
+        
+        Returns
+        -------
+        list of (N, D) ndarray
+            One per hypothesis.
+        """
+    @property
+    def config(self) -> CounterfactualConfig:
+        """
+        The CounterfactualConfig (a copy).
+        """
+    @property
+    def frame_dt(self) -> float:
+        """
+        Seconds from frame k-1 to frame k (steps_per_frame * dt).
+        """
+    @property
+    def healthy_window(self) -> IlluminationWindow:
+        """
+        The healthy IlluminationWindow (a copy).
+        """
+    @property
+    def registry(self) -> ReliabilityRegistry:
+        """
+        The ReliabilityRegistry (a copy sharing the tests).
+        """
+class PassiveFdiConfig:
+    """
+    Threshold, weight floor and latching of the passive FDI.
+    """
+    def __init__(self, tau: typing.SupportsFloat | typing.SupportsIndex = 100.0, weight_floor: typing.SupportsFloat | typing.SupportsIndex = 1e-06, clear_after: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
+        """
+        Parameters
+        ----------
+        tau : float
+            Likelihood-ratio threshold (> 0): a fault is declared when max_j p_j / p_0 > tau.
+        weight_floor : float
+            Lowest weight, in (0, 1); M * weight_floor < 1 is checked by PassiveFdi.
+        clear_after : int
+            Consecutive steps below tau that clear a declared fault; 0 latches the declaration.
+        """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def clear_after(self) -> int:
+        """
+        Steps below tau that clear a declaration (0: latch).
+        """
+    @clear_after.setter
+    def clear_after(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def log_tau(self) -> float:
+        """
+        log tau (finite).
+        """
+    @log_tau.setter
+    def log_tau(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def log_weight_floor(self) -> float:
+        """
+        log of the lowest weight.
+        """
+    @log_weight_floor.setter
+    def log_weight_floor(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tau(self) -> float:
+        """
+        The threshold tau (> 0).
+        """
+    @tau.setter
+    def tau(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class PassiveFdiResult:
+    """
+    What one passive FDI step decided.
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def best(self) -> int:
+        """
+        j* = argmax_j p_j / p_0, in 1..M.
+        """
+    @property
+    def declared(self) -> bool:
+        """
+        A fault is declared (latched unless clear_after > 0).
+        """
+    @property
+    def detected(self) -> bool:
+        """
+        This step's test: max_j log(p_j / p_0) > log tau.
+        """
+    @property
+    def isolated(self) -> int:
+        """
+        argmax_j w_j (1..M) once a fault is declared, else 0 (healthy).
+        """
+    @property
+    def log_likelihood_ratios(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        log(p_j / p_0) for j = 1..M, shape (M,).
+        """
+    @property
+    def max_log_likelihood_ratio(self) -> float:
+        """
+        max_j log(p_j / p_0).
+        """
+    @property
+    def weights(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Weights w_1..w_M after the update, shape (M,), summing to 1.
+        """
+class PassiveFdi:
+    """
+    Passive FDI: likelihood-ratio detection and Bayes weights (fdi.h).
+    
+    Weights over the faults delta_1..delta_M live in log space, update at every step by the
+    paper's eq. (weight), and are floored so that a belief can recover. A fault is declared when
+    max_j p(r' | delta_j) / p(r' | delta_0) exceeds tau; the isolated fault is then argmax_j w_j.
+    """
+    def __init__(self, fault_count: typing.SupportsInt | typing.SupportsIndex = 3, config: PassiveFdiConfig = ...) -> None:
+        """
+        Parameters
+        ----------
+        fault_count : int
+            M, the number of fault hypotheses (>= 1).
+        config : PassiveFdiConfig
+        """
+    def reset(self) -> None:
+        """
+        Back to uniform weights, nothing declared.
+        """
+    def set_weights(self, weights: numpy.typing.ArrayLike) -> None:
+        """
+        Replace the weights (M,), each > 0 (normalised and floored).
+        """
+    def step(self, log_likelihoods: numpy.typing.ArrayLike) -> PassiveFdiResult:
+        """
+        One FDI step.
+        
+        Parameters
+        ----------
+        log_likelihoods : (M + 1,) array_like
+            log p(r' | do(u), do(delta_j)) for j = 0 (healthy), 1..M; -inf is allowed.
+        
+        Returns
+        -------
+        PassiveFdiResult
+        """
+    @property
+    def config(self) -> PassiveFdiConfig:
+        """
+        The PassiveFdiConfig (a copy).
+        """
+    @property
+    def declared(self) -> bool:
+        """
+        A fault is declared.
+        """
+    @property
+    def fault_count(self) -> int:
+        """
+        M.
+        """
+    @property
+    def log_weights(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        log w_1..log w_M, shape (M,).
+        """
+    @property
+    def most_likely(self) -> int:
+        """
+        argmax_j w_j in 1..M, declared or not.
+        """
+    @property
+    def steps(self) -> int:
+        """
+        Steps taken since the last reset.
+        """
+    @property
+    def weights(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        w_1..w_M, shape (M,).
+        """
+class ThresholdBaselineConfig:
+    """
+    Thresholds of the baseline FB (the paper's 0.3, 0.5, 0.02).
+    """
+    def __init__(self, r6: typing.SupportsFloat | typing.SupportsIndex = 0.3, r2: typing.SupportsFloat | typing.SupportsIndex = 0.5, r1: typing.SupportsFloat | typing.SupportsIndex = 0.02) -> None:
+        """
+        Parameters
+        ----------
+        r6, r2, r1 : float
+            dynamic_scene above r6, else sensor_damage above r2, else visually_deprived above r1.
+        """
+    @property
+    def r1(self) -> float:
+        """
+        visually_deprived threshold on r1.
+        """
+    @property
+    def r2(self) -> float:
+        """
+        sensor_damage threshold on r2.
+        """
+    @property
+    def r6(self) -> float:
+        """
+        dynamic_scene threshold on r6.
+        """
 def _benchmark_reliability(map: LandmarkMap, camera: PinholeCamera, x_previous: numpy.typing.ArrayLike, x: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, config: GeometricDetectionConfig, registry: ReliabilityRegistry, repeats: typing.SupportsInt | typing.SupportsIndex) -> dict:
     """
     Benchmark helper (benchmarks/bench_reliability.py), not API.
@@ -1772,6 +2451,17 @@ def detect_geometric(map: LandmarkMap, camera: PinholeCamera, x: numpy.typing.Ar
     -------
     Detections
     """
+def detectability(p_i: GaussianModel, ed: GaussianMixture, draws: typing.SupportsInt | typing.SupportsIndex, rng: Rng) -> float:
+    """
+    D_detect = KL(p_i || ED) (eq. detect); exact when the ED has one component.
+    
+    Parameters
+    ----------
+    p_i : GaussianModel
+    ed : GaussianMixture
+    draws : int
+    rng : Rng
+    """
 def detectable_landmarks(map: LandmarkMap, camera: PinholeCamera, x: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, config: GeometricDetectionConfig = ..., fault: FaultScenario = ..., visibility: MeshVisibility | None = None) -> numpy.typing.NDArray[numpy.int64]:
     """
     The landmarks of Q(x, e) before the random effects, in increasing order.
@@ -1817,6 +2507,28 @@ def dynamic_scene_torque(fault: FaultScenario, rate: numpy.typing.ArrayLike, whe
     Returns
     -------
     (3,) ndarray
+    """
+def ed_mixture(healthy_per_control: collections.abc.Sequence[GaussianModel]) -> GaussianMixture:
+    """
+    The ED as the equal-weight mixture of the fault-free Gaussians per control.
+    """
+def effect_distribution(healthy_per_control: typing.Any, config: InformationConfig = ...) -> EffectDistribution:
+    """
+    The ED (eq. ED): a Gaussian mixture (Remark 1) or a KDE of the pooled draws.
+    
+    Parameters
+    ----------
+    healthy_per_control : list of (N_k, D) array_like
+        Draws of r under delta_0 at each admissible control.
+    config : InformationConfig
+    
+    Returns
+    -------
+    EffectDistribution
+    """
+def effective_information(hypotheses: typing.Any, ed: EffectDistribution, config: InformationConfig, rng: Rng) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+    """
+    EI(u | delta_i) for i = 1..M, (M,); see information_metrics.
     """
 def estimate_pose(points: numpy.typing.ArrayLike, pixels: numpy.typing.ArrayLike, camera: PinholeCamera, config: PnpConfig = ..., prior: numpy.typing.ArrayLike = None) -> PoseEstimate:
     """
@@ -1865,6 +2577,164 @@ def fault_name(kind: FaultKind) -> str:
     """
     The summary.json name of a FaultKind: 'none', 'dynamic_scene', 'sensor_damage' or 'visually_deprived'.
     """
+def fit_gaussian(samples: numpy.typing.ArrayLike, regularization: typing.SupportsFloat | typing.SupportsIndex = 1e-06) -> GaussianModel:
+    """
+    Gaussian fit: the sample mean and the ddof = 1 covariance + regularization * I.
+    
+    Parameters
+    ----------
+    samples : (N, D) array_like
+        N >= 2 draws of r.
+    regularization : float
+        Added to the covariance's diagonal, so that a test constant over every draw still gives a
+        proper density.
+    
+    Returns
+    -------
+    GaussianModel
+    
+    Raises
+    ------
+    CffdiError
+        Fewer than 2 draws, NaN, or a covariance singular to machine precision.
+    """
+@typing.overload
+def fit_kde(samples: numpy.typing.ArrayLike, bandwidth: BandwidthRule = ..., regularization: typing.SupportsFloat | typing.SupportsIndex = 1e-06) -> KernelDensity:
+    """
+    Gaussian KDE with a rule-of-thumb bandwidth factor, or a given factor (overload).
+    
+    Parameters
+    ----------
+    samples : (N, D) array_like
+        N >= 2 draws of r.
+    bandwidth : BandwidthRule or float
+        Scott (default), Silverman, or the factor h > 0 itself (e.g. from
+        cffdi.density.select_bandwidth_factor).
+    regularization : float
+        Added to the data covariance's diagonal before scaling by h^2.
+    
+    Returns
+    -------
+    KernelDensity
+    """
+@typing.overload
+def fit_kde(samples: numpy.typing.ArrayLike, bandwidth: typing.SupportsFloat | typing.SupportsIndex, regularization: typing.SupportsFloat | typing.SupportsIndex = 1e-06) -> KernelDensity:
+    """
+    Gaussian KDE with the bandwidth factor h = bandwidth.
+    """
+@typing.overload
+def information_metrics(models: collections.abc.Sequence[GaussianModel], ed: GaussianMixture, kl_draws: typing.SupportsInt | typing.SupportsIndex, rng: Rng) -> InformationMetrics:
+    """
+    D_detect, D_isolate and EI from fitted Gaussians (models[0] = delta_0).
+    
+    Parameters
+    ----------
+    models : list of GaussianModel
+    ed : GaussianMixture
+    kl_draws : int
+    rng : Rng
+    
+    Returns
+    -------
+    InformationMetrics
+    """
+@typing.overload
+def information_metrics(hypotheses: typing.Any, ed: EffectDistribution, config: InformationConfig, rng: Rng) -> InformationMetrics:
+    """
+    D_detect, D_isolate and EI (eqs. detect, isolate, EI) from draws of r at one control.
+    
+    Parameters
+    ----------
+    hypotheses : list of (N_j, D) array_like
+        Index 0 delta_0, 1..M the faults.
+    ed : EffectDistribution or None
+        None: the ED is the fault-free density at this control alone.
+    config : InformationConfig
+    rng : Rng
+    
+    Returns
+    -------
+    InformationMetrics
+    """
+def isolability(i: typing.SupportsInt | typing.SupportsIndex, models: collections.abc.Sequence[GaussianModel]) -> float:
+    """
+    D_isolate^i = sum_{j = 1..M, j != i} KL(p_i || p_j) (eq. isolate).
+    
+    Parameters
+    ----------
+    i : int
+        Fault index in 1..M.
+    models : list of GaussianModel
+        models[0] = delta_0, models[1..M] the faults.
+    """
+@typing.overload
+def kl(p: GaussianModel, q: GaussianMixture, draws: typing.SupportsInt | typing.SupportsIndex, rng: Rng) -> float:
+    """
+    KL(p || q) by Monte Carlo over `draws` draws of p, nats.
+    
+    Parameters
+    ----------
+    p : GaussianModel or GaussianMixture
+    q : GaussianMixture or KernelDensity
+    draws : int
+    rng : Rng
+    """
+@typing.overload
+def kl(p: GaussianModel, q: KernelDensity, draws: typing.SupportsInt | typing.SupportsIndex, rng: Rng) -> float:
+    """
+    KL(p || q) by Monte Carlo over `draws` draws of p, nats.
+    
+    Parameters
+    ----------
+    p : GaussianModel or GaussianMixture
+    q : GaussianMixture or KernelDensity
+    draws : int
+    rng : Rng
+    """
+@typing.overload
+def kl(p: GaussianMixture, q: GaussianMixture, draws: typing.SupportsInt | typing.SupportsIndex, rng: Rng) -> float:
+    """
+    KL(p || q) by Monte Carlo over `draws` draws of p, nats.
+    
+    Parameters
+    ----------
+    p : GaussianModel or GaussianMixture
+    q : GaussianMixture or KernelDensity
+    draws : int
+    rng : Rng
+    """
+@typing.overload
+def kl(p: KernelDensity, q: KernelDensity) -> float:
+    """
+    KL(p || q) of a KDE p over its own samples, log p leave-one-out (no draws), nats.
+    """
+@typing.overload
+def kl(p: KernelDensity, q: GaussianModel) -> float:
+    """
+    KL(p || q) of a KDE p over its own samples, log p leave-one-out (no draws), nats.
+    """
+@typing.overload
+def kl(p: KernelDensity, q: GaussianMixture) -> float:
+    """
+    KL(p || q) of a KDE p over its own samples, log p leave-one-out (no draws), nats.
+    """
+def kl_estimate(log_p: numpy.typing.ArrayLike, log_q: numpy.typing.ArrayLike) -> float:
+    """
+    Plug-in KL estimate mean(log_p - log_q).
+    
+    Parameters
+    ----------
+    log_p, log_q : (N,) array_like
+        log p and log q at N draws of p (log_q may be -inf: the estimate is then inf).
+    
+    Returns
+    -------
+    float
+    """
+def kl_gaussian(p: GaussianModel, q: GaussianModel) -> float:
+    """
+    KL(p || q) of two Gaussians in closed form, nats.
+    """
 def make_ego_motion_test() -> ReliabilityTest:
     """
     s3 = |v̂_k| + sqrt(2) H |ω̂_k|, H the image height in pixels.
@@ -1896,6 +2766,10 @@ def make_state(position: numpy.typing.ArrayLike, velocity: numpy.typing.ArrayLik
 def make_stationary_pixels_test(tolerance_px: typing.SupportsFloat | typing.SupportsIndex) -> ReliabilityTest:
     """
     s2: detections of the last frame within tolerance_px of a detection of the frame before.
+    """
+def mixture_of(components: collections.abc.Sequence[GaussianModel]) -> GaussianMixture:
+    """
+    The equal-weight mixture of the components (the paper's Remark 1).
     """
 def pose_status_name(status: PoseStatus) -> str:
     """
@@ -1991,6 +2865,14 @@ def sample_fault_scenario(kind: FaultKind, severity: typing.SupportsFloat | typi
     -------
     FaultScenario
     """
+def scott_factor(count: typing.SupportsInt | typing.SupportsIndex, dimension: typing.SupportsInt | typing.SupportsIndex) -> float:
+    """
+    Scott's bandwidth factor n^(-1/(d+4)).
+    """
+def silverman_factor(count: typing.SupportsInt | typing.SupportsIndex, dimension: typing.SupportsInt | typing.SupportsIndex) -> float:
+    """
+    Silverman's bandwidth factor (n (d+2) / 4)^(-1/(d+4)).
+    """
 def skew(v: numpy.typing.ArrayLike) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
     """
     Skew-symmetric matrix of a 3-vector.
@@ -2030,10 +2912,38 @@ def state_plus(x: numpy.typing.ArrayLike, dx: numpy.typing.ArrayLike) -> typing.
     -------
     (13,) ndarray
     """
+def threshold_baseline(r: numpy.typing.ArrayLike, config: ThresholdBaselineConfig = ...) -> FaultKind:
+    """
+    The paper's threshold baseline FB.
+    
+    dynamic_scene if r6 > 0.3; else sensor_damage if r2 > 0.5; else visually_deprived if r1 > 0.02;
+    else none.
+    
+    Parameters
+    ----------
+    r : (6,) array_like
+        The normalised tests r1..r6.
+    config : ThresholdBaselineConfig
+    
+    Returns
+    -------
+    FaultKind
+    """
 def update_status_name(status: UpdateStatus) -> str:
     """
     The name of an UpdateStatus: 'accepted', 'rejected' or 'skipped'.
     """
+def weighted_ei(ei: numpy.typing.ArrayLike, weights: numpy.typing.ArrayLike) -> float:
+    """
+    EI_w = sum_i w_i EI_i (eq. EI_weighted).
+    
+    Parameters
+    ----------
+    ei : (M,) array_like
+    weights : (M,) array_like
+        >= 0, summing to 1 within 1e-9.
+    """
+DEFAULT_REGULARIZATION: float = 1e-06
 FAULT_KIND_COUNT: int = 4
 MILD_SEVERITY: float = 0.35
 SEVERE_SPIN_RATE: float = 0.5

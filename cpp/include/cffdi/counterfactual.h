@@ -1,0 +1,131 @@
+// The counterfactual model p(r | do(u), do(δ_j)) of the paper's eq. (intervention), by sampling:
+//
+//   abduction   the EKF belief at frame k-1, N(x̂_{k-1}, P) with P over the tangent space
+//               [δp, δv, δθ, δω] of geometry.h;
+//   action      the torque u (body frame, N m) held over the frame, and do(δ_j);
+//   prediction  for each of N draws:
+//                 x_{k-1} = x̂_{k-1} ⊕ L ξ, ξ ~ N(0, I_12), L L^T = P;
+//                 a fresh fault scenario from sample_fault_scenario(δ_j, severity) (faults.h);
+//                 under δ1 the scenario's spin ω_s is added to the rate about +z_C of x_{k-1};
+//                 x_k = steps_per_frame RK4 steps of dt under u (Dynamics::step) and, under δ1,
+//                 the fault's disturbance torque;
+//                 detections at x_{k-1} and x_k on the geometric perception model with the fast
+//                 visibility approximation of frontend.h (no mesh);
+//                 FrameRecords with the sampled states as the estimates and the detections'
+//                 truth landmark ids as the association;
+//                 r = the registry's normalised tests of the window [x_{k-1}, x_k].
+//
+// δ1 and the disturbance torque. The spin is added to the belief's rate (the hypothesis is
+// "the scene turns about the optical axis on top of what the estimator believes"), so for the
+// usual healthy belief, ω̂_z ≈ 0, x_{k-1} spins at ω_s exactly as in the truth simulation. Over the
+// frame the disturbance of faults.h acts, with its target rate set to the spun rate of x_{k-1}:
+// it overpowers the wheels about z, so u_z has no effect on the prediction under δ1, as in the
+// truth (where τ_d cancels u_z). Without it a control candidate could appear to reveal or hide δ1
+// through u_z, which the truth does not allow; with the truth's absolute target ω_s instead, a
+// belief that already carries the spin would be pulled back within the frame, mixing two models.
+// The prediction carries no process noise: the belief's P, not Q, is the uncertainty that
+// matters over one frame.
+//
+// Common random numbers. sample_all draws the N belief samples ξ once and uses them under every
+// hypothesis, so that the differences between the hypotheses' distributions (the EI's KL terms)
+// come from the faults, not from different state draws.
+//
+// The candidate map. Before the draws are scored, the landmarks that no draw can detect are set
+// aside: those that face away from every sampled camera position (a bound over the positions'
+// spread, exact as a superset since translation does not depend on the fault) and those darker
+// than the healthy window's low end (no fault lowers it). The geometric detection visits
+// landmarks in increasing index, and the dropped ones fail before any random draw, so the
+// numbers are the same as on the full map, at a fraction of the cost. Reliability tests see this
+// candidate map in their context, and the records' landmark ids index it.
+//
+// Cost and threads. The sampler owns its buffers (belief draws, propagated states, frame
+// records) and reuses them across calls, so `sample` and `sample_all` are not const: use one
+// sampler per thread. The planner calls them at every tree node.
+#pragma once
+
+#include <Eigen/Core>
+#include <random>
+#include <vector>
+
+#include "cffdi/dynamics.h"
+#include "cffdi/faults.h"
+#include "cffdi/frontend.h"
+#include "cffdi/geometry.h"
+#include "cffdi/reliability.h"
+
+namespace cffdi {
+
+struct CounterfactualConfig {
+  int samples = 30;         // N draws per hypothesis (the paper's 30 fault scenarios)
+  int steps_per_frame = 5;  // RK4 steps from frame k-1 to frame k
+  double dt = 0.02;         // s per step
+  double severity = 1.0;    // of the hypothesised faults, in [0, 1]
+};
+
+class CounterfactualSampler {
+ public:
+  // Throws InvalidArgument for samples < 1, steps_per_frame < 1, dt <= 0, a severity outside
+  // [0, 1], a registry without tests or whose window is not 2 frames, an empty map or a healthy
+  // window with low >= high.
+  CounterfactualSampler(LandmarkMap map, const PinholeCamera& camera, const Dynamics& dynamics,
+                        const GeometricDetectionConfig& detection, ReliabilityRegistry registry,
+                        const IlluminationWindow& healthy, const CounterfactualConfig& config);
+
+  // N x D draws of r under do(u), do(kind), D = registry().size(). Throws InvalidArgument for a
+  // non-finite state or torque, a zero sun direction, or a covariance that is not finite,
+  // symmetric (to 1e-9 relative) and positive semi-definite (a zero covariance is a point
+  // belief).
+  Eigen::MatrixXd sample(const State& x_prev_estimate,
+                         const Eigen::Matrix<double, 12, 12>& covariance,
+                         const Eigen::Vector3d& torque, FaultKind kind,
+                         const Eigen::Vector3d& sun, std::mt19937_64& rng);
+
+  // One N x D matrix per hypothesis, in order, with common belief draws (see above).
+  std::vector<Eigen::MatrixXd> sample_all(const State& x_prev_estimate,
+                                          const Eigen::Matrix<double, 12, 12>& covariance,
+                                          const Eigen::Vector3d& torque,
+                                          const std::vector<FaultKind>& hypotheses,
+                                          const Eigen::Vector3d& sun, std::mt19937_64& rng);
+
+  const LandmarkMap& map() const { return map_; }
+  const PinholeCamera& camera() const { return camera_; }
+  const Dynamics& dynamics() const { return dynamics_; }
+  const GeometricDetectionConfig& detection() const { return detection_; }
+  const ReliabilityRegistry& registry() const { return registry_; }
+  const IlluminationWindow& healthy_window() const { return healthy_; }
+  const CounterfactualConfig& config() const { return config_; }
+  double frame_dt() const { return config_.steps_per_frame * config_.dt; }
+
+ private:
+  // Checks the inputs and fills belief_ (N states x_{k-1}) and healthy_next_ (their x_k under u
+  // without a fault) from fresh draws.
+  void draw_belief(const State& x_prev_estimate, const Eigen::Matrix<double, 12, 12>& covariance,
+                   const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
+                   std::mt19937_64& rng);
+  // N x D draws under `kind` from the current belief_ / healthy_next_.
+  void evaluate(FaultKind kind, const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
+                std::mt19937_64& rng, Eigen::MatrixXd& out);
+  // Fills candidate_ from map_ for the current belief_ / healthy_next_.
+  void select_candidates(const Eigen::Vector3d& sun);
+  State propagate(const State& x, const Eigen::Vector3d& wheel_torque,
+                  const FaultScenario* spin) const;
+  void fill_record(FrameRecord& record, const State& x, double time_s, const FaultScenario& fault,
+                   const Eigen::Vector3d& sun, std::mt19937_64& rng) const;
+
+  LandmarkMap map_;
+  PinholeCamera camera_;
+  Dynamics dynamics_;
+  GeometricDetectionConfig detection_;
+  ReliabilityRegistry registry_;
+  IlluminationWindow healthy_;
+  CounterfactualConfig config_;
+
+  // Reused buffers (see "Cost and threads").
+  LandmarkMap candidate_;
+  std::vector<State> belief_;
+  std::vector<State> healthy_next_;
+  FrameRecord records_[2];
+  std::vector<const FrameRecord*> window_;
+};
+
+}  // namespace cffdi

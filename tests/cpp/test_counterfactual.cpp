@@ -1,0 +1,323 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <Eigen/Cholesky>
+#include <random>
+#include <tuple>
+#include <vector>
+
+#include "cffdi/counterfactual.h"
+#include "cffdi/error.h"
+
+namespace {
+
+using cffdi::CounterfactualConfig;
+using cffdi::CounterfactualSampler;
+using cffdi::FaultKind;
+using cffdi::State;
+using Covariance = Eigen::Matrix<double, 12, 12>;
+using Points = Eigen::Matrix<double, Eigen::Dynamic, 3>;
+
+constexpr double kRadius = 250.0;
+constexpr double kGm = 8.7;  // a 250 m body of density 2000 kg/m^3
+
+// A sphere of evenly spread (Fibonacci) landmarks with random albedo.
+cffdi::LandmarkMap sphere_map(int n) {
+  Points p(n, 3), normals(n, 3);
+  Eigen::VectorXd albedo(n);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> a(0.2, 0.9);
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < n; ++i) {
+    const double z = 1.0 - 2.0 * (i + 0.5) / n;
+    const double r = std::sqrt(1.0 - z * z);
+    const Eigen::Vector3d u(r * std::cos(golden * i), r * std::sin(golden * i), z);
+    normals.row(i) = u.transpose();
+    p.row(i) = kRadius * u.transpose();
+    albedo[i] = a(rng);
+  }
+  return cffdi::LandmarkMap(p, normals, albedo);
+}
+
+// At 1 km on +x_A on a circular orbit along +y_A, the camera looking at the centre.
+State nadir_state() {
+  Eigen::Matrix3d r;  // columns: the camera axes in A
+  r.col(2) = Eigen::Vector3d(-1, 0, 0);
+  r.col(0) = Eigen::Vector3d(0, 1, 0);
+  r.col(1) = r.col(2).cross(r.col(0));
+  const double v = std::sqrt(kGm / 1000.0);
+  return cffdi::make_state({1000, 0, 0}, {0, v, 0}, cffdi::rotation_to_quat(r), {0, 0, 0});
+}
+
+cffdi::Dynamics test_dynamics() {
+  cffdi::Environment env;
+  env.gm_m3_s2 = kGm;
+  env.sun_direction = Eigen::Vector3d(1.0, 0.5, 0.3).normalized();
+  return cffdi::Dynamics(cffdi::SpacecraftParams{}, env);
+}
+
+Covariance belief_covariance() {
+  Eigen::Matrix<double, 12, 1> sigma;
+  sigma << Eigen::Vector3d::Constant(5.0), Eigen::Vector3d::Constant(0.01),
+      Eigen::Vector3d::Constant(0.02), Eigen::Vector3d::Constant(0.01);
+  return sigma.array().square().matrix().asDiagonal();
+}
+
+class CounterfactualTests : public ::testing::Test {
+ protected:
+  CounterfactualSampler make(const CounterfactualConfig& config = {}) const {
+    return CounterfactualSampler(map, camera, dynamics, cffdi::GeometricDetectionConfig{},
+                                 cffdi::ReliabilityRegistry::paper(), cffdi::IlluminationWindow{},
+                                 config);
+  }
+
+  cffdi::LandmarkMap map = sphere_map(600);
+  cffdi::PinholeCamera camera = cffdi::PinholeCamera::from_fov(512, 512, 30.0 * M_PI / 180.0, 0.04);
+  cffdi::Dynamics dynamics = test_dynamics();
+  Eigen::Vector3d sun = dynamics.environment().sun_direction;
+  State x = nadir_state();
+  Covariance point = Covariance::Zero();
+  Covariance wide = belief_covariance();
+  Eigen::Vector3d no_torque = Eigen::Vector3d::Zero();
+};
+
+Eigen::VectorXd column_means(const Eigen::MatrixXd& m) { return m.colwise().mean().transpose(); }
+
+Eigen::VectorXd column_std(const Eigen::MatrixXd& m) {
+  const Eigen::MatrixXd centred = m.rowwise() - m.colwise().mean();
+  return (centred.colwise().squaredNorm() / static_cast<double>(m.rows() - 1)).cwiseSqrt().transpose();
+}
+
+TEST_F(CounterfactualTests, ShapesAndFiniteness) {
+  CounterfactualConfig config;
+  config.samples = 12;
+  auto sampler = make(config);
+  std::mt19937_64 rng(1);
+  for (int k = 0; k < cffdi::kFaultKindCount; ++k) {
+    const Eigen::MatrixXd r = sampler.sample(x, wide, no_torque, static_cast<FaultKind>(k), sun, rng);
+    ASSERT_EQ(r.rows(), 12);
+    ASSERT_EQ(r.cols(), 6);
+    EXPECT_TRUE(r.allFinite());
+    EXPECT_GE(r.minCoeff(), 0.0);
+    EXPECT_LE(r.maxCoeff(), 1.0);
+  }
+  const std::vector<FaultKind> all = {FaultKind::None, FaultKind::DynamicScene,
+                                      FaultKind::SensorDamage, FaultKind::VisuallyDeprived};
+  const auto draws = sampler.sample_all(x, wide, no_torque, all, sun, rng);
+  ASSERT_EQ(draws.size(), 4u);
+  for (const auto& d : draws) {
+    EXPECT_EQ(d.rows(), 12);
+    EXPECT_EQ(d.cols(), 6);
+    EXPECT_TRUE(d.allFinite());
+  }
+  EXPECT_DOUBLE_EQ(sampler.frame_dt(), 0.1);
+}
+
+TEST_F(CounterfactualTests, DeterministicFromTheSeed) {
+  auto a = make();
+  auto b = make();
+  std::mt19937_64 r1(42), r2(42), r3(43);
+  const Eigen::MatrixXd s1 = a.sample(x, wide, no_torque, FaultKind::SensorDamage, sun, r1);
+  const Eigen::MatrixXd s2 = b.sample(x, wide, no_torque, FaultKind::SensorDamage, sun, r2);
+  const Eigen::MatrixXd s3 = a.sample(x, wide, no_torque, FaultKind::SensorDamage, sun, r3);
+  EXPECT_EQ(s1, s2);
+  EXPECT_NE(s1, s3);
+  // The generators advanced identically, and reusing a sampler's buffers changes nothing.
+  EXPECT_EQ(r1, r2);
+  std::mt19937_64 r4(42);
+  EXPECT_EQ(a.sample(x, wide, no_torque, FaultKind::SensorDamage, sun, r4), s1);
+}
+
+TEST_F(CounterfactualTests, HealthySamplesAreNearZero) {
+  auto sampler = make();
+  std::mt19937_64 rng(5);
+  const Eigen::VectorXd m =
+      column_means(sampler.sample(x, point, no_torque, FaultKind::None, sun, rng));
+  // A slow orbit (0.09 m/s), no rotation, many features, no stuck pixels: every test healthy.
+  EXPECT_LT(m[0], 0.01);  // r1: tens of features
+  EXPECT_LT(m[1], 0.05);  // r2: noisy detections (almost) never coincide to 1e-3 px
+  EXPECT_LT(m[2], 0.01);
+  EXPECT_LT(m[3], 0.05);
+  EXPECT_LT(m[4], 0.05);
+  EXPECT_LT(m[5], 0.05);
+}
+
+TEST_F(CounterfactualTests, EachFaultMovesItsTests) {
+  auto sampler = make();
+  std::mt19937_64 rng(7);
+  const std::vector<FaultKind> all = {FaultKind::None, FaultKind::DynamicScene,
+                                      FaultKind::SensorDamage, FaultKind::VisuallyDeprived};
+  const auto draws = sampler.sample_all(x, point, no_torque, all, sun, rng);
+  const Eigen::VectorXd h = column_means(draws[0]);
+  const Eigen::VectorXd d1 = column_means(draws[1]);
+  const Eigen::VectorXd d2 = column_means(draws[2]);
+  const Eigen::VectorXd d3 = column_means(draws[3]);
+  // δ1: ego motion, optical flow and inter-frame transformation rise (the paper's Fig. 3).
+  EXPECT_GT(d1[2], h[2] + 0.5);
+  EXPECT_GT(d1[4], h[4] + 0.15);
+  EXPECT_GT(d1[5], h[5] + 0.5);
+  // δ2: stationary pixels.
+  EXPECT_GT(d2[1], h[1] + 0.5);
+  // δ3: fewer features, the motion tests left healthy.
+  EXPECT_GT(d3[0], h[0] + 0.02);
+  EXPECT_NEAR(d3[2], h[2], 1e-9);
+  EXPECT_NEAR(d3[5], h[5], 1e-9);
+  EXPECT_LT(d3[1], 0.05);
+}
+
+TEST_F(CounterfactualTests, BeliefCovarianceWidensTheSpread) {
+  auto sampler = make();
+  std::mt19937_64 r1(9), r2(9);
+  const Eigen::VectorXd narrow =
+      column_std(sampler.sample(x, point, no_torque, FaultKind::None, sun, r1));
+  const Eigen::VectorXd spread =
+      column_std(sampler.sample(x, wide, no_torque, FaultKind::None, sun, r2));
+  // Ego motion and inter-frame transformation depend on the state alone: a point belief gives
+  // one value, a wide one many.
+  EXPECT_LT(narrow[2], 1e-12);
+  EXPECT_LT(narrow[5], 1e-12);
+  EXPECT_GT(spread[2], 1e-3);
+  EXPECT_GT(spread[5], 1e-3);
+  EXPECT_GT(spread[0], narrow[0]);
+}
+
+TEST_F(CounterfactualTests, WheelTorqueAboutTheOpticalAxisIsPowerlessUnderDynamicScene) {
+  auto sampler = make();
+  const Eigen::Vector3d uz(0.0, 0.0, 0.01);
+  std::mt19937_64 r1(3), r2(3), r3(3), r4(3);
+  const Eigen::MatrixXd free = sampler.sample(x, point, no_torque, FaultKind::DynamicScene, sun, r1);
+  const Eigen::MatrixXd pushed = sampler.sample(x, point, uz, FaultKind::DynamicScene, sun, r2);
+  // The disturbance cancels u_z, so the prediction under δ1 ignores it (up to round-off)...
+  EXPECT_LT((free - pushed).cwiseAbs().col(2).maxCoeff(), 1e-9);
+  EXPECT_LT((free - pushed).cwiseAbs().col(5).maxCoeff(), 1e-9);
+  // ...while the healthy prediction does spin up.
+  const Eigen::MatrixXd h0 = sampler.sample(x, point, no_torque, FaultKind::None, sun, r3);
+  const Eigen::MatrixXd h1 = sampler.sample(x, point, uz, FaultKind::None, sun, r4);
+  EXPECT_GT(h1.col(2).mean(), h0.col(2).mean() + 1e-3);
+}
+
+TEST_F(CounterfactualTests, SampleAllSharesTheBeliefDraws) {
+  auto sampler = make();
+  std::mt19937_64 rng(13);
+  const std::vector<FaultKind> pair = {FaultKind::None, FaultKind::VisuallyDeprived};
+  const auto draws = sampler.sample_all(x, wide, no_torque, pair, sun, rng);
+  // δ3 changes only the detections: the state-only tests agree draw by draw.
+  EXPECT_LT((draws[0].col(2) - draws[1].col(2)).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((draws[0].col(5) - draws[1].col(5)).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST_F(CounterfactualTests, SemiDefiniteCovarianceIsAccepted) {
+  auto sampler = make();
+  Covariance p = Covariance::Zero();
+  p(cffdi::kTangentRate + 2, cffdi::kTangentRate + 2) = 1e-4;
+  std::mt19937_64 rng(2);
+  const Eigen::MatrixXd r = sampler.sample(x, p, no_torque, FaultKind::None, sun, rng);
+  EXPECT_TRUE(r.allFinite());
+  EXPECT_GT(column_std(r)[2], 1e-3);
+}
+
+// The prediction written out on the full map, drawing from the generator in the sampler's order
+// (belief draws first, then per draw the scenario and the two detections): the candidate map
+// must change nothing.
+TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
+  CounterfactualConfig config;
+  config.samples = 10;
+  auto sampler = make(config);
+  const auto registry = cffdi::ReliabilityRegistry::paper();
+  const cffdi::ReliabilityContext context{&map, &camera};
+  const Eigen::Vector3d u(0.001, -0.002, 0.0);
+  const std::vector<FaultKind> all = {FaultKind::None, FaultKind::DynamicScene,
+                                      FaultKind::SensorDamage, FaultKind::VisuallyDeprived};
+  for (const Covariance& p : {point, wide}) {
+    for (FaultKind kind : all) {
+      std::mt19937_64 rng(21), ref(21);
+      const Eigen::MatrixXd r = sampler.sample(x, p, u, kind, sun, rng);
+      const Covariance root = p.llt().matrixL();
+      const bool point_belief = p.isZero();
+      std::normal_distribution<double> normal(0.0, 1.0);
+      std::vector<State> x0(10);
+      for (auto& s : x0) {
+        cffdi::StateTangent xi;
+        for (int d = 0; d < 12; ++d) xi[d] = normal(ref);
+        s = cffdi::state_plus(x, point_belief ? cffdi::StateTangent::Zero().eval()
+                                              : (root * xi).eval());
+      }
+      for (int i = 0; i < 10; ++i) {
+        const auto fault = cffdi::sample_fault_scenario(kind, 1.0, camera, {}, ref);
+        State a = x0[static_cast<std::size_t>(i)];
+        State b = a;
+        if (kind == FaultKind::DynamicScene) {
+          a[cffdi::kRate + 2] += fault.spin_rate_rad_s;
+          auto hold = fault;
+          hold.spin_rate_rad_s = a[cffdi::kRate + 2];
+          b = a;
+          for (int k = 0; k < 5; ++k) {
+            const Eigen::Vector3d tau = cffdi::dynamic_scene_torque(
+                hold, b.segment<3>(cffdi::kRate), dynamics.saturate(u),
+                dynamics.spacecraft().inertia_kg_m2);
+            b = dynamics.step(b, u, 0.02, cffdi::StateTangent::Zero(), tau);
+          }
+        } else {
+          for (int k = 0; k < 5; ++k) b = dynamics.step(b, u, 0.02);
+        }
+        cffdi::FrameRecord f0, f1;
+        for (auto [f, s, t] : {std::tuple<cffdi::FrameRecord*, const State*, double>{&f0, &a, 0.0},
+                               {&f1, &b, 0.1}}) {
+          const auto det = cffdi::detect_geometric(map, camera, *s, sun, {}, fault, ref);
+          f->time_s = t;
+          f->estimate = *s;
+          f->pixels = det.pixels;
+          f->landmarks = det.truth_landmark;
+        }
+        const Eigen::VectorXd expected = registry.evaluate({&f0, &f1}, context);
+        EXPECT_LT((r.row(i).transpose() - expected).cwiseAbs().maxCoeff(), 1e-12)
+            << cffdi::fault_name(kind) << " draw " << i;
+      }
+      EXPECT_EQ(rng, ref) << cffdi::fault_name(kind);
+    }
+  }
+}
+
+TEST_F(CounterfactualTests, BadArgumentsThrow) {
+  CounterfactualConfig bad;
+  bad.samples = 0;
+  EXPECT_THROW(make(bad), cffdi::InvalidArgument);
+  bad = {};
+  bad.dt = 0.0;
+  EXPECT_THROW(make(bad), cffdi::InvalidArgument);
+  bad = {};
+  bad.steps_per_frame = 0;
+  EXPECT_THROW(make(bad), cffdi::InvalidArgument);
+  bad = {};
+  bad.severity = 1.5;
+  EXPECT_THROW(make(bad), cffdi::InvalidArgument);
+  EXPECT_THROW(CounterfactualSampler(map, camera, dynamics, {}, cffdi::ReliabilityRegistry(3),
+                                     {}, {}),
+               cffdi::InvalidArgument);
+  EXPECT_THROW(CounterfactualSampler(map, camera, dynamics, {}, cffdi::ReliabilityRegistry(2),
+                                     {}, {}),
+               cffdi::InvalidArgument);
+
+  auto sampler = make();
+  std::mt19937_64 rng(1);
+  State nan_state = x;
+  nan_state[0] = std::nan("");
+  EXPECT_THROW(sampler.sample(nan_state, point, no_torque, FaultKind::None, sun, rng),
+               cffdi::InvalidArgument);
+  Covariance asym = wide;
+  asym(0, 1) = 1.0;
+  EXPECT_THROW(sampler.sample(x, asym, no_torque, FaultKind::None, sun, rng),
+               cffdi::InvalidArgument);
+  Covariance negative = wide;
+  negative(3, 3) = -1.0;
+  EXPECT_THROW(sampler.sample(x, negative, no_torque, FaultKind::None, sun, rng),
+               cffdi::InvalidArgument);
+  EXPECT_THROW(sampler.sample(x, point, no_torque, FaultKind::None, Eigen::Vector3d::Zero(), rng),
+               cffdi::InvalidArgument);
+  EXPECT_THROW(sampler.sample(x, point, Eigen::Vector3d(std::nan(""), 0, 0), FaultKind::None, sun,
+                              rng),
+               cffdi::InvalidArgument);
+  EXPECT_THROW(sampler.sample_all(x, point, no_torque, {}, sun, rng), cffdi::InvalidArgument);
+}
+
+}  // namespace

@@ -1,0 +1,201 @@
+"""The counterfactual sampler from Python, and distributions.py on top of it."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+from cffdi._core import (
+    MILD_SEVERITY,
+    CounterfactualConfig,
+    CounterfactualSampler,
+    FaultKind,
+    FrameRecord,
+    ReliabilityRegistry,
+    ReliabilityTest,
+    Rng,
+    detect_geometric,
+    sample_fault_scenario,
+)
+from cffdi.distributions import FAULT_KINDS, fault_distributions, make_sampler, sample_reliability
+from cffdi.errors import CffdiError
+from cffdi.simulation import Simulation
+
+ZERO_P = np.zeros((12, 12))
+ZERO_U = np.zeros(3)
+
+
+@pytest.fixture(scope="module")
+def sampler(default_simulation: Simulation) -> CounterfactualSampler:
+    return make_sampler(default_simulation, 1.0, 30)
+
+
+def test_config_defaults_and_checks() -> None:
+    c = CounterfactualConfig()
+    assert (c.samples, c.steps_per_frame, c.dt, c.severity) == (30, 5, 0.02, 1.0)
+    with pytest.raises(CffdiError, match="samples"):
+        CounterfactualConfig(samples=0)
+    with pytest.raises(CffdiError, match="dt"):
+        CounterfactualConfig(dt=-1.0)
+    with pytest.raises(CffdiError, match="severity"):
+        CounterfactualConfig(severity=2.0)
+    with pytest.raises(CffdiError, match="steps_per_frame"):
+        c.steps_per_frame = 0
+
+
+def test_sample_shapes_and_determinism(
+    sampler: CounterfactualSampler, default_simulation: Simulation
+) -> None:
+    sim = default_simulation
+    x = sim.initial_state
+    a = sampler.sample(x, ZERO_P, ZERO_U, FaultKind.sensor_damage, sim.sun_direction, Rng(3))
+    b = sampler.sample(x, ZERO_P, ZERO_U, FaultKind.sensor_damage, sim.sun_direction, Rng(3))
+    assert a.shape == (30, 6)
+    assert a.dtype == np.float64
+    assert np.isfinite(a).all()
+    np.testing.assert_array_equal(a, b)
+    draws = sampler.sample_all(x, ZERO_P, ZERO_U, list(FAULT_KINDS), sim.sun_direction, Rng(3))
+    assert len(draws) == 4
+    assert all(d.shape == (30, 6) for d in draws)
+    assert sampler.frame_dt == pytest.approx(sim.steps_per_frame * sim.dynamics_dt_s)
+    assert sampler.config.samples == 30
+
+
+def test_faults_move_their_tests(
+    sampler: CounterfactualSampler, default_simulation: Simulation
+) -> None:
+    sim = default_simulation
+    h, d1, d2, d3 = (
+        d.mean(axis=0)
+        for d in sampler.sample_all(
+            sim.initial_state, ZERO_P, ZERO_U, list(FAULT_KINDS), sim.sun_direction, Rng(8)
+        )
+    )
+    assert (h < 0.05).all()
+    assert d1[2] > h[2] + 0.5 and d1[4] > h[4] + 0.1 and d1[5] > h[5] + 0.5
+    assert d2[1] > h[1] + 0.5
+    assert d3[0] > h[0] + 0.05
+    assert d3[2] == pytest.approx(h[2], abs=1e-9)
+
+
+def test_bad_arguments_name_themselves(
+    sampler: CounterfactualSampler, default_simulation: Simulation
+) -> None:
+    sim = default_simulation
+    x = sim.initial_state
+    sun = sim.sun_direction
+    with pytest.raises(CffdiError, match="x_prev_estimate"):
+        sampler.sample(x[:12], ZERO_P, ZERO_U, FaultKind.none, sun, Rng(0))
+    with pytest.raises(CffdiError, match="covariance"):
+        sampler.sample(x, np.zeros((6, 6)), ZERO_U, FaultKind.none, sun, Rng(0))
+    with pytest.raises(CffdiError, match="covariance"):
+        sampler.sample(x, -np.eye(12), ZERO_U, FaultKind.none, sun, Rng(0))
+    with pytest.raises(CffdiError, match="torque"):
+        sampler.sample(x, ZERO_P, [np.nan, 0.0, 0.0], FaultKind.none, sun, Rng(0))
+    with pytest.raises(CffdiError, match="sun_direction"):
+        sampler.sample(x, ZERO_P, ZERO_U, FaultKind.none, [1.0, 0.0], Rng(0))
+    with pytest.raises(CffdiError, match="hypotheses"):
+        sampler.sample_all(x, ZERO_P, ZERO_U, [], sun, Rng(0))
+    with pytest.raises(CffdiError, match="hypotheses"):
+        sampler.sample_all(x, ZERO_P, ZERO_U, [FaultKind.none, 2], sun, Rng(0))
+    with pytest.raises(CffdiError, match="window"):
+        CounterfactualSampler(
+            sim.landmark_map,
+            sim.camera,
+            sim.dynamics,
+            sim.pipeline_config.detection,
+            ReliabilityRegistry(3),
+            sim.healthy_window,
+        )
+
+
+class _Constant(ReliabilityTest):
+    def name(self) -> str:
+        return "constant"
+
+    def statistic(self, window: object, context: object) -> float:
+        return 1.0
+
+
+def test_python_test_in_the_registry_runs_with_the_gil_released(
+    default_simulation: Simulation,
+) -> None:
+    sim = default_simulation
+    registry = ReliabilityRegistry.paper(sim.reliability_config)
+    registry.add(_Constant(), 2.0)
+    s = CounterfactualSampler(
+        sim.landmark_map,
+        sim.camera,
+        sim.dynamics,
+        sim.pipeline_config.detection,
+        registry,
+        sim.healthy_window,
+        CounterfactualConfig(samples=4),
+    )
+    out: list[np.ndarray] = []
+    t = threading.Thread(
+        target=lambda: out.append(
+            s.sample(sim.initial_state, ZERO_P, ZERO_U, FaultKind.none, sim.sun_direction, Rng(1))
+        )
+    )
+    t.start()
+    t.join()
+    assert out[0].shape == (4, 7)
+    np.testing.assert_allclose(out[0][:, 6], np.tanh(0.5))
+
+
+def _old_python_loop(
+    sim: Simulation, kind: FaultKind, severity: float, samples: int, seed: int
+) -> np.ndarray:
+    """The numpy-orchestrated loop distributions.py used before the C++ sampler."""
+    rng = Rng(seed)
+    registry = sim.make_pipeline().registry
+    out = np.empty((samples, registry.size))
+    for i in range(samples):
+        fault = sample_fault_scenario(kind, severity, sim.camera, sim.healthy_window, rng)
+        x0 = np.array(sim.initial_state)
+        x0[12] += fault.spin_rate_rad_s
+        x1 = x0
+        for _ in range(sim.steps_per_frame):
+            x1 = sim.dynamics.step(x1, np.zeros(3), sim.dynamics_dt_s)
+        frames = []
+        for t, x in ((0.0, x0), (0.1, x1)):
+            det = detect_geometric(
+                sim.landmark_map,
+                sim.camera,
+                x,
+                sim.sun_direction,
+                sim.pipeline_config.detection,
+                fault,
+                rng,
+            )
+            frames.append(
+                FrameRecord(time_s=t, estimate=x, pixels=det.pixels, landmarks=det.truth_landmark)
+            )
+        out[i] = registry.evaluate(frames, sim.landmark_map, sim.camera)
+    return out
+
+
+@pytest.mark.parametrize("kind", FAULT_KINDS)
+def test_distributions_use_the_sampler_with_the_old_shape(
+    default_simulation: Simulation, kind: FaultKind
+) -> None:
+    sim = default_simulation
+    new = sample_reliability(sim, sim.initial_state, kind, MILD_SEVERITY, 40, 4)
+    old = _old_python_loop(sim, kind, MILD_SEVERITY, 40, 4)
+    assert new.shape == old.shape == (40, 6)
+    # The same model, other random numbers: the means agree to a few standard errors, and the
+    # tests that depend on the state alone agree exactly for the faults without a spin.
+    se = np.sqrt((new.var(axis=0) + old.var(axis=0)) / 40.0)
+    assert (np.abs(new.mean(axis=0) - old.mean(axis=0)) <= 5.0 * se + 0.02).all()
+    if kind != FaultKind.dynamic_scene:
+        np.testing.assert_allclose(new[:, [2, 5]], old[:, [2, 5]], atol=1e-12)
+
+
+def test_fault_distributions_keys(default_simulation: Simulation) -> None:
+    sim = default_simulation
+    d = fault_distributions(sim, sim.initial_state, 1.0, 5, 0)
+    assert list(d) == ["none", "dynamic_scene", "sensor_damage", "visually_deprived"]
+    assert all(v.shape == (5, 6) for v in d.values())
