@@ -305,10 +305,10 @@ pose_status : PoseStatus, optional
              c.stationary_tolerance_px = tolerance;
              return c;
            }),
-           py::arg_v("scales", ReliabilityConfig{}.scales, "[15.0, 5.0, 20.0, 1.0, 2.0, 0.01]"),
+           py::arg_v("scales", ReliabilityConfig{}.scales, "[15.0, 5.0, 20.0, 1.0, 2.0, 0.02]"),
            py::arg("stationary_tolerance_px") = ReliabilityConfig{}.stationary_tolerance_px,
            py::arg_v("interframe_weights", ReliabilityConfig{}.interframe_weights,
-                     "[0.02, 1.0, 1.0, 0.1]"),
+                     "[0.01, 1.0, 1.0, 0.1]"),
            R"doc(Parameters
 ----------
 scales : (6,) array_like

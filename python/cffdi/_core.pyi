@@ -1217,7 +1217,7 @@ class ReliabilityConfig:
     """
     def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"], float, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]]:
         ...
-    def __init__(self, scales: numpy.typing.ArrayLike = [15.0, 5.0, 20.0, 1.0, 2.0, 0.01], stationary_tolerance_px: typing.SupportsFloat | typing.SupportsIndex = 0.001, interframe_weights: numpy.typing.ArrayLike = [0.02, 1.0, 1.0, 0.1]) -> None:
+    def __init__(self, scales: numpy.typing.ArrayLike = [15.0, 5.0, 20.0, 1.0, 2.0, 0.02], stationary_tolerance_px: typing.SupportsFloat | typing.SupportsIndex = 0.001, interframe_weights: numpy.typing.ArrayLike = [0.01, 1.0, 1.0, 0.1]) -> None:
         """
         Parameters
         ----------

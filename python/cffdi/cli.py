@@ -22,7 +22,9 @@ def _parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run one closed-loop episode of a scenario")
     run.add_argument("scenario", type=Path, help="scenario TOML file")
-    run.add_argument("--method", default="none", help="FDI method (none)")
+    run.add_argument(
+        "--method", default="none", help="FDI method: none, passive (PF) or threshold (FB)"
+    )
     run.add_argument("--seed", type=int, default=None, help="seed (default: the scenario's)")
     run.add_argument("--out", type=Path, required=True, help="output directory")
     run.add_argument("--no-plots", action="store_true", help="skip the images and plots")

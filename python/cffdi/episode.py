@@ -28,11 +28,13 @@ from cffdi._core import (
     state_difference,
     state_plus,
 )
+from cffdi.diagnosis import Diagnoser, DiagnosisStep
+from cffdi.distributions import FAULT_KINDS
 from cffdi.errors import CffdiError
 from cffdi.sensing import perceive
 from cffdi.simulation import Simulation
 
-METHODS = ("none",)
+METHODS = ("none", "passive", "threshold")
 TESTS = [f"r{j}" for j in range(1, 7)]
 STATISTICS = [f"s{j}" for j in range(1, 7)]
 
@@ -64,6 +66,11 @@ COLUMNS = [
     "tracking_error",
     *STATISTICS,
     *TESTS,
+    "fdi_detected",
+    "isolated",
+    *(f"w{j}" for j in range(1, 4)),
+    "max_log_likelihood_ratio",
+    "ei",
 ]
 
 
@@ -102,6 +109,7 @@ class _Clock:
     """Wall time per frame of each part of the loop, in milliseconds."""
 
     perception: list[float] = field(default_factory=list)
+    fdi: list[float] = field(default_factory=list)
     control: list[float] = field(default_factory=list)
     dynamics: list[float] = field(default_factory=list)
 
@@ -127,10 +135,11 @@ def run_episode(
     seed = sim.scenario.seed if seed is None else int(seed)
     if seed < 0:
         raise CffdiError(f"seed must be >= 0, got {seed}")
-    streams = np.random.SeedSequence(seed).generate_state(3)
+    streams = np.random.SeedSequence(seed).generate_state(4)
     rng = np.random.default_rng(streams[0])
     sensor_rng = Rng(int(streams[1]))
     fault_rng = Rng(int(streams[2]))
+    diagnoser = None if method == "none" else Diagnoser(sim, method, int(streams[3]))
     healthy = sample_fault_scenario(FaultKind.none, 0.0, sim.camera, sim.healthy_window, fault_rng)
     fault: FaultScenario | None = None
 
@@ -142,6 +151,8 @@ def run_episode(
     rows = np.full((sim.frame_count, len(COLUMNS)), np.nan)
     clock = _Clock()
     torque = np.zeros(3)
+    mean_torque = np.zeros(3)
+    belief = (pipeline.estimate.copy(), pipeline.covariance.copy())
     disable = None if progress is None else not progress
     for k in tqdm(range(sim.frame_count), desc="episode", unit="frame", disable=disable):
         t = k * sim.steps_per_frame * sim.dynamics_dt_s
@@ -153,9 +164,21 @@ def run_episode(
         scenario_now = fault if active and fault is not None else healthy
         result, ms = perceive(sim, pipeline, x, scenario_now, t, sensor_rng)
         clock.perception.append(ms)
-        rows[k] = _row(sim, t, x, result, torque, active)
+        diagnosis = None
+        if (
+            diagnoser is not None
+            and t >= sim.scenario.fdi.start_s - 1e-9
+            and len(result.reliability)
+        ):
+            t0 = time.perf_counter()
+            diagnosis = diagnoser.step(*belief, mean_torque, np.asarray(result.reliability))
+            clock.fdi.append(1e3 * (time.perf_counter() - t0))
+        rows[k] = _row(sim, t, x, result, torque, active, diagnosis)
+        belief = (np.asarray(result.estimate), np.asarray(result.covariance))
         if k + 1 < sim.frame_count:
-            x, torque = _fly_one_frame(sim, pipeline, x, scenario_now, active, rng, clock)
+            x, torque, mean_torque = _fly_one_frame(
+                sim, pipeline, x, scenario_now, active, rng, clock
+            )
 
     result = EpisodeResult(columns=list(COLUMNS), rows=rows, summary={})
     result.summary = _summary(sim, method, seed, result, clock)
@@ -184,12 +207,16 @@ def _fly_one_frame(
     active: bool,
     rng: np.random.Generator,
     clock: _Clock,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Integrate to the next frame; the controller runs at the dynamics rate on the estimate."""
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Integrate to the next frame; the controller runs at the dynamics rate on the estimate.
+
+    Returns the state, the last torque and the mean torque over the frame (the u of do(u)).
+    """
     dt = sim.dynamics_dt_s
     inertia = sim.dynamics.spacecraft.inertia_kg_m2
     t_control = t_dynamics = 0.0
     torque = np.zeros(3)
+    applied = np.zeros(3)
     for _ in range(sim.steps_per_frame):
         t0 = time.perf_counter()
         torque = sim.controller.torque(pipeline.estimate)  # saturated by the wheels model
@@ -199,12 +226,13 @@ def _fly_one_frame(
         )
         x = sim.dynamics.step(x, torque, dt, rng.normal(0.0, sim.process_noise_sigma), disturbance)
         pipeline.predict(torque, dt)
+        applied += torque / sim.steps_per_frame
         t2 = time.perf_counter()
         t_control += t1 - t0
         t_dynamics += t2 - t1
     clock.control.append(1e3 * t_control)
     clock.dynamics.append(1e3 * t_dynamics)
-    return x, torque
+    return x, torque, applied
 
 
 def _row(
@@ -214,8 +242,20 @@ def _row(
     result: FrameResult,
     torque: NDArray[np.float64],
     active: bool,
+    diagnosis: DiagnosisStep | None,
 ) -> NDArray[np.float64]:
     est = np.asarray(result.estimate)
+    fdi = (
+        [np.nan] * 7
+        if diagnosis is None
+        else [
+            float(diagnosis.detected),
+            diagnosis.isolated,
+            *diagnosis.weights[:3],
+            diagnosis.max_log_likelihood_ratio,
+            diagnosis.ei,
+        ]
+    )
     s = np.asarray(result.statistics) if len(result.statistics) else np.full(6, np.nan)
     r = np.asarray(result.reliability) if len(result.reliability) else np.full(6, np.nan)
     return np.array(
@@ -236,6 +276,7 @@ def _row(
             tracking_error(sim, x),
             *s[:6],
             *r[:6],
+            *fdi,
         ]
     )
 
@@ -272,5 +313,37 @@ def _summary(
         "pointing_error_rms_deg": _rms(pointing),
         "pointing_error_max_deg": float(np.max(pointing)),
         "reliability_mean": {t: float(np.nanmean(r[:, j])) for j, t in enumerate(TESTS)},
+        **_fdi_summary(sim, method, result),
         "step_time_ms": clock.medians(),
+    }
+
+
+def _fdi_summary(sim: Simulation, method: str, result: EpisodeResult) -> dict[str, Any]:
+    """detected_at_s, isolated_at_s, isolated_fault, final_weights and mean_ei."""
+    if method == "none":
+        return {}
+    t = result.column("t_s")
+    isolated = result.column("isolated")
+    steps = ~np.isnan(isolated)
+    if not np.any(steps):
+        raise CffdiError("the episode ended before the first FDI step")
+    t, isolated = t[steps], isolated[steps].astype(int)
+    detected = result.column("fdi_detected")[steps] > 0.5
+    truth = int(sim.fault_kind)
+    wrong = np.flatnonzero(isolated != truth)
+    if wrong.size == 0:
+        isolated_at = float(t[0])
+    elif wrong[-1] + 1 < t.size:
+        isolated_at = float(t[wrong[-1] + 1])
+    else:
+        isolated_at = None
+    weights = result.rows[steps][-1, [result.columns.index(f"w{j}") for j in range(1, 4)]]
+    names = [fault_name(k) for k in FAULT_KINDS[1:]]
+    ei = result.column("ei")[steps]
+    return {
+        "detected_at_s": float(t[np.argmax(detected)]) if np.any(detected) else None,
+        "isolated_at_s": isolated_at,
+        "isolated_fault": fault_name(FaultKind(int(isolated[-1]))),
+        "final_weights": {n: float(w) for n, w in zip(names, weights, strict=True)},
+        "mean_ei": float(np.nanmean(ei)) if np.any(~np.isnan(ei)) else None,
     }

@@ -256,7 +256,7 @@ TEST_F(ReliabilityTests, PaperRegistryNormalisesEveryTest) {
 
   const Eigen::VectorXd r = registry.evaluate({&old, &now}, context);
   EXPECT_NEAR(r[0], 1.0 - std::tanh(s[0] / 15.0), 1e-15);
-  const double c[] = {15.0, 5.0, 20.0, 1.0, 2.0, 0.01};
+  const double c[] = {15.0, 5.0, 20.0, 1.0, 2.0, 0.02};
   for (int j = 1; j < 6; ++j) EXPECT_NEAR(r[j], std::tanh(s[j] / c[j]), 1e-15) << j;
   EXPECT_EQ(r, registry.normalise(s));
 }
@@ -270,7 +270,7 @@ TEST_F(ReliabilityTests, NormaliseMapsHealthyToZero) {
   broken << 0, 1e6, 1e6, 1e6, 1e6, 1e6;
   EXPECT_NEAR((registry.normalise(broken) - Eigen::VectorXd::Ones(6)).norm(), 0.0, 1e-15);
   Eigen::VectorXd at_scale(6);
-  at_scale << 15.0, 5.0, 20.0, 1.0, 2.0, 0.01;
+  at_scale << 15.0, 5.0, 20.0, 1.0, 2.0, 0.02;
   const Eigen::VectorXd r = registry.normalise(at_scale);
   EXPECT_NEAR(r[0], 1.0 - std::tanh(1.0), 1e-15);
   for (int j = 1; j < 6; ++j) EXPECT_NEAR(r[j], std::tanh(1.0), 1e-15);

@@ -32,7 +32,7 @@ CAMERA = PinholeCamera.from_fov(512, 512, np.radians(30.0), 0.04)
 POINTS = np.array([[10.0, 20.0, 1000.0], [-30.0, 5.0, 800.0], [50.0, -40.0, 1200.0]])
 NORMALS = np.tile([0.0, 0.0, -1.0], (3, 1))
 MAP = LandmarkMap(POINTS, NORMALS, np.full(3, 0.5))
-SCALES = np.array([15.0, 5.0, 20.0, 1.0, 2.0, 0.01])
+SCALES = np.array([15.0, 5.0, 20.0, 1.0, 2.0, 0.02])
 
 
 def state(p: list[float], v: list[float], rotvec: list[float], w: list[float]) -> np.ndarray:

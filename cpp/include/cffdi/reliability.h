@@ -18,7 +18,7 @@
 //   s5 = (1 / s1) Σ_{i ∈ Q_{k-1} ∩ Q_k} |Π(x̂_k) q_i - Π(x̂_{k-1}) q_i|   optical flow, pixels
 //   s6 = |W (x̂_k ⊖ x̂_{k-1})|                              inter-frame transformation
 //        W weighs the tangent blocks [δp, δv, δθ, δω]; with W = I this is the paper's norm.
-//        The default (0.02 /m, 1 s/m, 1 /rad, 0.1 s/rad) keeps the test on the camera's motion:
+//        The default (0.01 /m, 1 s/m, 1 /rad, 0.1 s/rad) keeps the test on the camera's motion:
 //        unweighted, a metre of PnP depth noise counts as much as a radian of rotation, and at
 //        1 km the filtered position still moves by centimetres per frame when the camera does
 //        not move at all.
@@ -68,9 +68,9 @@ class ReliabilityTest {
 struct ReliabilityConfig {
   // c1..c6 of the paper's normalisation.
   Eigen::Matrix<double, 6, 1> scales =
-      (Eigen::Matrix<double, 6, 1>() << 15.0, 5.0, 20.0, 1.0, 2.0, 0.01).finished();
+      (Eigen::Matrix<double, 6, 1>() << 15.0, 5.0, 20.0, 1.0, 2.0, 0.02).finished();
   double stationary_tolerance_px = 1e-3;
-  Eigen::Vector4d interframe_weights = Eigen::Vector4d(0.02, 1.0, 1.0, 0.1);
+  Eigen::Vector4d interframe_weights = Eigen::Vector4d(0.01, 1.0, 1.0, 0.1);
 };
 
 // The six tests of the paper, as registry entries (exposed so users can reuse them).

@@ -105,12 +105,12 @@ class ReliabilityConfig:
     """The reliability tests s1..s6 (reliability.h) over a window of W = 2 frames."""
 
     scales: Vec6 = setting(
-        (15.0, 5.0, 20.0, 1.0, 2.0, 0.01),
+        (15.0, 5.0, 20.0, 1.0, 2.0, 0.02),
         "c1..c6 of the normalisation r1 = 1 - tanh(s1/c1), rj = tanh(sj/cj).",
         gt=0.0,
     )
     interframe_weights: tuple[float, float, float, float] = setting(
-        (0.02, 1.0, 1.0, 0.1),
+        (0.01, 1.0, 1.0, 0.1),
         "Weights of s6's tangent blocks [dp (1/m), dv (s/m), dtheta (1/rad), domega (s/rad)].",
         ge=0.0,
     )
@@ -138,6 +138,12 @@ class FdiConfig:
         100.0,
         "Likelihood-ratio threshold: a fault is declared when max_j p(r|δ_j)/p(r|δ_0) > tau.",
         gt=1.0,
+    )
+    regularization: float = setting(
+        2e-3,
+        "Added to each hypothesis' covariance of r: the tests' own noise eps_r, so that a test "
+        "constant over the draws keeps a proper density.",
+        gt=0.0,
     )
     weight_floor: float = setting(
         1e-6, "Smallest hypothesis weight, so a belief can recover.", gt=0.0, lt=0.25

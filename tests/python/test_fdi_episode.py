@@ -1,0 +1,56 @@
+"""FDI in the closed loop: the summary keys of DESIGN.md, no false alarm without a fault, and
+the isolations that the methods already achieve within the paper's 0.4 s."""
+
+from __future__ import annotations
+
+import pytest
+
+from cffdi.episode import run_episode
+from cffdi.scenario import load_scenario
+from cffdi.simulation import Simulation, build_simulation
+
+FDI_KEYS = {"detected_at_s", "isolated_at_s", "isolated_fault", "final_weights", "mean_ei"}
+
+
+def _summary(repo_root, default_simulation: Simulation, name: str, method: str, seed: int):
+    scenario = load_scenario(repo_root / "scenarios" / f"{name}.toml")
+    sim = build_simulation(scenario, shape=default_simulation.shape)
+    return run_episode(sim, method=method, seed=seed, progress=False).summary
+
+
+@pytest.mark.parametrize("method", ["passive", "threshold"])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_no_false_alarm_without_a_fault(repo_root, default_simulation, method, seed) -> None:
+    s = _summary(repo_root, default_simulation, "fault_free", method, seed)
+    assert FDI_KEYS <= set(s)
+    assert s["detected_at_s"] is None
+    assert s["isolated_fault"] == "none"
+    assert s["isolated_at_s"] == pytest.approx(1.0)  # right from the first FDI step
+
+
+@pytest.mark.parametrize(
+    ("name", "method"),
+    [
+        ("case2_sensor_damage_severe", "passive"),
+        ("case1_dynamic_scene_severe", "threshold"),
+        ("case3_visually_deprived_severe", "threshold"),
+    ],
+)
+def test_severe_faults_isolated_within_the_papers_time(
+    repo_root, default_simulation, name, method
+) -> None:
+    for seed in (0, 1):
+        s = _summary(repo_root, default_simulation, name, method, seed)
+        assert s["isolated_fault"] == s["true_fault"]
+        assert s["isolated_at_s"] is not None
+        assert s["isolated_at_s"] - s["fault_onset_s"] <= 0.4 + 1e-9
+        assert s["detected_at_s"] >= s["fault_onset_s"] - 1e-9
+        weights = s["final_weights"]
+        assert abs(sum(weights.values()) - 1.0) < 1e-9
+
+
+def test_passive_fdi_records_the_ei_of_the_applied_control(repo_root, default_simulation) -> None:
+    s = _summary(repo_root, default_simulation, "case2_sensor_damage_severe", "passive", 0)
+    assert s["mean_ei"] > 0.0
+    assert s["step_time_ms"]["fdi"] > 0.0
+    assert max(s["final_weights"], key=s["final_weights"].get) == "sensor_damage"
