@@ -90,4 +90,31 @@ double finite_arg(double value, const char* name) {
   return value;
 }
 
+double positive_arg(double value, const char* name) {
+  finite_arg(value, name);
+  if (value <= 0.0) {
+    throw InvalidArgument(std::string("argument '") + name + "': must be > 0, got " +
+                          std::to_string(value));
+  }
+  return value;
+}
+
+double non_negative_arg(double value, const char* name) {
+  finite_arg(value, name);
+  if (value < 0.0) {
+    throw InvalidArgument(std::string("argument '") + name + "': must be >= 0, got " +
+                          std::to_string(value));
+  }
+  return value;
+}
+
+double severity_arg(double value) {
+  finite_arg(value, "severity");
+  if (value < 0.0 || value > 1.0) {
+    throw InvalidArgument("argument 'severity': must lie in [0, 1], got " +
+                          std::to_string(value));
+  }
+  return value;
+}
+
 }  // namespace cffdi::bindings

@@ -64,6 +64,12 @@ Eigen::Matrix<double, Eigen::Dynamic, Cols> rows_arg(const py::handle& obj, cons
 }
 
 double finite_arg(double value, const char* name);
+// Finite and > 0.
+double positive_arg(double value, const char* name);
+// Finite and >= 0.
+double non_negative_arg(double value, const char* name);
+// A fault severity: finite, in [0, 1].
+double severity_arg(double value);
 
 }  // namespace cffdi::bindings
 

@@ -9,6 +9,9 @@
 #include "cffdi/backend.h"
 
 namespace py = pybind11;
+using cffdi::bindings::non_negative_arg;
+using cffdi::bindings::positive_arg;
+using cffdi::bindings::severity_arg;
 using cffdi::Ekf;
 using cffdi::EkfConfig;
 using cffdi::InvalidArgument;
@@ -29,14 +32,6 @@ using Matrix12d = Eigen::Matrix<double, 12, 12>;
 
 // Attribute checks name the attribute the way a keyword argument is named, so the same message
 // serves the constructor and the setter.
-double positive_arg(double value, const char* name) {
-  if (!(std::isfinite(value) && value > 0.0)) {
-    throw InvalidArgument(std::string("argument '") + name + "': must be positive and finite, got " +
-                          std::to_string(value));
-  }
-  return value;
-}
-
 int at_least_arg(int value, int minimum, const char* name) {
   if (value < minimum) {
     throw InvalidArgument(std::string("argument '") + name + "': must be >= " +

@@ -10,6 +10,9 @@
 #include "cffdi/counterfactual.h"
 
 namespace py = pybind11;
+using cffdi::bindings::non_negative_arg;
+using cffdi::bindings::positive_arg;
+using cffdi::bindings::severity_arg;
 using cffdi::CounterfactualConfig;
 using cffdi::CounterfactualSampler;
 using cffdi::FaultKind;
@@ -24,24 +27,6 @@ namespace {
 int positive_int_arg(int value, const char* name) {
   if (value < 1) {
     throw InvalidArgument(std::string("argument '") + name + "': must be >= 1, got " +
-                          std::to_string(value));
-  }
-  return value;
-}
-
-double positive_arg(double value, const char* name) {
-  finite_arg(value, name);
-  if (value <= 0.0) {
-    throw InvalidArgument(std::string("argument '") + name + "': must be > 0, got " +
-                          std::to_string(value));
-  }
-  return value;
-}
-
-double severity_arg(double value) {
-  finite_arg(value, "severity");
-  if (value < 0.0 || value > 1.0) {
-    throw InvalidArgument("argument 'severity': must lie in [0, 1], got " +
                           std::to_string(value));
   }
   return value;

@@ -7,6 +7,9 @@
 #include "cffdi/faults.h"
 
 namespace py = pybind11;
+using cffdi::bindings::non_negative_arg;
+using cffdi::bindings::positive_arg;
+using cffdi::bindings::severity_arg;
 using cffdi::FaultKind;
 using cffdi::FaultScenario;
 using cffdi::IlluminationWindow;
@@ -40,22 +43,6 @@ std::mt19937_64 rng_from_state(const std::string& state) {
   s >> rng;
   if (s.fail()) throw InvalidArgument("argument 'state': not a state of Rng (std::mt19937_64)");
   return rng;
-}
-
-double severity_arg(double s) {
-  if (!(std::isfinite(s) && s >= 0.0 && s <= 1.0)) {
-    throw InvalidArgument("argument 'severity': must lie in [0, 1], got " + std::to_string(s));
-  }
-  return s;
-}
-
-double non_negative_arg(double value, const char* name) {
-  finite_arg(value, name);
-  if (value < 0.0) {
-    throw InvalidArgument(std::string("argument '") + name + "': must be >= 0, got " +
-                          std::to_string(value));
-  }
-  return value;
 }
 
 Eigen::Matrix3d inertia_arg(const ArrayLike& obj) {

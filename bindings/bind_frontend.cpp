@@ -10,6 +10,9 @@
 #include "cffdi/frontend.h"
 
 namespace py = pybind11;
+using cffdi::bindings::non_negative_arg;
+using cffdi::bindings::positive_arg;
+using cffdi::bindings::severity_arg;
 using cffdi::AssociationConfig;
 using cffdi::Detections;
 using cffdi::FaultScenario;
@@ -92,24 +95,6 @@ MeshVisibility visibility_arg(const OptionalVisibility& obj) {
                           std::string(py::str(py::type::of(obj).attr("__name__"))));
   }
   return obj.cast<MeshVisibility>();
-}
-
-double positive_arg(double value, const char* name) {
-  finite_arg(value, name);
-  if (value <= 0.0) {
-    throw InvalidArgument(std::string("argument '") + name + "': must be > 0, got " +
-                          std::to_string(value));
-  }
-  return value;
-}
-
-double non_negative_arg(double value, const char* name) {
-  finite_arg(value, name);
-  if (value < 0.0) {
-    throw InvalidArgument(std::string("argument '") + name + "': must be >= 0, got " +
-                          std::to_string(value));
-  }
-  return value;
 }
 
 double view_angle_arg(double value) {
