@@ -2,8 +2,9 @@
 
 PF, the passive FDI of the paper: at every FDI step the counterfactual sampler (abduction: the
 EKF belief at k-1; action: the applied torque and do(δ_j); prediction: N draws of r on the
-geometric model) gives p(r | do(u), do(δ_j)) for δ_0..δ_M, a Gaussian fit each (regularised,
-so a test constant over the draws keeps a proper density); the observed r' gives the
+geometric model) gives p(r | do(u), do(δ_j)) for δ_0..δ_M, a Gaussian fit each with the
+tests' own noise eps_r added (so a test constant over the draws keeps a proper density); the
+observed r' gives the
 likelihood ratios against δ_0 and the Bayes weight update, both in C++ (fdi.h). The EI of the
 applied control, EI_w(u) = Σ_i w_i (D_detect^i + D_isolate^i), is recorded at each step.
 
@@ -19,10 +20,10 @@ from numpy.typing import NDArray
 
 from cffdi._core import (
     FaultKind,
+    GaussianModel,
     PassiveFdi,
     PassiveFdiConfig,
     Rng,
-    fit_gaussian,
     information_metrics,
     mixture_of,
     threshold_baseline,
@@ -32,6 +33,18 @@ from cffdi.distributions import FAULT_KINDS, make_sampler
 from cffdi.simulation import Simulation
 
 FDI_METHODS = ("passive", "threshold")
+STEP_EVIDENCE_CAP = 8.0  # nats
+
+
+def _diagonal_gaussian(samples: NDArray[np.float64]) -> GaussianModel:
+    """Per-test mean and variance plus the unit noise floor (samples are in units of eps_r).
+
+    The tests' correlations are left out on purpose: 30 draws in 6 dimensions estimate them
+    poorly, and a wrongly narrow direction makes the likelihood overconfident.
+    """
+    mean = samples.mean(axis=0)
+    variance = samples.var(axis=0, ddof=1) + 1.0
+    return GaussianModel(mean, np.diag(variance))
 
 
 @dataclass
@@ -53,7 +66,9 @@ class Diagnoser:
             raise ValueError(f"method must be one of {FDI_METHODS}, got {method!r}")
         fdi = sim.scenario.fdi
         self.method = method
-        self.regularization = fdi.regularization
+        # Densities are fitted in units of each test's noise eps_r, where adding the identity
+        # to the covariance adds diag(eps_r^2) in units of r.
+        self.noise = np.asarray(fdi.test_noise, dtype=np.float64)
         self.kl_draws = 200
         self.rng = Rng(seed)
         self.sampler = make_sampler(sim, 1.0, fdi.samples)
@@ -80,8 +95,12 @@ class Diagnoser:
         samples = self.sampler.sample_all(
             belief, covariance, torque, list(FAULT_KINDS), self.sun, self.rng
         )
-        models = [fit_gaussian(s, self.regularization) for s in samples]
-        log_likelihoods = np.array([float(m.log_density(r)) for m in models])
+        models = [_diagonal_gaussian(s / self.noise) for s in samples]
+        log_likelihoods = np.array([float(m.log_density(r / self.noise)) for m in models])
+        # One frame may shift the odds between two hypotheses by at most e^STEP_EVIDENCE_CAP:
+        # 30 draws pin a 6-D density down only roughly, and an uncapped step lets a single
+        # frame outside every model's support overturn seconds of consistent evidence.
+        log_likelihoods = np.maximum(log_likelihoods, log_likelihoods.max() - STEP_EVIDENCE_CAP)
         result = self.passive.step(log_likelihoods)
         if not result.declared:
             # The paper: the declaration triggers the isolation by weight updates, so the

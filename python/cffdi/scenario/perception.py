@@ -139,10 +139,11 @@ class FdiConfig:
         "Likelihood-ratio threshold: a fault is declared when max_j p(r|δ_j)/p(r|δ_0) > tau.",
         gt=1.0,
     )
-    regularization: float = setting(
-        2e-3,
-        "Added to each hypothesis' covariance of r: the tests' own noise eps_r, so that a test "
-        "constant over the draws keeps a proper density.",
+    test_noise: Vec6 = setting(
+        (0.01, 0.05, 0.1, 0.05, 0.05, 0.1),
+        "Standard deviation of each test's own noise eps_r, added to every hypothesis' "
+        "covariance: what the geometric model leaves out (the estimate's noise in r3 and r6), "
+        "and a proper density for a test constant over the draws.",
         gt=0.0,
     )
     weight_floor: float = setting(
