@@ -93,12 +93,13 @@ State CounterfactualSampler::propagate(const State& x, const Eigen::Vector3d& wh
   return y;
 }
 
-void CounterfactualSampler::fill_record(FrameRecord& record, const State& x, double time_s,
+void CounterfactualSampler::fill_record(FrameRecord& record, const State& x,
+                                        const State& estimate, double time_s,
                                         const FaultScenario& fault, const Eigen::Vector3d& sun,
                                         std::mt19937_64& rng) const {
   Detections det = detect_geometric(candidate_, camera_, x, sun, detection_, fault, rng);
   record.time_s = time_s;
-  record.estimate = x;
+  record.estimate = estimate;
   record.pixels = std::move(det.pixels);
   record.landmarks = std::move(det.truth_landmark);
   record.pose_status = PoseStatus::Ok;
@@ -182,7 +183,9 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
         sample_fault_scenario(kind, config_.severity, camera_, healthy_, rng);
     const State* x0 = &belief_[iu];
     const State* x1 = &healthy_next_[iu];
-    State spun0, spun1;
+    State spun0, spun1, seen0, seen1;
+    const State* e0 = x0;
+    const State* e1 = x1;
     if (fault.kind == FaultKind::DynamicScene && fault.severity > 0.0) {
       spun0 = belief_[iu];
       spun0[kRate + 2] += fault.spin_rate_rad_s;
@@ -194,9 +197,18 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
       spun1 = propagate(spun0, torque, &hold);
       x0 = &spun0;
       x1 = &spun1;
+      // The EKF's model does not know the disturbance, so its rate follows the spin with a
+      // lag: the estimates carry a fraction g ~ U(0, 1) of the spin (see the header).
+      const double lag = std::uniform_real_distribution<double>(0.0, 1.0)(rng);
+      seen0 = spun0;
+      seen1 = spun1;
+      seen0[kRate + 2] -= (1.0 - lag) * fault.spin_rate_rad_s;
+      seen1[kRate + 2] -= (1.0 - lag) * fault.spin_rate_rad_s;
+      e0 = &seen0;
+      e1 = &seen1;
     }
-    fill_record(records_[0], *x0, 0.0, fault, sun, rng);
-    fill_record(records_[1], *x1, t1, fault, sun, rng);
+    fill_record(records_[0], *x0, *e0, 0.0, fault, sun, rng);
+    fill_record(records_[1], *x1, *e1, t1, fault, sun, rng);
     out.row(i) = registry_.evaluate(window_, context).transpose();
   }
 }

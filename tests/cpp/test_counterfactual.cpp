@@ -246,6 +246,7 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
         const auto fault = cffdi::sample_fault_scenario(kind, 1.0, camera, {}, ref);
         State a = x0[static_cast<std::size_t>(i)];
         State b = a;
+        double lag_shift = 0.0;  // what the estimates lack of the spin (header: g ~ U(0, 1))
         if (kind == FaultKind::DynamicScene) {
           a[cffdi::kRate + 2] += fault.spin_rate_rad_s;
           auto hold = fault;
@@ -257,6 +258,8 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
                 dynamics.spacecraft().inertia_kg_m2);
             b = dynamics.step(b, u, 0.02, cffdi::StateTangent::Zero(), tau);
           }
+          const double lag = std::uniform_real_distribution<double>(0.0, 1.0)(ref);
+          lag_shift = (1.0 - lag) * fault.spin_rate_rad_s;
         } else {
           for (int k = 0; k < 5; ++k) b = dynamics.step(b, u, 0.02);
         }
@@ -266,6 +269,7 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
           const auto det = cffdi::detect_geometric(map, camera, *s, sun, {}, fault, ref);
           f->time_s = t;
           f->estimate = *s;
+          f->estimate[cffdi::kRate + 2] -= lag_shift;
           f->pixels = det.pixels;
           f->landmarks = det.truth_landmark;
         }

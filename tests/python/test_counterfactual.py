@@ -149,8 +149,10 @@ def test_python_test_in_the_registry_runs_with_the_gil_released(
 def _old_python_loop(
     sim: Simulation, kind: FaultKind, severity: float, samples: int, seed: int
 ) -> np.ndarray:
-    """The numpy-orchestrated loop distributions.py used before the C++ sampler."""
+    """The numpy-orchestrated loop distributions.py used before the C++ sampler, with the
+    estimate's lag behind a δ1 spin of counterfactual.h (a fraction g ~ U(0, 1) of the spin)."""
     rng = Rng(seed)
+    lags = np.random.default_rng(seed).uniform(0.0, 1.0, samples)
     registry = sim.make_pipeline().registry
     out = np.empty((samples, registry.size))
     for i in range(samples):
@@ -162,6 +164,8 @@ def _old_python_loop(
             x1 = sim.dynamics.step(x1, np.zeros(3), sim.dynamics_dt_s)
         frames = []
         for t, x in ((0.0, x0), (0.1, x1)):
+            seen = np.array(x)
+            seen[12] -= (1.0 - lags[i]) * fault.spin_rate_rad_s
             det = detect_geometric(
                 sim.landmark_map,
                 sim.camera,
@@ -172,7 +176,9 @@ def _old_python_loop(
                 rng,
             )
             frames.append(
-                FrameRecord(time_s=t, estimate=x, pixels=det.pixels, landmarks=det.truth_landmark)
+                FrameRecord(
+                    time_s=t, estimate=seen, pixels=det.pixels, landmarks=det.truth_landmark
+                )
             )
         out[i] = registry.evaluate(frames, sim.landmark_map, sim.camera)
     return out

@@ -31,7 +31,9 @@ def test_no_false_alarm_without_a_fault(repo_root, default_simulation, method, s
 @pytest.mark.parametrize(
     ("name", "method"),
     [
+        ("case1_dynamic_scene_severe", "passive"),
         ("case2_sensor_damage_severe", "passive"),
+        ("case3_visually_deprived_severe", "passive"),
         ("case1_dynamic_scene_severe", "threshold"),
         ("case3_visually_deprived_severe", "threshold"),
     ],

@@ -23,6 +23,11 @@
 // truth (where τ_d cancels u_z). Without it a control candidate could appear to reveal or hide δ1
 // through u_z, which the truth does not allow; with the truth's absolute target ω_s instead, a
 // belief that already carries the spin would be pulled back within the frame, mixing two models.
+// The detected features move with the full spin, but the tests that read the pipeline's
+// estimate (ego motion, sharpness) see the EKF's rate, which follows a disturbance its model does
+// not know with a lag: the frames' estimates carry a fraction g ~ U(0, 1) of the spin in their
+// rate, one g per draw. Without it the hypothesis predicts full ego motion from the first faulty
+// frame, when the filter still reports almost none, and δ1 loses to the other faults there.
 // The prediction carries no process noise: the belief's P, not Q, is the uncertainty that
 // matters over one frame.
 //
@@ -109,8 +114,9 @@ class CounterfactualSampler {
   void select_candidates(const Eigen::Vector3d& sun);
   State propagate(const State& x, const Eigen::Vector3d& wheel_torque,
                   const FaultScenario* spin) const;
-  void fill_record(FrameRecord& record, const State& x, double time_s, const FaultScenario& fault,
-                   const Eigen::Vector3d& sun, std::mt19937_64& rng) const;
+  void fill_record(FrameRecord& record, const State& x, const State& estimate, double time_s,
+                   const FaultScenario& fault, const Eigen::Vector3d& sun,
+                   std::mt19937_64& rng) const;
 
   LandmarkMap map_;
   PinholeCamera camera_;
