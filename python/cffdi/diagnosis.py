@@ -19,7 +19,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cffdi._core import (
-    FaultKind,
     GaussianModel,
     PassiveFdi,
     PassiveFdiConfig,
@@ -34,6 +33,7 @@ from cffdi.simulation import Simulation
 
 FDI_METHODS = ("passive", "threshold")
 STEP_EVIDENCE_CAP = 8.0  # nats
+KL_DRAWS = 200  # Monte Carlo draws of the KL against the ED mixture
 
 
 def _diagonal_gaussian(samples: NDArray[np.float64]) -> GaussianModel:
@@ -69,7 +69,6 @@ class Diagnoser:
         # Densities are fitted in units of each test's noise eps_r, where adding the identity
         # to the covariance adds diag(eps_r^2) in units of r.
         self.noise = np.asarray(fdi.test_noise, dtype=np.float64)
-        self.kl_draws = 200
         self.rng = Rng(seed)
         self.sampler = make_sampler(sim, 1.0, fdi.samples)
         self.passive = PassiveFdi(
@@ -107,7 +106,7 @@ class Diagnoser:
             # weights start from uniform at the first declared step instead of carrying the
             # fault-free evidence that accumulated before it.
             self.passive.reset()
-        metrics = information_metrics(models, mixture_of([models[0]]), self.kl_draws, self.rng)
+        metrics = information_metrics(models, mixture_of([models[0]]), KL_DRAWS, self.rng)
         weights = np.asarray(result.weights)
         return DiagnosisStep(
             detected=bool(result.declared),
@@ -116,8 +115,3 @@ class Diagnoser:
             max_log_likelihood_ratio=float(result.max_log_likelihood_ratio),
             ei=float(weighted_ei(np.asarray(metrics.ei), weights)),
         )
-
-
-def fault_index(kind: FaultKind) -> int:
-    """δ_j's index j."""
-    return int(kind)
