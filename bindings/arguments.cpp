@@ -117,4 +117,34 @@ double severity_arg(double value) {
   return value;
 }
 
+ImageArray image_arg(const py::handle& obj, const char* name) {
+  const std::string prefix = std::string("argument '") + name + "': ";
+  if (obj.is_none()) throw InvalidArgument(prefix + "expected a (H, W) uint8 array, got None");
+  const py::array raw = py::array::ensure(obj);
+  if (!raw) {
+    throw InvalidArgument(prefix + "expected a (H, W) uint8 array, got " +
+                          std::string(py::str(py::type::of(obj).attr("__name__"))));
+  }
+  if (!raw.dtype().is(py::dtype::of<std::uint8_t>())) {
+    throw InvalidArgument(prefix + "expected dtype uint8, got " + std::string(py::str(raw.dtype())));
+  }
+  if (raw.ndim() != 2) {
+    throw InvalidArgument(prefix + "expected a 2-D (H, W) grey image, got shape " +
+                          shape_string(raw));
+  }
+  if (raw.shape(0) == 0 || raw.shape(1) == 0) {
+    throw InvalidArgument(prefix + "expected a non-empty image, got shape " + shape_string(raw));
+  }
+  return ImageArray::ensure(raw);
+}
+
+
+
+py::array_t<std::int64_t> index_array(const std::vector<int>& v) {
+  py::array_t<std::int64_t> out(static_cast<py::ssize_t>(v.size()));
+  auto o = out.mutable_unchecked<1>();
+  for (std::size_t i = 0; i < v.size(); ++i) o(static_cast<py::ssize_t>(i)) = v[i];
+  return out;
+}
+
 }  // namespace cffdi::bindings

@@ -10,7 +10,9 @@
 #include <pybind11/pybind11.h>
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "cffdi/error.h"
 
@@ -64,6 +66,14 @@ Eigen::Matrix<double, Eigen::Dynamic, Cols> rows_arg(const py::handle& obj, cons
 }
 
 double finite_arg(double value, const char* name);
+
+using ImageArray = py::array_t<std::uint8_t, py::array::c_style>;
+// A (H, W) uint8 image, C-contiguous (copied only if it is not). Other dtypes are refused
+// rather than cast: a float image in [0, 1] cast to uint8 would silently be all black.
+ImageArray image_arg(const py::handle& obj, const char* name);
+
+// Landmark indices (-1: none) as a 1-D int64 array.
+py::array_t<std::int64_t> index_array(const std::vector<int>& v);
 // Finite and > 0.
 double positive_arg(double value, const char* name);
 // Finite and >= 0.

@@ -10,6 +10,7 @@
 #include "cffdi/frontend.h"
 
 namespace py = pybind11;
+using cffdi::bindings::index_array;
 using cffdi::bindings::non_negative_arg;
 using cffdi::bindings::positive_arg;
 using cffdi::bindings::severity_arg;
@@ -53,13 +54,6 @@ std::vector<bool> bool_vector_arg(const py::handle& obj, const char* name) {
 
 py::array_t<bool> bool_array(const std::vector<bool>& v) {
   py::array_t<bool> out(static_cast<py::ssize_t>(v.size()));
-  auto o = out.mutable_unchecked<1>();
-  for (std::size_t i = 0; i < v.size(); ++i) o(static_cast<py::ssize_t>(i)) = v[i];
-  return out;
-}
-
-py::array_t<std::int64_t> index_array(const std::vector<int>& v) {
-  py::array_t<std::int64_t> out(static_cast<py::ssize_t>(v.size()));
   auto o = out.mutable_unchecked<1>();
   for (std::size_t i = 0; i < v.size(); ++i) o(static_cast<py::ssize_t>(i)) = v[i];
   return out;

@@ -8,6 +8,8 @@
 #include "cffdi/image_frontend.h"
 
 namespace py = pybind11;
+using cffdi::bindings::ImageArray;
+using cffdi::bindings::image_arg;
 using cffdi::FaultScenario;
 using cffdi::ImageDetectionConfig;
 using cffdi::ImageNoiseConfig;
@@ -16,31 +18,6 @@ using cffdi::bindings::ArrayLike;
 using cffdi::bindings::shape_string;
 
 namespace {
-
-using ImageArray = py::array_t<std::uint8_t, py::array::c_style>;
-
-// A (H, W) uint8 image, C-contiguous (copied only if it is not). Other dtypes are refused
-// rather than cast: a float image in [0, 1] cast to uint8 would silently be all black.
-ImageArray image_arg(const py::handle& obj, const char* name) {
-  const std::string prefix = std::string("argument '") + name + "': ";
-  if (obj.is_none()) throw InvalidArgument(prefix + "expected a (H, W) uint8 array, got None");
-  const py::array raw = py::array::ensure(obj);
-  if (!raw) {
-    throw InvalidArgument(prefix + "expected a (H, W) uint8 array, got " +
-                          std::string(py::str(py::type::of(obj).attr("__name__"))));
-  }
-  if (!raw.dtype().is(py::dtype::of<std::uint8_t>())) {
-    throw InvalidArgument(prefix + "expected dtype uint8, got " + std::string(py::str(raw.dtype())));
-  }
-  if (raw.ndim() != 2) {
-    throw InvalidArgument(prefix + "expected a 2-D (H, W) grey image, got shape " +
-                          shape_string(raw));
-  }
-  if (raw.shape(0) == 0 || raw.shape(1) == 0) {
-    throw InvalidArgument(prefix + "expected a non-empty image, got shape " + shape_string(raw));
-  }
-  return ImageArray::ensure(raw);
-}
 
 std::string detection_repr(const ImageDetectionConfig& c) {
   std::ostringstream s;

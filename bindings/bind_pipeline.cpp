@@ -125,14 +125,8 @@ FrameResult
 )doc")
       .def(
           "process_image",
-          [](PerceptionPipeline& p, const py::array& image, double time_s) {
-            if (image.dtype().kind() != 'u' || image.itemsize() != 1 || image.ndim() != 2) {
-              throw cffdi::InvalidArgument(
-                  "argument 'image': expected a 2-D uint8 array, got dtype " +
-                  std::string(py::str(image.dtype())) + " with " + std::to_string(image.ndim()) +
-                  " dimensions");
-            }
-            const auto c = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>::ensure(image);
+          [](PerceptionPipeline& p, const ArrayLike& image, double time_s) {
+            const cffdi::bindings::ImageArray c = cffdi::bindings::image_arg(image, "image");
             const int h = static_cast<int>(c.shape(0));
             const int w = static_cast<int>(c.shape(1));
             py::gil_scoped_release release;

@@ -12,6 +12,7 @@
 #include "cffdi/reliability.h"
 
 namespace py = pybind11;
+using cffdi::bindings::index_array;
 using cffdi::FrameRecord;
 using cffdi::InvalidArgument;
 using cffdi::LandmarkMap;
@@ -173,13 +174,6 @@ std::vector<int> landmark_ids_arg(const py::handle& obj, std::size_t rows) {
     }
     out[static_cast<std::size_t>(i)] = static_cast<int>(id);
   }
-  return out;
-}
-
-py::array_t<std::int64_t> index_array(const std::vector<int>& v) {
-  py::array_t<std::int64_t> out(static_cast<py::ssize_t>(v.size()));
-  auto o = out.mutable_unchecked<1>();
-  for (std::size_t i = 0; i < v.size(); ++i) o(static_cast<py::ssize_t>(i)) = v[i];
   return out;
 }
 

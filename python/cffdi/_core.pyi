@@ -1645,7 +1645,7 @@ class PerceptionPipeline:
         -------
         FrameResult
         """
-    def process_image(self, image: numpy.ndarray[typing.Any, numpy.dtype[typing.Any]], time_s: typing.SupportsFloat | typing.SupportsIndex) -> FrameResult:
+    def process_image(self, image: numpy.typing.ArrayLike, time_s: typing.SupportsFloat | typing.SupportsIndex) -> FrameResult:
         """
         Detect corners on a (H, W) uint8 image, then run the frame; returns a FrameResult.
         """
