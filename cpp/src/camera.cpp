@@ -34,32 +34,12 @@ Eigen::Matrix3d PinholeCamera::intrinsic_matrix() const {
   return k;
 }
 
-Eigen::Vector2d PinholeCamera::project(const Eigen::Vector3d& p) const {
-  return {fx_ * p.x() / p.z() + cx_, fy_ * p.y() / p.z() + cy_};
-}
-
-Eigen::Matrix<double, 2, 3> PinholeCamera::projection_jacobian(const Eigen::Vector3d& p) const {
-  const double iz = 1.0 / p.z();
-  Eigen::Matrix<double, 2, 3> j;
-  j << fx_ * iz, 0.0, -fx_ * p.x() * iz * iz, 0.0, fy_ * iz, -fy_ * p.y() * iz * iz;
-  return j;
-}
-
 Eigen::Vector3d PinholeCamera::ray(const Eigen::Vector2d& pixel) const {
   return Eigen::Vector3d((pixel.x() - cx_) / fx_, (pixel.y() - cy_) / fy_, 1.0).normalized();
 }
 
-bool PinholeCamera::in_image(const Eigen::Vector2d& pixel) const {
-  return pixel.x() >= -0.5 && pixel.x() < width_ - 0.5 && pixel.y() >= -0.5 &&
-         pixel.y() < height_ - 0.5;
-}
-
 bool PinholeCamera::in_fov(const Eigen::Vector3d& p) const {
   return p.z() > 0.0 && in_image(project(p));
-}
-
-Eigen::Matrix<double, 2, 3> PinholeCamera::blur_matrix(const Eigen::Vector3d& p) const {
-  return exposure_s_ * projection_jacobian(p);
 }
 
 Eigen::Matrix<double, Eigen::Dynamic, 3> PinholeCamera::to_camera_frame(

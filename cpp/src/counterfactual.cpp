@@ -187,23 +187,27 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
     const State* e0 = x0;
     const State* e1 = x1;
     if (fault.kind == FaultKind::DynamicScene && fault.severity > 0.0) {
+      // The spin builds up with the truth's time constant from an onset the hypothesis does not
+      // know, so at k-1 it has reached a fraction h ~ U(0, 1) of ω_s, and the disturbance keeps
+      // driving it towards ω_s over the frame (see the header).
+      std::uniform_real_distribution<double> unit(0.0, 1.0);
+      const double built = unit(rng);
+      const double believed = belief_[iu][kRate + 2];
       spun0 = belief_[iu];
-      spun0[kRate + 2] += fault.spin_rate_rad_s;
-      // The disturbance holds the spun rate of x_{k-1} against the wheels (see the header).
-      FaultScenario hold;
-      hold.kind = FaultKind::DynamicScene;
-      hold.severity = fault.severity;
-      hold.spin_rate_rad_s = spun0[kRate + 2];
-      spun1 = propagate(spun0, torque, &hold);
+      spun0[kRate + 2] += built * fault.spin_rate_rad_s;
+      FaultScenario drive;
+      drive.kind = FaultKind::DynamicScene;
+      drive.severity = fault.severity;
+      drive.spin_rate_rad_s = believed + fault.spin_rate_rad_s;
+      spun1 = propagate(spun0, torque, &drive);
       x0 = &spun0;
       x1 = &spun1;
-      // The EKF's model does not know the disturbance, so its rate follows the spin with a
-      // lag: the estimates carry a fraction g ~ U(0, 1) of the spin (see the header).
-      const double lag = std::uniform_real_distribution<double>(0.0, 1.0)(rng);
-      seen0 = spun0;
-      seen1 = spun1;
-      seen0[kRate + 2] -= (1.0 - lag) * fault.spin_rate_rad_s;
-      seen1[kRate + 2] -= (1.0 - lag) * fault.spin_rate_rad_s;
+      // The EKF's model does not know the disturbance and its gate rejects the poses that
+      // show it, so the estimates lag the spin: they lie a fraction g ~ U(0, 1) of the way from
+      // the fault-free prediction to the spinning truth (see the header).
+      const double lag = unit(rng);
+      seen0 = state_plus(belief_[iu], lag * state_difference(spun0, belief_[iu]));
+      seen1 = state_plus(healthy_next_[iu], lag * state_difference(spun1, healthy_next_[iu]));
       e0 = &seen0;
       e1 = &seen1;
     }

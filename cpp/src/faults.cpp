@@ -31,12 +31,6 @@ FaultKind fault_from_name(const std::string& name) {
                         "visually_deprived");
 }
 
-bool FaultScenario::in_lens(const Eigen::Vector2d& pixel) const {
-  // A zero radius is "no lens region" (severity 0), not a single broken point.
-  return lens_radius_px > 0.0 &&
-         (pixel - lens_centre_px).squaredNorm() <= lens_radius_px * lens_radius_px;
-}
-
 namespace {
 
 double uniform(std::mt19937_64& rng, double low, double high) {

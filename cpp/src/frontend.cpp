@@ -1,5 +1,7 @@
 #include "cffdi/frontend.h"
 
+#include <opencv2/core.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -169,7 +171,10 @@ Detections detect_geometric(const LandmarkMap& map, const PinholeCamera& camera,
     out.truth_landmark.push_back(id);
   };
 
-  std::normal_distribution<double> normal(0.0, 1.0);
+  // The pixel noise is the bulk of the draws (two per feature) and the counterfactual sampler
+  // makes thousands per FDI step: OpenCV's ziggurat normals, seeded from the caller's
+  // generator, cost a fraction of std::normal_distribution's polar method.
+  cv::RNG noise(rng());
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const double sigma = config.pixel_noise_px;
   const double inv_blur_scale = 1.0 / config.blur_scale_px;
@@ -184,8 +189,8 @@ Detections detect_geometric(const LandmarkMap& map, const PinholeCamera& camera,
         }
         Eigen::Vector2d noisy = pixel;
         if (sigma > 0.0) {
-          noisy.x() += sigma * normal(rng);
-          noisy.y() += sigma * normal(rng);
+          noisy.x() += noise.gaussian(sigma);
+          noisy.y() += noise.gaussian(sigma);
         }
         push(noisy, i);
       });

@@ -2,11 +2,13 @@
 
 PF, the passive FDI of the paper: at every FDI step the counterfactual sampler (abduction: the
 EKF belief at k-1; action: the applied torque and do(δ_j); prediction: N draws of r on the
-geometric model) gives p(r | do(u), do(δ_j)) for δ_0..δ_M, a Gaussian fit each with the
-tests' own noise eps_r added (so a test constant over the draws keeps a proper density); the
-observed r' gives the
-likelihood ratios against δ_0 and the Bayes weight update, both in C++ (fdi.h). The EI of the
-applied control, EI_w(u) = Σ_i w_i (D_detect^i + D_isolate^i), is recorded at each step.
+geometric model) gives p(r | do(u), do(δ_j)) for δ_0..δ_M, fitted in units of each test's noise
+eps_r with that noise added (so a test constant over the draws keeps a proper density): per-test
+Gaussians, or kernel densities whose kernels are Scott's bandwidth plus the noise. Every density
+is mixed with a small uniform outlier component over [0, 1]^D, so a frame that no hypothesis
+explains carries little evidence between them. The observed r' gives the likelihood ratios
+against δ_0 and the Bayes weight update, both in C++ (fdi.h). The EI of the applied control,
+EI_w(u) = Σ_i w_i (D_detect^i + D_isolate^i), is recorded at each step on the same densities.
 
 FB, the threshold baseline: the paper's rule on r6, r2, r1 of the observed r'.
 """
@@ -19,12 +21,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cffdi._core import (
+    DensityModel,
     GaussianModel,
+    InformationConfig,
+    InformationMetrics,
     PassiveFdi,
     PassiveFdiConfig,
     Rng,
+    effect_distribution,
+    fit_kde,
     information_metrics,
     mixture_of,
+    scott_factor,
     threshold_baseline,
     weighted_ei,
 )
@@ -32,7 +40,6 @@ from cffdi.distributions import FAULT_KINDS, make_sampler
 from cffdi.simulation import Simulation
 
 FDI_METHODS = ("passive", "threshold")
-STEP_EVIDENCE_CAP = 8.0  # nats
 KL_DRAWS = 200  # Monte Carlo draws of the KL against the ED mixture
 
 
@@ -75,6 +82,11 @@ class Diagnoser:
             len(FAULT_KINDS) - 1, PassiveFdiConfig(tau=fdi.tau, weight_floor=fdi.weight_floor)
         )
         self.sun = sim.sun_direction
+        self.density = fdi.density
+        # The outlier component is uniform over [0, 1]^D in units of r, so its density in units
+        # of the noise is the product of the noise scales.
+        self.log_inlier = float(np.log1p(-fdi.outlier_weight))
+        self.log_outlier = float(np.log(fdi.outlier_weight) + np.sum(np.log(self.noise)))
 
     def step(
         self,
@@ -94,19 +106,21 @@ class Diagnoser:
         samples = self.sampler.sample_all(
             belief, covariance, torque, list(FAULT_KINDS), self.sun, self.rng
         )
-        models = [_diagonal_gaussian(s / self.noise) for s in samples]
-        log_likelihoods = np.array([float(m.log_density(r / self.noise)) for m in models])
-        # One frame may shift the odds between two hypotheses by at most e^STEP_EVIDENCE_CAP:
-        # 30 draws pin a 6-D density down only roughly, and an uncapped step lets a single
-        # frame outside every model's support overturn seconds of consistent evidence.
-        log_likelihoods = np.maximum(log_likelihoods, log_likelihoods.max() - STEP_EVIDENCE_CAP)
+        scaled = [s / self.noise for s in samples]
+        observed = r / self.noise
+        if self.density == "kde":
+            log_likelihoods, metrics = self._kde(scaled, observed)
+        else:
+            models = [_diagonal_gaussian(s) for s in scaled]
+            log_likelihoods = np.array([float(m.log_density(observed)) for m in models])
+            metrics = information_metrics(models, mixture_of([models[0]]), KL_DRAWS, self.rng)
+        log_likelihoods = np.logaddexp(self.log_inlier + log_likelihoods, self.log_outlier)
         result = self.passive.step(log_likelihoods)
         if not result.declared:
             # The paper: the declaration triggers the isolation by weight updates, so the
             # weights start from uniform at the first declared step instead of carrying the
             # fault-free evidence that accumulated before it.
             self.passive.reset()
-        metrics = information_metrics(models, mixture_of([models[0]]), KL_DRAWS, self.rng)
         weights = np.asarray(result.weights)
         return DiagnosisStep(
             detected=bool(result.declared),
@@ -115,3 +129,24 @@ class Diagnoser:
             max_log_likelihood_ratio=float(result.max_log_likelihood_ratio),
             ei=float(weighted_ei(np.asarray(metrics.ei), weights)),
         )
+
+    def _kde(
+        self, scaled: list[NDArray[np.float64]], observed: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], InformationMetrics]:
+        """Log-likelihoods and information metrics under kernel densities.
+
+        The kernel covariance is h^2 Sigma + I (Scott's h; I the unit noise in these units),
+        through the regularization 1/h^2 that fit_kde adds to Sigma before scaling by h^2.
+        """
+        count, dimension = scaled[0].shape
+        h = scott_factor(count, dimension)
+        config = InformationConfig(
+            model=DensityModel.Kde, kl_draws=KL_DRAWS, regularization=1.0 / h**2
+        )
+        kdes = [fit_kde(s, h, config.regularization) for s in scaled]
+        point = observed[np.newaxis, :]
+        log_likelihoods = np.array([float(k.log_density(point)[0]) for k in kdes])
+        metrics = information_metrics(
+            scaled, effect_distribution([scaled[0]], config), config, self.rng
+        )
+        return log_likelihoods, metrics

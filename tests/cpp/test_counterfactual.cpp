@@ -155,7 +155,9 @@ TEST_F(CounterfactualTests, EachFaultMovesItsTests) {
   // δ1: ego motion, optical flow and inter-frame transformation rise (the paper's Fig. 3).
   EXPECT_GT(d1[2], h[2] + 0.5);
   EXPECT_GT(d1[4], h[4] + 0.15);
-  EXPECT_GT(d1[5], h[5] + 0.5);
+  // The estimates carry a fraction g ~ U(0, 1) of the spin's motion (the header), so the
+  // inter-frame test moves by about half of what the spinning truth would show.
+  EXPECT_GT(d1[5], h[5] + 0.3);
   // δ2: stationary pixels.
   EXPECT_GT(d2[1], h[1] + 0.5);
   // δ3: fewer features, the motion tests left healthy.
@@ -187,9 +189,11 @@ TEST_F(CounterfactualTests, WheelTorqueAboutTheOpticalAxisIsPowerlessUnderDynami
   std::mt19937_64 r1(3), r2(3), r3(3), r4(3);
   const Eigen::MatrixXd free = sampler.sample(x, point, no_torque, FaultKind::DynamicScene, sun, r1);
   const Eigen::MatrixXd pushed = sampler.sample(x, point, uz, FaultKind::DynamicScene, sun, r2);
-  // The disturbance cancels u_z, so the prediction under δ1 ignores it (up to round-off)...
-  EXPECT_LT((free - pushed).cwiseAbs().col(2).maxCoeff(), 1e-9);
-  EXPECT_LT((free - pushed).cwiseAbs().col(5).maxCoeff(), 1e-9);
+  // The disturbance cancels u_z, so the spinning truth under δ1 ignores it (up to round-off)
+  // and so does the feature count its blur decides; the estimates may follow u_z, as the EKF
+  // predicts with the torque it commanded.
+  EXPECT_LT((free - pushed).cwiseAbs().col(0).maxCoeff(), 1e-9);
+  EXPECT_GT(free.col(0).maxCoeff(), 0.05);
   // ...while the healthy prediction does spin up.
   const Eigen::MatrixXd h0 = sampler.sample(x, point, no_torque, FaultKind::None, sun, r3);
   const Eigen::MatrixXd h1 = sampler.sample(x, point, uz, FaultKind::None, sun, r4);
@@ -246,30 +250,38 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
         const auto fault = cffdi::sample_fault_scenario(kind, 1.0, camera, {}, ref);
         State a = x0[static_cast<std::size_t>(i)];
         State b = a;
-        double lag_shift = 0.0;  // what the estimates lack of the spin (header: g ~ U(0, 1))
+        for (int k = 0; k < 5; ++k) b = dynamics.step(b, u, 0.02);
+        State seen_a = a;
+        State seen_b = b;
         if (kind == FaultKind::DynamicScene) {
-          a[cffdi::kRate + 2] += fault.spin_rate_rad_s;
-          auto hold = fault;
-          hold.spin_rate_rad_s = a[cffdi::kRate + 2];
+          // Header: the spin has built up to h ω_s at k-1 and is driven towards ω̂_z + ω_s; the
+          // estimates lie a fraction g of the way from the fault-free prediction to the truth.
+          std::uniform_real_distribution<double> unit(0.0, 1.0);
+          const State healthy_a = a;
+          const State healthy_b = b;
+          const double built = unit(ref);
+          a[cffdi::kRate + 2] += built * fault.spin_rate_rad_s;
+          auto drive = fault;
+          drive.spin_rate_rad_s = healthy_a[cffdi::kRate + 2] + fault.spin_rate_rad_s;
           b = a;
           for (int k = 0; k < 5; ++k) {
             const Eigen::Vector3d tau = cffdi::dynamic_scene_torque(
-                hold, b.segment<3>(cffdi::kRate), dynamics.saturate(u),
+                drive, b.segment<3>(cffdi::kRate), dynamics.saturate(u),
                 dynamics.spacecraft().inertia_kg_m2);
-            b = dynamics.step(b, u, 0.02, cffdi::StateTangent::Zero(), tau);
+            b = dynamics.step(b, dynamics.saturate(u), 0.02, cffdi::StateTangent::Zero(), tau);
           }
-          const double lag = std::uniform_real_distribution<double>(0.0, 1.0)(ref);
-          lag_shift = (1.0 - lag) * fault.spin_rate_rad_s;
-        } else {
-          for (int k = 0; k < 5; ++k) b = dynamics.step(b, u, 0.02);
+          const double lag = unit(ref);
+          seen_a = cffdi::state_plus(healthy_a, lag * cffdi::state_difference(a, healthy_a));
+          seen_b = cffdi::state_plus(healthy_b, lag * cffdi::state_difference(b, healthy_b));
         }
         cffdi::FrameRecord f0, f1;
-        for (auto [f, s, t] : {std::tuple<cffdi::FrameRecord*, const State*, double>{&f0, &a, 0.0},
-                               {&f1, &b, 0.1}}) {
+        for (auto [f, s, e, t] :
+             {std::tuple<cffdi::FrameRecord*, const State*, const State*, double>{
+                  &f0, &a, &seen_a, 0.0},
+              {&f1, &b, &seen_b, 0.1}}) {
           const auto det = cffdi::detect_geometric(map, camera, *s, sun, {}, fault, ref);
           f->time_s = t;
-          f->estimate = *s;
-          f->estimate[cffdi::kRate + 2] -= lag_shift;
+          f->estimate = *e;
           f->pixels = det.pixels;
           f->landmarks = det.truth_landmark;
         }

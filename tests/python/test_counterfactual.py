@@ -12,12 +12,16 @@ from cffdi._core import (
     CounterfactualConfig,
     CounterfactualSampler,
     FaultKind,
+    FaultScenario,
     FrameRecord,
     ReliabilityRegistry,
     ReliabilityTest,
     Rng,
     detect_geometric,
+    dynamic_scene_torque,
     sample_fault_scenario,
+    state_difference,
+    state_plus,
 )
 from cffdi.distributions import FAULT_KINDS, fault_distributions, make_sampler, sample_reliability
 from cffdi.errors import CffdiError
@@ -74,7 +78,9 @@ def test_faults_move_their_tests(
         )
     )
     assert (h < 0.05).all()
-    assert d1[2] > h[2] + 0.5 and d1[4] > h[4] + 0.1 and d1[5] > h[5] + 0.5
+    # The estimates carry a fraction g ~ U(0, 1) of the spin's motion, so the inter-frame test
+    # moves by about half of what the spinning truth would show.
+    assert d1[2] > h[2] + 0.5 and d1[4] > h[4] + 0.1 and d1[5] > h[5] + 0.3
     assert d2[1] > h[1] + 0.5
     assert d3[0] > h[0] + 0.05
     assert d3[2] == pytest.approx(h[2], abs=1e-9)
@@ -149,23 +155,44 @@ def test_python_test_in_the_registry_runs_with_the_gil_released(
 def _old_python_loop(
     sim: Simulation, kind: FaultKind, severity: float, samples: int, seed: int
 ) -> np.ndarray:
-    """The numpy-orchestrated loop distributions.py used before the C++ sampler, with the
-    estimate's lag behind a δ1 spin of counterfactual.h (a fraction g ~ U(0, 1) of the spin)."""
+    """The numpy-orchestrated loop distributions.py used before the C++ sampler, with the δ1
+    model of counterfactual.h: the spin built up to a fraction h ~ U(0, 1) of ω_s at k-1 and
+    driven towards ω_s over the frame, the estimates a fraction g ~ U(0, 1) of the way from the
+    fault-free prediction to the spinning truth."""
     rng = Rng(seed)
-    lags = np.random.default_rng(seed).uniform(0.0, 1.0, samples)
+    built, lags = np.random.default_rng(seed).uniform(0.0, 1.0, (2, samples))
     registry = sim.make_pipeline().registry
+    inertia = sim.dynamics.spacecraft.inertia_kg_m2
+    no_noise = np.zeros(12)
+
+    def propagate(x: np.ndarray, fault: FaultScenario | None) -> np.ndarray:
+        for _ in range(sim.steps_per_frame):
+            tau = (
+                np.zeros(3)
+                if fault is None
+                else dynamic_scene_torque(fault, x[10:13], ZERO_U, inertia)
+            )
+            x = sim.dynamics.step(x, ZERO_U, sim.dynamics_dt_s, no_noise, tau)
+        return x
+
     out = np.empty((samples, registry.size))
+    healthy = (np.array(sim.initial_state), propagate(np.array(sim.initial_state), None))
     for i in range(samples):
         fault = sample_fault_scenario(kind, severity, sim.camera, sim.healthy_window, rng)
-        x0 = np.array(sim.initial_state)
-        x0[12] += fault.spin_rate_rad_s
-        x1 = x0
-        for _ in range(sim.steps_per_frame):
-            x1 = sim.dynamics.step(x1, np.zeros(3), sim.dynamics_dt_s)
+        truth, seen = healthy, healthy
+        if kind == FaultKind.dynamic_scene:
+            x0 = healthy[0].copy()
+            x0[12] += built[i] * fault.spin_rate_rad_s
+            drive = FaultScenario()
+            drive.kind, drive.severity = kind, fault.severity
+            drive.spin_rate_rad_s = healthy[0][12] + fault.spin_rate_rad_s
+            truth = (x0, propagate(x0, drive))
+            seen = tuple(
+                state_plus(h, lags[i] * state_difference(x, h))
+                for x, h in zip(truth, healthy, strict=True)
+            )
         frames = []
-        for t, x in ((0.0, x0), (0.1, x1)):
-            seen = np.array(x)
-            seen[12] -= (1.0 - lags[i]) * fault.spin_rate_rad_s
+        for t, x, e in zip((0.0, 0.1), truth, seen, strict=True):
             det = detect_geometric(
                 sim.landmark_map,
                 sim.camera,
@@ -176,9 +203,7 @@ def _old_python_loop(
                 rng,
             )
             frames.append(
-                FrameRecord(
-                    time_s=t, estimate=seen, pixels=det.pixels, landmarks=det.truth_landmark
-                )
+                FrameRecord(time_s=t, estimate=e, pixels=det.pixels, landmarks=det.truth_landmark)
             )
         out[i] = registry.evaluate(frames, sim.landmark_map, sim.camera)
     return out

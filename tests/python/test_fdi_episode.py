@@ -1,5 +1,5 @@
-"""FDI in the closed loop: the summary keys of DESIGN.md, no false alarm without a fault, and
-the isolations that the methods already achieve within the paper's 0.4 s."""
+"""FDI in the closed loop: the summary keys of DESIGN.md, no false alarm in 10 s without a
+fault, and the severe faults isolated within the paper's 0.4 s of onset, over ten seeds each."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from cffdi.scenario import load_scenario
 from cffdi.simulation import Simulation, build_simulation
 
 FDI_KEYS = {"detected_at_s", "isolated_at_s", "isolated_fault", "final_weights", "mean_ei"}
+SEEDS = range(10)
 
 
 def _summary(repo_root, default_simulation: Simulation, name: str, method: str, seed: int):
@@ -19,13 +20,14 @@ def _summary(repo_root, default_simulation: Simulation, name: str, method: str, 
 
 
 @pytest.mark.parametrize("method", ["passive", "threshold"])
-@pytest.mark.parametrize("seed", [0, 1])
-def test_no_false_alarm_without_a_fault(repo_root, default_simulation, method, seed) -> None:
-    s = _summary(repo_root, default_simulation, "fault_free", method, seed)
-    assert FDI_KEYS <= set(s)
-    assert s["detected_at_s"] is None
-    assert s["isolated_fault"] == "none"
-    assert s["isolated_at_s"] == pytest.approx(1.0)  # right from the first FDI step
+def test_no_false_alarm_without_a_fault(repo_root, default_simulation, method) -> None:
+    for seed in SEEDS:
+        s = _summary(repo_root, default_simulation, "fault_free", method, seed)
+        assert FDI_KEYS <= set(s)
+        assert s["duration_s"] == pytest.approx(10.0)
+        assert s["detected_at_s"] is None, f"seed {seed}"
+        assert s["isolated_fault"] == "none"
+        assert s["isolated_at_s"] == pytest.approx(1.0)  # right from the first FDI step
 
 
 @pytest.mark.parametrize(
@@ -35,18 +37,19 @@ def test_no_false_alarm_without_a_fault(repo_root, default_simulation, method, s
         ("case2_sensor_damage_severe", "passive"),
         ("case3_visually_deprived_severe", "passive"),
         ("case1_dynamic_scene_severe", "threshold"),
+        ("case2_sensor_damage_severe", "threshold"),
         ("case3_visually_deprived_severe", "threshold"),
     ],
 )
 def test_severe_faults_isolated_within_the_papers_time(
     repo_root, default_simulation, name, method
 ) -> None:
-    for seed in (0, 1):
+    for seed in SEEDS:
         s = _summary(repo_root, default_simulation, name, method, seed)
-        assert s["isolated_fault"] == s["true_fault"]
-        assert s["isolated_at_s"] is not None
-        assert s["isolated_at_s"] - s["fault_onset_s"] <= 0.4 + 1e-9
-        assert s["detected_at_s"] >= s["fault_onset_s"] - 1e-9
+        assert s["isolated_fault"] == s["true_fault"], f"seed {seed}"
+        assert s["isolated_at_s"] is not None, f"seed {seed}"
+        assert s["isolated_at_s"] - s["fault_onset_s"] <= 0.4 + 1e-9, f"seed {seed}"
+        assert s["detected_at_s"] >= s["fault_onset_s"] - 1e-9, f"seed {seed}"
         weights = s["final_weights"]
         assert abs(sum(weights.values()) - 1.0) < 1e-9
 

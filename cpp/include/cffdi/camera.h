@@ -34,21 +34,36 @@ class PinholeCamera {
   // The 3 x 3 intrinsic matrix K, as OpenCV expects it.
   Eigen::Matrix3d intrinsic_matrix() const;
 
+  // The per-landmark kernels below are inline: the detection and the tests call them for
+  // every landmark of every counterfactual draw.
   // Pixel of a camera-frame point; the caller checks z > 0 (see in_front).
-  Eigen::Vector2d project(const Eigen::Vector3d& p_camera) const;
+  Eigen::Vector2d project(const Eigen::Vector3d& p_camera) const {
+    return {fx_ * p_camera.x() / p_camera.z() + cx_, fy_ * p_camera.y() / p_camera.z() + cy_};
+  }
   // d(u, v) / d(x, y, z) at a camera-frame point with z > 0.
-  Eigen::Matrix<double, 2, 3> projection_jacobian(const Eigen::Vector3d& p_camera) const;
+  Eigen::Matrix<double, 2, 3> projection_jacobian(const Eigen::Vector3d& p_camera) const {
+    const double iz = 1.0 / p_camera.z();
+    Eigen::Matrix<double, 2, 3> j;
+    j << fx_ * iz, 0.0, -fx_ * p_camera.x() * iz * iz, 0.0, fy_ * iz,
+        -fy_ * p_camera.y() * iz * iz;
+    return j;
+  }
   // Unit direction, in the camera frame, of the ray through pixel (u, v).
   Eigen::Vector3d ray(const Eigen::Vector2d& pixel) const;
   // True when the pixel lies on the image (see the half-pixel border above).
-  bool in_image(const Eigen::Vector2d& pixel) const;
+  bool in_image(const Eigen::Vector2d& pixel) const {
+    return pixel.x() >= -0.5 && pixel.x() < width_ - 0.5 && pixel.y() >= -0.5 &&
+           pixel.y() < height_ - 0.5;
+  }
   // True when the camera-frame point is in front of the camera and projects onto the image.
   bool in_fov(const Eigen::Vector3d& p_camera) const;
 
   // H_blur = t_exp * d(u, v)/d(x, y, z) = (t_exp / z^2) [fx z, 0, -fx x; 0, fy z, -fy y]:
   // multiplied by a point's camera-frame velocity it gives the blur streak in pixels
   // accumulated over one exposure (the paper writes it with fx = fy = f).
-  Eigen::Matrix<double, 2, 3> blur_matrix(const Eigen::Vector3d& p_camera) const;
+  Eigen::Matrix<double, 2, 3> blur_matrix(const Eigen::Vector3d& p_camera) const {
+    return exposure_s_ * projection_jacobian(p_camera);
+  }
 
   // Points given in the asteroid frame (N x 3) into the camera frame of a spacecraft at
   // `position` with attitude `attitude`: p_C = T(q) (p_A - position).

@@ -6,28 +6,31 @@
 //   prediction  for each of N draws:
 //                 x_{k-1} = x̂_{k-1} ⊕ L ξ, ξ ~ N(0, I_12), L L^T = P;
 //                 a fresh fault scenario from sample_fault_scenario(δ_j, severity) (faults.h);
-//                 under δ1 the scenario's spin ω_s is added to the rate about +z_C of x_{k-1};
+//                 under δ1 a fraction h ~ U(0, 1) of the scenario's spin ω_s is added to the
+//                 rate about +z_C of x_{k-1};
 //                 x_k = steps_per_frame RK4 steps of dt under u (Dynamics::step) and, under δ1,
-//                 the fault's disturbance torque;
+//                 the fault's disturbance torque towards ω̂_z + ω_s;
 //                 detections at x_{k-1} and x_k on the geometric perception model with the fast
 //                 visibility approximation of frontend.h (no mesh);
-//                 FrameRecords with the sampled states as the estimates and the detections'
+//                 FrameRecords with the sampled states as the estimates (under δ1 the lagging
+//                 estimates below) and the detections'
 //                 truth landmark ids as the association;
 //                 r = the registry's normalised tests of the window [x_{k-1}, x_k].
 //
 // δ1 and the disturbance torque. The spin is added to the belief's rate (the hypothesis is
-// "the scene turns about the optical axis on top of what the estimator believes"), so for the
-// usual healthy belief, ω̂_z ≈ 0, x_{k-1} spins at ω_s exactly as in the truth simulation. Over the
-// frame the disturbance of faults.h acts, with its target rate set to the spun rate of x_{k-1}:
-// it overpowers the wheels about z, so u_z has no effect on the prediction under δ1, as in the
-// truth (where τ_d cancels u_z). Without it a control candidate could appear to reveal or hide δ1
-// through u_z, which the truth does not allow; with the truth's absolute target ω_s instead, a
-// belief that already carries the spin would be pulled back within the frame, mixing two models.
-// The detected features move with the full spin, but the tests that read the pipeline's
-// estimate (ego motion, sharpness) see the EKF's rate, which follows a disturbance its model does
-// not know with a lag: the frames' estimates carry a fraction g ~ U(0, 1) of the spin in their
-// rate, one g per draw. Without it the hypothesis predicts full ego motion from the first faulty
-// frame, when the filter still reports almost none, and δ1 loses to the other faults there.
+// "the scene turns about the optical axis on top of what the estimator believes"). In the truth
+// the spin builds up with the time constant of faults.h from an onset the hypothesis does not
+// know, so at x_{k-1} it has reached a fraction h ~ U(0, 1) of ω_s, one h per draw; over the
+// frame the disturbance drives the rate towards ω̂_z + ω_s, as the truth's drives it towards ω_s
+// from a healthy ω̂_z ≈ 0. The disturbance overpowers the wheels about z, so u_z does not move
+// the spinning truth under δ1, as in the truth (where τ_d cancels u_z). Without the spin-up the
+// hypothesis predicts the full blur and motion from the first faulty frame, which the truth
+// shows only a few frames later, and δ1 loses those frames to δ3.
+// The detected features move with the truth, but the tests that read the pipeline's estimate
+// (ego motion, sharpness, optical flow, inter-frame) see the EKF, which does not model the
+// disturbance and whose gate rejects the poses that show it: the estimates lie a fraction
+// g ~ U(0, 1) of the way from the fault-free prediction (the belief at k-1, its propagation
+// under u at k) to the spinning truth, x̂ = x_free ⊕ g (x ⊖ x_free), one g per draw.
 // The prediction carries no process noise: the belief's P, not Q, is the uncertainty that
 // matters over one frame.
 //

@@ -70,7 +70,11 @@ struct FaultScenario {
   // δ3
   IlluminationWindow window;
 
-  bool in_lens(const Eigen::Vector2d& pixel) const;
+  bool in_lens(const Eigen::Vector2d& pixel) const {
+    // A zero radius is "no lens region" (severity 0), not a single broken point.
+    return lens_radius_px > 0.0 &&
+           (pixel - lens_centre_px).squaredNorm() <= lens_radius_px * lens_radius_px;
+  }
 };
 
 // One draw of the kind's randomised scenario at the given severity (checked to lie in [0, 1]);

@@ -67,7 +67,12 @@ class PerceptionConfig:
         gt=0.0,
     )
     ransac_threshold_px: float = setting(
-        3.0, "Reprojection error of a RANSAC inlier.", unit="px", gt=0.0
+        1.0,
+        "Reprojection error of a RANSAC inlier: 5 sigma of the 0.2 px keypoint noise. Wider, the"
+        " broken lens's spurious features next to a lost landmark's prediction pass as inliers"
+        " and bias the pose by metres.",
+        unit="px",
+        gt=0.0,
     )
     ransac_iterations: int = setting(100, "RANSAC iterations.", ge=1)
     min_inliers: int = setting(6, "Fewest inliers of an accepted PnP pose.", ge=4)
@@ -131,7 +136,8 @@ class FdiConfig:
     )
     density: Literal["gaussian", "kde"] = setting(
         "gaussian",
-        "Density model of r under each hypothesis.",
+        "Density model of r under each hypothesis: per-test Gaussians, or a kernel density"
+        " (Scott's bandwidth) whose kernels carry the tests' noise.",
         choices=("gaussian", "kde"),
     )
     tau: float = setting(
@@ -148,6 +154,15 @@ class FdiConfig:
     )
     weight_floor: float = setting(
         1e-6, "Smallest hypothesis weight, so a belief can recover.", gt=0.0, lt=0.25
+    )
+    outlier_weight: float = setting(
+        1e-9,
+        "Weight of the uniform component over [0, 1]^6 mixed into every hypothesis' density of"
+        " r: a frame that no hypothesis explains (the one after a filter restart, whose belief"
+        " is too wide for any model) then moves the weights by little instead of by the tails"
+        " of 30 draws.",
+        gt=0.0,
+        lt=1.0,
     )
 
 
