@@ -20,14 +20,18 @@ from pathlib import Path
 
 import numpy as np
 
+import cffdi._core as core
+from bench_information import KL_DRAWS, numpy_ei
 from cffdi._core import (
     FaultKind,
+    FaultScenario,
     FrameRecord,
     ReliabilityRegistry,
     Rng,
     detect_geometric,
     dynamic_scene_torque,
     sample_fault_scenario,
+    state_difference,
     state_plus,
 )
 from cffdi.distributions import FAULT_KINDS, make_sampler
@@ -35,6 +39,7 @@ from cffdi.scenario import load_scenario
 from cffdi.simulation import Simulation, build_simulation
 
 REPO = Path(__file__).resolve().parents[1]
+ADMISSIBLE = 5  # admissible controls in the ED (Remark 1), as in bench_information.py
 
 
 def python_sample_all(
@@ -48,7 +53,10 @@ def python_sample_all(
     np_rng: np.random.Generator,
 ) -> list[np.ndarray]:
     """The same model in Python: belief draws shared by the hypotheses, then per draw a fault
-    scenario, the spin and its disturbance under δ1, RK4 steps, two detections, the tests."""
+    scenario; under δ1 the spin built up to h ω_s, its disturbance, and estimates a fraction g
+    of the way from the fault-free prediction to the spinning truth (g = 0 for a frame the
+    EKF's gate rejected); two detections, the tests.
+    """
     root = np.linalg.cholesky(covariance)
     dt, steps = sim.dynamics_dt_s, sim.steps_per_frame
     inertia = sim.dynamics.spacecraft.inertia_kg_m2
@@ -60,16 +68,26 @@ def python_sample_all(
         r = np.empty((samples, registry.size))
         for i in range(samples):
             fault = sample_fault_scenario(kind, 1.0, sim.camera, sim.healthy_window, rng)
-            x0, x1 = beliefs[i], healthy_next[i]
+            truth = estimates = (beliefs[i], healthy_next[i])
             if kind == FaultKind.dynamic_scene:
-                x0 = x0.copy()
-                x0[12] += fault.spin_rate_rad_s
+                built, gate, lag = np_rng.uniform(0.0, 1.0, 3)
+                lag = 0.0 if gate < core.GATE_REJECTION_PROBABILITY else lag
+                x0 = beliefs[i].copy()
+                x0[12] += built * fault.spin_rate_rad_s
+                drive = FaultScenario()
+                drive.kind, drive.severity = kind, fault.severity
+                drive.spin_rate_rad_s = beliefs[i][12] + fault.spin_rate_rad_s
                 x1 = x0
                 for _ in range(steps):
-                    tau = dynamic_scene_torque(fault, x1[10:13], u, inertia)
+                    tau = dynamic_scene_torque(drive, x1[10:13], u, inertia)
                     x1 = sim.dynamics.step(x1, u, dt, np.zeros(12), tau)
+                truth = (x0, x1)
+                estimates = tuple(
+                    state_plus(free, lag * state_difference(spun, free))
+                    for spun, free in zip(truth, (beliefs[i], healthy_next[i]), strict=True)
+                )
             frames = []
-            for t, state in ((0.0, x0), (dt * steps, x1)):
+            for t, state, estimate in zip((0.0, dt * steps), truth, estimates, strict=True):
                 det = detect_geometric(
                     sim.landmark_map,
                     sim.camera,
@@ -81,7 +99,7 @@ def python_sample_all(
                 )
                 frames.append(
                     FrameRecord(
-                        time_s=t, estimate=state, pixels=det.pixels, landmarks=det.truth_landmark
+                        time_s=t, estimate=estimate, pixels=det.pixels, landmarks=det.truth_landmark
                     )
                 )
             r[i] = registry.evaluate(frames, sim.landmark_map, sim.camera)
@@ -145,6 +163,32 @@ def main() -> None:
     )
     print(f"Python + numpy loop       {py_ms:8.3f} ms per control candidate")
     print(f"speed-up                  {py_ms / cpp_ms:8.1f} x")
+
+    # What the planner pays per candidate: the draws and their EI against an ED of the
+    # fault-free draws at ADMISSIBLE controls, fitted once per planning step.
+    controls = [torque * k for k in np.linspace(-1.0, 1.0, ADMISSIBLE)]
+    healthy = [
+        sampler.sample(x, covariance, u, FaultKind.none, sim.sun_direction, rng) for u in controls
+    ]
+    config = core.InformationConfig(kl_draws=KL_DRAWS)
+    ed = core.effect_distribution(healthy, config)
+
+    def cpp_candidate() -> object:
+        draws = sampler.sample_all(x, covariance, torque, hypotheses, sim.sun_direction, rng)
+        return core.effective_information(draws, ed, config, rng)
+
+    def numpy_candidate() -> object:
+        draws = python_sample_all(sim, registry, x, covariance, torque, args.samples, rng, np_rng)
+        return numpy_ei(draws, healthy, np_rng)
+
+    cpp_total = median_ms(cpp_candidate, args.repeats, args.rounds)
+    py_total = median_ms(numpy_candidate, max(1, args.repeats // 25), args.rounds)
+    print(
+        f"C++ sample_all + EI       {cpp_total:8.3f} ms per control candidate "
+        f"(ED of {ADMISSIBLE} controls, {KL_DRAWS} KL draws; target 1 ms)"
+    )
+    print(f"Python + numpy + scipy    {py_total:8.3f} ms per control candidate")
+    print(f"speed-up                  {py_total / cpp_total:8.1f} x")
 
 
 if __name__ == "__main__":

@@ -76,6 +76,7 @@ torque : (3,) array_like
 }  // namespace
 
 void bind_counterfactual(py::module_& m) {
+  m.attr("GATE_REJECTION_PROBABILITY") = cffdi::kGateRejectionProbability;
   py::class_<CounterfactualConfig>(m, "CounterfactualConfig",
                                    "Draws, frame timing and fault severity of the counterfactual sampler.")
       .def(py::init([](int samples, int steps_per_frame, double dt, double severity) {

@@ -72,6 +72,8 @@ CounterfactualSampler::CounterfactualSampler(LandmarkMap map, const PinholeCamer
   const auto n = static_cast<std::size_t>(config_.samples);
   belief_.resize(n);
   healthy_next_.resize(n);
+  projected_prev_.resize(n);
+  projected_next_.resize(n);
   window_ = {&records_[0], &records_[1]};
 }
 
@@ -93,15 +95,12 @@ State CounterfactualSampler::propagate(const State& x, const Eigen::Vector3d& wh
   return y;
 }
 
-void CounterfactualSampler::fill_record(FrameRecord& record, const State& x,
-                                        const State& estimate, double time_s,
-                                        const FaultScenario& fault, const Eigen::Vector3d& sun,
-                                        std::mt19937_64& rng) const {
-  Detections det = detect_geometric(candidate_, camera_, x, sun, detection_, fault, rng);
+void CounterfactualSampler::fill_record(FrameRecord& record, Detections detections,
+                                        const State& estimate, double time_s) const {
   record.time_s = time_s;
   record.estimate = estimate;
-  record.pixels = std::move(det.pixels);
-  record.landmarks = std::move(det.truth_landmark);
+  record.pixels = std::move(detections.pixels);
+  record.landmarks = std::move(detections.truth_landmark);
   record.pose_status = PoseStatus::Ok;
 }
 
@@ -168,6 +167,11 @@ void CounterfactualSampler::draw_belief(const State& x_prev_estimate, const Cova
     healthy_next_[i] = propagate(belief_[i], torque, nullptr);
   }
   select_candidates(sun);
+  // Every hypothesis but δ1 detects at these very states: their geometry is computed once.
+  for (std::size_t i = 0; i < belief_.size(); ++i) {
+    project_landmarks(candidate_, camera_, belief_[i], sun, detection_, projected_prev_[i]);
+    project_landmarks(candidate_, camera_, healthy_next_[i], sun, detection_, projected_next_[i]);
+  }
 }
 
 void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torque,
@@ -203,16 +207,29 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
       x0 = &spun0;
       x1 = &spun1;
       // The EKF's model does not know the disturbance and its gate rejects the poses that
-      // show it, so the estimates lag the spin: they lie a fraction g ~ U(0, 1) of the way from
-      // the fault-free prediction to the spinning truth (see the header).
-      const double lag = unit(rng);
+      // show it, so the estimates lag the spin: they lie a fraction g of the way from the
+      // fault-free prediction to the spinning truth, g = 0 when the gate rejected the frame and
+      // g ~ U(0, 1) otherwise (see the header).
+      const bool rejected = unit(rng) < kGateRejectionProbability;
+      const double lag = rejected ? 0.0 : unit(rng);
       seen0 = state_plus(belief_[iu], lag * state_difference(spun0, belief_[iu]));
       seen1 = state_plus(healthy_next_[iu], lag * state_difference(spun1, healthy_next_[iu]));
       e0 = &seen0;
       e1 = &seen1;
     }
-    fill_record(records_[0], *x0, *e0, 0.0, fault, sun, rng);
-    fill_record(records_[1], *x1, *e1, t1, fault, sun, rng);
+    if (x0 == &belief_[iu]) {
+      fill_record(records_[0], detect_projected(projected_prev_[iu], camera_, detection_, fault, rng),
+                  *e0, 0.0);
+      fill_record(records_[1], detect_projected(projected_next_[iu], camera_, detection_, fault, rng),
+                  *e1, t1);
+    } else {
+      fill_record(records_[0],
+                  detect_geometric(candidate_, camera_, *x0, sun, detection_, fault, rng), *e0,
+                  0.0);
+      fill_record(records_[1],
+                  detect_geometric(candidate_, camera_, *x1, sun, detection_, fault, rng), *e1,
+                  t1);
+    }
     out.row(i) = registry_.evaluate(window_, context).transpose();
   }
 }

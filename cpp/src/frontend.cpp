@@ -35,20 +35,30 @@ LandmarkMap::LandmarkMap(Eigen::Matrix<double, Eigen::Dynamic, 3> points_in,
 
 namespace {
 
-void check_detection_inputs(const LandmarkMap& map, const State& x,
-                            const Eigen::Vector3d& sun_direction,
-                            const GeometricDetectionConfig& config, const FaultScenario& fault,
-                            const MeshVisibility& visibility) {
+void check_geometry_inputs(const LandmarkMap& map, const State& x,
+                           const Eigen::Vector3d& sun_direction,
+                           const GeometricDetectionConfig& config,
+                           const MeshVisibility& visibility) {
   CFFDI_CHECK(x.allFinite(), "state x contains NaN or infinity");
   CFFDI_CHECK(sun_direction.allFinite() && sun_direction.norm() > 0.0,
               "sun_direction must be finite and non-zero");
-  CFFDI_CHECK(std::isfinite(config.pixel_noise_px) && config.pixel_noise_px >= 0.0,
-              "pixel_noise_px must be finite and >= 0, got " << config.pixel_noise_px);
   CFFDI_CHECK(std::isfinite(config.max_view_angle_rad) && config.max_view_angle_rad > 0.0 &&
                   config.max_view_angle_rad <= M_PI,
               "max_view_angle_rad must lie in (0, pi], got " << config.max_view_angle_rad);
   CFFDI_CHECK(std::isfinite(config.gain) && config.gain > 0.0,
               "gain must be positive and finite, got " << config.gain);
+  const auto n = static_cast<std::size_t>(map.size());
+  CFFDI_CHECK(visibility.occluded.empty() || visibility.occluded.size() == n,
+              "visibility.occluded has " << visibility.occluded.size()
+                                         << " entries, the map has " << n << " landmarks");
+  CFFDI_CHECK(visibility.shadowed.empty() || visibility.shadowed.size() == n,
+              "visibility.shadowed has " << visibility.shadowed.size()
+                                         << " entries, the map has " << n << " landmarks");
+}
+
+void check_fault_inputs(const GeometricDetectionConfig& config, const FaultScenario& fault) {
+  CFFDI_CHECK(std::isfinite(config.pixel_noise_px) && config.pixel_noise_px >= 0.0,
+              "pixel_noise_px must be finite and >= 0, got " << config.pixel_noise_px);
   CFFDI_CHECK(std::isfinite(config.blur_scale_px) && config.blur_scale_px > 0.0,
               "blur_scale_px must be positive and finite, got " << config.blur_scale_px);
   CFFDI_CHECK(std::isfinite(fault.window.low) && std::isfinite(fault.window.high),
@@ -59,108 +69,114 @@ void check_detection_inputs(const LandmarkMap& map, const State& x,
   CFFDI_CHECK(std::isfinite(fault.spurious_rate) && fault.spurious_rate >= 0.0,
               "the fault's spurious_rate must be finite and >= 0, got " << fault.spurious_rate);
   CFFDI_CHECK(fault.stuck_pixels.allFinite(), "the fault's stuck pixels contain NaN or infinity");
-  const auto n = static_cast<std::size_t>(map.size());
-  CFFDI_CHECK(visibility.occluded.empty() || visibility.occluded.size() == n,
-              "visibility.occluded has " << visibility.occluded.size()
-                                         << " entries, the map has " << n << " landmarks");
-  CFFDI_CHECK(visibility.shadowed.empty() || visibility.shadowed.size() == n,
-              "visibility.shadowed has " << visibility.shadowed.size()
-                                         << " entries, the map has " << n << " landmarks");
 }
 
-// The pose quantities every landmark needs, computed once per call.
-struct View {
-  Eigen::Matrix3d dcm;       // T(q), asteroid to camera
-  Eigen::Vector3d position;  // p, asteroid frame
-  Eigen::Vector3d velocity_camera;  // T(q) v
-  Eigen::Vector3d rate;             // ω, camera frame
-};
-
-View make_view(const State& x) {
-  View view;
-  view.dcm = quat_to_dcm(quat_normalize(x.segment<4>(kAttitude)));
-  view.position = x.segment<3>(kPosition);
-  view.velocity_camera = view.dcm * x.segment<3>(kVelocity);
-  view.rate = x.segment<3>(kRate);
-  return view;
-}
-
-// True when the landmark faces the camera at `view`; `d` = q_i - p, the ray from the camera.
+// True when the landmark faces the camera; `d` = q_i - p, the ray from the camera.
 // n · (p - q) / |p - q| > cos(max) is written without the division.
 inline bool facing(const Eigen::Vector3d& normal, const Eigen::Vector3d& d, double cos_max) {
   const double dist = d.norm();
   return dist > 0.0 && -normal.dot(d) > cos_max * dist;
 }
 
-// Calls visit(i, p_camera, pixel) for every landmark of Q(x, e) before the random effects, in
-// increasing i: the single pass over the map that both detectable_landmarks and
-// detect_geometric are made of, so the two cannot disagree.
-template <class Visit>
-void for_each_detectable(const LandmarkMap& map, const PinholeCamera& camera, const View& view,
-                         const Eigen::Vector3d& sun_unit, const GeometricDetectionConfig& config,
-                         const FaultScenario& fault, const MeshVisibility& visibility,
-                         Visit&& visit) {
+// The fault-dependent, noise-free selection of a projected landmark: the illumination window
+// of C(e) and the broken lens region. Shared by detectable_landmarks and detect_projected, so
+// the two cannot disagree.
+inline bool selected(const FaultScenario& fault, bool lens, double brightness,
+                     const Eigen::Vector2d& pixel) {
+  if (brightness < fault.window.low || brightness > fault.window.high) return false;
+  return !(lens && fault.in_lens(pixel));
+}
+
+bool has_lens(const FaultScenario& fault) {
+  return fault.kind == FaultKind::SensorDamage && fault.lens_radius_px > 0.0;
+}
+
+void project_unchecked(const LandmarkMap& map, const PinholeCamera& camera, const State& x,
+                       const Eigen::Vector3d& sun_direction,
+                       const GeometricDetectionConfig& config, ProjectedLandmarks& out,
+                       const MeshVisibility& visibility) {
+  const Eigen::Matrix3d dcm = quat_to_dcm(quat_normalize(x.segment<4>(kAttitude)));
+  const Eigen::Vector3d position = x.segment<3>(kPosition);
+  const Eigen::Vector3d sun_unit = sun_direction.normalized();
   const double cos_max = std::cos(config.max_view_angle_rad);
   const double brightness_scale = config.gain / 255.0;
   const bool use_occlusion = !visibility.occluded.empty();
   const bool use_shadow = !visibility.shadowed.empty();
-  const bool lens = fault.kind == FaultKind::SensorDamage && fault.lens_radius_px > 0.0;
-  const double low = fault.window.low;
-  const double high = fault.window.high;
   const Eigen::Index n = map.size();
+  out.state = x;
+  out.ids.clear();
+  if (out.camera_points.rows() < n) {
+    out.camera_points.resize(n, 3);
+    out.pixels.resize(n, 2);
+    out.brightness.resize(n);
+  }
+  Eigen::Index count = 0;
   for (Eigen::Index i = 0; i < n; ++i) {
     const auto iu = static_cast<std::size_t>(i);
     if (use_occlusion && visibility.occluded[iu]) continue;
     if (use_shadow && visibility.shadowed[iu]) continue;
     const Eigen::Vector3d normal = map.normals.row(i).transpose();
-    const Eigen::Vector3d d = map.points.row(i).transpose() - view.position;
+    const Eigen::Vector3d d = map.points.row(i).transpose() - position;
     if (!facing(normal, d, cos_max)) continue;
-    const double b = brightness_scale * map.albedo[i] * std::max(0.0, normal.dot(sun_unit));
-    if (b < low || b > high) continue;
-    const Eigen::Vector3d p_camera = view.dcm * d;
+    const Eigen::Vector3d p_camera = dcm * d;
     if (p_camera.z() <= 0.0) continue;
     const Eigen::Vector2d pixel = camera.project(p_camera);
     if (!camera.in_image(pixel)) continue;
-    if (lens && fault.in_lens(pixel)) continue;
-    visit(static_cast<int>(i), p_camera, pixel);
+    out.ids.push_back(static_cast<int>(i));
+    out.camera_points.row(count) = p_camera.transpose();
+    out.pixels.row(count) = pixel.transpose();
+    out.brightness[count] = brightness_scale * map.albedo[i] * std::max(0.0, normal.dot(sun_unit));
+    ++count;
   }
 }
 
 }  // namespace
+
+void project_landmarks(const LandmarkMap& map, const PinholeCamera& camera, const State& x,
+                       const Eigen::Vector3d& sun_direction,
+                       const GeometricDetectionConfig& config, ProjectedLandmarks& out,
+                       const MeshVisibility& visibility) {
+  check_geometry_inputs(map, x, sun_direction, config, visibility);
+  project_unchecked(map, camera, x, sun_direction, config, out, visibility);
+}
 
 std::vector<int> detectable_landmarks(const LandmarkMap& map, const PinholeCamera& camera,
                                       const State& x, const Eigen::Vector3d& sun_direction,
                                       const GeometricDetectionConfig& config,
                                       const FaultScenario& fault,
                                       const MeshVisibility& visibility) {
-  check_detection_inputs(map, x, sun_direction, config, fault, visibility);
-  const View view = make_view(x);
+  check_geometry_inputs(map, x, sun_direction, config, visibility);
+  check_fault_inputs(config, fault);
+  ProjectedLandmarks projected;
+  project_unchecked(map, camera, x, sun_direction, config, projected, visibility);
+  const bool lens = has_lens(fault);
   std::vector<int> out;
-  out.reserve(static_cast<std::size_t>(map.size()));
-  for_each_detectable(map, camera, view, sun_direction.normalized(), config, fault, visibility,
-                      [&out](int i, const Eigen::Vector3d&, const Eigen::Vector2d&) {
-                        out.push_back(i);
-                      });
+  out.reserve(projected.ids.size());
+  for (std::size_t k = 0; k < projected.ids.size(); ++k) {
+    const auto row = static_cast<Eigen::Index>(k);
+    if (selected(fault, lens, projected.brightness[row], projected.pixels.row(row).transpose())) {
+      out.push_back(projected.ids[k]);
+    }
+  }
   return out;
 }
 
-Detections detect_geometric(const LandmarkMap& map, const PinholeCamera& camera, const State& x,
-                            const Eigen::Vector3d& sun_direction,
+Detections detect_projected(const ProjectedLandmarks& projected, const PinholeCamera& camera,
                             const GeometricDetectionConfig& config, const FaultScenario& fault,
-                            std::mt19937_64& rng, const MeshVisibility& visibility) {
-  check_detection_inputs(map, x, sun_direction, config, fault, visibility);
-  const View view = make_view(x);
+                            std::mt19937_64& rng) {
+  check_fault_inputs(config, fault);
   const bool blur = fault.kind == FaultKind::DynamicScene && fault.severity > 0.0;
   const bool damage = fault.kind == FaultKind::SensorDamage;
-  const bool disc = damage && fault.lens_radius_px > 0.0;
+  const bool lens = has_lens(fault);
 
   // Drawn first so that the output is allocated once at its largest size.
   int n_spurious = 0;
-  if (disc && fault.spurious_rate > 0.0) {
+  if (lens && fault.spurious_rate > 0.0) {
     n_spurious = std::poisson_distribution<int>(fault.spurious_rate)(rng);
   }
   const Eigen::Index n_stuck = damage ? fault.stuck_pixels.rows() : 0;
-  const Eigen::Index capacity = map.size() + n_spurious + n_stuck;
+  const auto n_projected = static_cast<Eigen::Index>(projected.ids.size());
+  const Eigen::Index capacity = n_projected + n_spurious + n_stuck;
 
   Detections out;
   out.pixels.resize(capacity, 2);
@@ -174,38 +190,59 @@ Detections detect_geometric(const LandmarkMap& map, const PinholeCamera& camera,
   // The pixel noise is the bulk of the draws (two per feature) and the counterfactual sampler
   // makes thousands per FDI step: OpenCV's ziggurat normals, seeded from the caller's
   // generator, cost a fraction of std::normal_distribution's polar method.
+  const double sigma = config.pixel_noise_px;
   cv::RNG noise(rng());
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const double sigma = config.pixel_noise_px;
   const double inv_blur_scale = 1.0 / config.blur_scale_px;
-  for_each_detectable(
-      map, camera, view, sun_direction.normalized(), config, fault, visibility,
-      [&](int i, const Eigen::Vector3d& p_camera, const Eigen::Vector2d& pixel) {
-        if (blur) {
-          const Eigen::Vector3d v_app = -view.velocity_camera - view.rate.cross(p_camera);
-          const double streak = (camera.blur_matrix(p_camera) * v_app).norm();
-          // Lost with probability 1 - exp(-streak / scale), i.e. kept when u < exp(...).
-          if (unit(rng) >= std::exp(-streak * inv_blur_scale)) return;
-        }
-        Eigen::Vector2d noisy = pixel;
-        if (sigma > 0.0) {
-          noisy.x() += noise.gaussian(sigma);
-          noisy.y() += noise.gaussian(sigma);
-        }
-        push(noisy, i);
-      });
+  const State& x = projected.state;
+  const Eigen::Vector3d velocity_camera =
+      quat_to_dcm(quat_normalize(x.segment<4>(kAttitude))) * x.segment<3>(kVelocity);
+  const Eigen::Vector3d rate = x.segment<3>(kRate);
+  for (Eigen::Index k = 0; k < n_projected; ++k) {
+    const Eigen::Vector2d pixel = projected.pixels.row(k).transpose();
+    if (!selected(fault, lens, projected.brightness[k], pixel)) continue;
+    if (blur) {
+      const Eigen::Vector3d p_camera = projected.camera_points.row(k).transpose();
+      const Eigen::Vector3d v_app = -velocity_camera - rate.cross(p_camera);
+      const double streak = camera.blur_streak(p_camera, v_app);
+      // Lost with probability 1 - exp(-streak / scale), i.e. kept when u < exp(...).
+      if (unit(rng) >= std::exp(-streak * inv_blur_scale)) continue;
+    }
+    Eigen::Vector2d noisy = pixel;
+    if (sigma > 0.0) {
+      noisy.x() += noise.gaussian(sigma);
+      noisy.y() += noise.gaussian(sigma);
+    }
+    push(noisy, projected.ids[static_cast<std::size_t>(k)]);
+  }
 
+  std::uniform_real_distribution<double> symmetric(-1.0, 1.0);
   for (int k = 0; k < n_spurious; ++k) {
-    const double r = fault.lens_radius_px * std::sqrt(unit(rng));
-    const double phi = 2.0 * M_PI * unit(rng);
-    const Eigen::Vector2d p = fault.lens_centre_px + r * Eigen::Vector2d(std::cos(phi), std::sin(phi));
+    // Uniform in the disc by rejection from its square (accepted with probability π/4):
+    // cheaper than the polar form's square root, sine and cosine.
+    Eigen::Vector2d offset;
+    do {
+      offset = {symmetric(rng), symmetric(rng)};
+    } while (offset.squaredNorm() > 1.0);
+    const Eigen::Vector2d p = fault.lens_centre_px + fault.lens_radius_px * offset;
     // A hand-made disc may overhang the image; a detector never reports beyond it.
     if (camera.in_image(p)) push(p, -1);
   }
   for (Eigen::Index k = 0; k < n_stuck; ++k) push(fault.stuck_pixels.row(k).transpose(), -1);
 
-  if (count < capacity) out.pixels = out.pixels.topRows(count).eval();
+  if (count < capacity) out.pixels.conservativeResize(count, 2);
   return out;
+}
+
+Detections detect_geometric(const LandmarkMap& map, const PinholeCamera& camera, const State& x,
+                            const Eigen::Vector3d& sun_direction,
+                            const GeometricDetectionConfig& config, const FaultScenario& fault,
+                            std::mt19937_64& rng, const MeshVisibility& visibility) {
+  check_geometry_inputs(map, x, sun_direction, config, visibility);
+  check_fault_inputs(config, fault);
+  ProjectedLandmarks projected;
+  project_unchecked(map, camera, x, sun_direction, config, projected, visibility);
+  return detect_projected(projected, camera, config, fault, rng);
 }
 
 namespace {
@@ -255,15 +292,16 @@ std::vector<int> associate(const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixel
   CFFDI_CHECK(std::isfinite(detection.max_view_angle_rad) && detection.max_view_angle_rad > 0.0 &&
                   detection.max_view_angle_rad <= M_PI,
               "max_view_angle_rad must lie in (0, pi], got " << detection.max_view_angle_rad);
-  const View view = make_view(predicted);
+  const Eigen::Matrix3d dcm = quat_to_dcm(quat_normalize(predicted.segment<4>(kAttitude)));
+  const Eigen::Vector3d position = predicted.segment<3>(kPosition);
   const double cos_max = std::cos(detection.max_view_angle_rad);
 
   std::vector<Point2> predictions;
   predictions.reserve(static_cast<std::size_t>(map.size()));
   for (Eigen::Index i = 0; i < map.size(); ++i) {
-    const Eigen::Vector3d d = map.points.row(i).transpose() - view.position;
+    const Eigen::Vector3d d = map.points.row(i).transpose() - position;
     if (!facing(map.normals.row(i).transpose(), d, cos_max)) continue;
-    const Eigen::Vector3d p_camera = view.dcm * d;
+    const Eigen::Vector3d p_camera = dcm * d;
     if (!camera.in_fov(p_camera)) continue;
     const Eigen::Vector2d px = camera.project(p_camera);
     predictions.push_back({px.x(), px.y(), static_cast<int>(i)});

@@ -89,6 +89,9 @@ class FeatureCountTest final : public ReliabilityTest {
 };
 
 class StationaryPixelsTest final : public ReliabilityTest {
+  // Up to this many detection pairs every pair is compared; beyond, a sorted sweep.
+  static constexpr Eigen::Index kBruteForcePairs = 16384;
+
  public:
   explicit StationaryPixelsTest(double tolerance_px) : tolerance_(tolerance_px) {}
   std::string name() const override { return "stationary_pixels"; }
@@ -96,17 +99,32 @@ class StationaryPixelsTest final : public ReliabilityTest {
                    const ReliabilityContext&) const override {
     const FrameRecord& k = current(window);
     const FrameRecord& km1 = previous(window, "stationary_pixels");
-    // The previous frame's detections sorted by u; each current detection then looks only at
-    // the band |Δu| <= tolerance: O((N + M) log M) instead of O(N M).
+    const Eigen::Index n_before = km1.pixels.rows();
+    const double tol2 = tolerance_ * tolerance_;
+    int count = 0;
+    if (n_before * k.pixels.rows() <= kBruteForcePairs) {
+      // Few detections (the geometric model, the counterfactual draws): every pair, without
+      // the sort's unpredictable branches. A non-finite pixel is never within the tolerance.
+      const auto u = km1.pixels.col(0).array();
+      const auto v = km1.pixels.col(1).array();
+      for (Eigen::Index i = 0; i < k.pixels.rows(); ++i) {
+        const double d2 = n_before == 0 ? tol2 + 1.0
+                                        : ((u - k.pixels(i, 0)).square() +
+                                           (v - k.pixels(i, 1)).square())
+                                              .minCoeff();
+        if (d2 <= tol2) ++count;
+      }
+      return count;
+    }
+    // Many detections (corners on an image): the previous frame's detections sorted by u; each
+    // current detection then looks only at the band |Δu| <= tolerance: O((N + M) log M).
     std::vector<Eigen::Vector2d> before;
-    before.reserve(static_cast<std::size_t>(km1.pixels.rows()));
-    for (Eigen::Index j = 0; j < km1.pixels.rows(); ++j) {
+    before.reserve(static_cast<std::size_t>(n_before));
+    for (Eigen::Index j = 0; j < n_before; ++j) {
       if (km1.pixels.row(j).allFinite()) before.emplace_back(km1.pixels(j, 0), km1.pixels(j, 1));
     }
     std::sort(before.begin(), before.end(),
               [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() < b.x(); });
-    const double tol2 = tolerance_ * tolerance_;
-    int count = 0;
     for (Eigen::Index i = 0; i < k.pixels.rows(); ++i) {
       const Eigen::Vector2d p(k.pixels(i, 0), k.pixels(i, 1));
       auto it = std::lower_bound(before.begin(), before.end(), p.x() - tolerance_,
@@ -159,7 +177,7 @@ class SharpnessTest final : public ReliabilityTest {
       // a wrong association); it counts in s1 and adds no streak.
       if (p.z() <= 0.0) return;
       const Eigen::Vector3d v_app = -v_camera - rate.cross(p);
-      sum += (camera.blur_matrix(p) * v_app).norm();
+      sum += camera.blur_streak(p, v_app);
     });
     return s1 == 0 ? 0.0 : sum / static_cast<double>(s1);
   }

@@ -8,6 +8,7 @@ the C++ headers in ``cpp/include/cffdi``.
 from cffdi._core import (
     DEFAULT_REGULARIZATION,
     FAULT_KIND_COUNT,
+    GATE_REJECTION_PROBABILITY,
     MILD_SEVERITY,
     SEVERE_SPIN_RATE,
     SEVERE_SPURIOUS_RATE,
@@ -119,6 +120,7 @@ __version__ = "0.1.0"
 __all__ = [
     "DEFAULT_REGULARIZATION",
     "FAULT_KIND_COUNT",
+    "GATE_REJECTION_PROBABILITY",
     "MILD_SEVERITY",
     "SEVERE_SPIN_RATE",
     "SEVERE_SPURIOUS_RATE",

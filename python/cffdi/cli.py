@@ -1,7 +1,7 @@
-"""The ``cffdi`` command line: ``cffdi run`` flies an episode, ``cffdi validate`` checks
-scenario files, ``cffdi distributions`` draws the reliability-test distributions of two views
-(the paper's Fig. 3). Exit status 0 on success, 1 on a bad scenario or a failed run, 2 on bad
-usage.
+"""The ``cffdi`` command line: ``cffdi run`` flies an episode, ``cffdi campaign`` flies many
+into one resumable results table, ``cffdi validate`` checks scenario files, ``cffdi
+distributions`` draws the reliability-test distributions of two views (the paper's Fig. 3).
+Exit status 0 on success, 1 on a bad scenario or a failed run, 2 on bad usage.
 """
 
 from __future__ import annotations
@@ -29,6 +29,34 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, required=True, help="output directory")
     run.add_argument("--no-plots", action="store_true", help="skip the images and plots")
     run.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bar (default: on a terminal only)",
+    )
+
+    campaign = sub.add_parser(
+        "campaign",
+        help="run episodes over scenarios x methods x seeds into one results table (resumable)",
+    )
+    campaign.add_argument("scenarios", type=Path, nargs="+", help="scenario TOML files")
+    campaign.add_argument(
+        "--methods",
+        nargs="+",
+        default=["passive", "threshold"],
+        help="FDI methods: passive (PF), threshold (FB) (default: both)",
+    )
+    campaign.add_argument(
+        "--seeds", type=int, default=10, help="number of seeds per scenario and method"
+    )
+    campaign.add_argument("--seed-start", type=int, default=0, help="first seed (default 0)")
+    campaign.add_argument("--out", type=Path, required=True, help="output directory")
+    where = campaign.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=None, help="local processes (default: CPUs)")
+    where.add_argument(
+        "--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786"
+    )
+    campaign.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,
         default=None,
@@ -146,6 +174,51 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _campaign_usage(args: argparse.Namespace, methods: Sequence[str]) -> list[str]:
+    """What is wrong with the campaign's arguments, one line each."""
+    problems = [
+        f"--methods: {m!r} is not one of {', '.join(methods)}"
+        for m in args.methods
+        if m not in methods
+    ]
+    if args.seeds < 1:
+        problems.append(f"--seeds must be at least 1, got {args.seeds}")
+    if args.seed_start < 0:
+        problems.append(f"--seed-start must be at least 0, got {args.seed_start}")
+    if args.workers is not None and args.workers < 1:
+        problems.append(f"--workers must be at least 1, got {args.workers}")
+    return problems
+
+
+def _campaign(args: argparse.Namespace) -> int:
+    from cffdi.campaign import CAMPAIGN_METHODS, run_campaign
+    from cffdi.campaign_results import format_table
+
+    problems = _campaign_usage(args, CAMPAIGN_METHODS)
+    for line in problems:
+        print(f"cffdi campaign: {line}", file=sys.stderr)
+    if problems:
+        return 2
+    seeds = range(args.seed_start, args.seed_start + args.seeds)
+    result = run_campaign(
+        args.scenarios,
+        args.methods,
+        seeds,
+        args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=args.progress,
+    )
+    print(
+        f"{len(result.rows)} episodes: {len(result.ran)} run now, "
+        f"{len(result.rows) - len(result.ran)} already in {result.files[0]}"
+    )
+    print(format_table(result.table))
+    for path in result.files:
+        print(f"  wrote {path}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``cffdi`` command."""
     args = _parser().parse_args(argv)
@@ -154,6 +227,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _validate(args.scenarios)
         if args.command == "distributions":
             return _distributions(args)
+        if args.command == "campaign":
+            return _campaign(args)
         return _run(args)
     except CffdiError as exc:
         print(f"cffdi {args.command}: {exc}", file=sys.stderr)

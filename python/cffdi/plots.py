@@ -138,3 +138,30 @@ def plot_distributions(
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def plot_campaign(
+    fractions: Mapping[str, Mapping[str, float]], path: Path, *, deadline_s: float
+) -> Path:
+    """Per scenario, one bar per method: the fraction of episodes isolated within `deadline_s`
+    of onset (for a fault-free scenario, the fraction without a false alarm).
+
+    `fractions[scenario][method]` is that fraction.
+    """
+    scenarios = list(fractions)
+    methods = list(dict.fromkeys(m for per_method in fractions.values() for m in per_method))
+    width = 0.8 / max(len(methods), 1)
+    x = np.arange(len(scenarios))
+    fig, ax = plt.subplots(figsize=(max(5.5, 1.5 * len(scenarios) + 2.5), 4.5), dpi=110)
+    for i, method in enumerate(methods):
+        values = [fractions[s].get(method, np.nan) for s in scenarios]
+        ax.bar(x + (i - (len(methods) - 1) / 2) * width, values, width, label=method)
+    ax.set_xticks(x, scenarios, rotation=15, ha="right", fontsize=8)
+    ax.set_ylim(0.0, 1.05)
+    ax.set_ylabel(f"isolated within {deadline_s:g} s\n(fault-free: no alarm)")
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(title="method", fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path

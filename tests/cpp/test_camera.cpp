@@ -46,6 +46,11 @@ TEST(Camera, JacobianMatchesCentralDifferences) {
   paper << p.z(), 0, -p.x(), 0, p.z(), -p.y();
   paper *= 800.0 * 0.02 / (p.z() * p.z());
   EXPECT_LT((square.blur_matrix(p) - paper).norm(), 1e-12);
+  // The streak is |H_blur v| for any camera, square pixels or not.
+  for (const Eigen::Vector3d& v : {Eigen::Vector3d(0.3, -0.2, 0.1), Eigen::Vector3d(-2.0, 0.5, 7.0)}) {
+    EXPECT_NEAR(cam.blur_streak(p, v), (cam.blur_matrix(p) * v).norm(),
+                1e-12 * (cam.blur_matrix(p) * v).norm());
+  }
 }
 
 TEST(Camera, CameraFrameUsesTheDcm) {

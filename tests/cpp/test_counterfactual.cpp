@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <Eigen/Cholesky>
 #include <random>
@@ -83,6 +85,18 @@ class CounterfactualTests : public ::testing::Test {
 
 Eigen::VectorXd column_means(const Eigen::MatrixXd& m) { return m.colwise().mean().transpose(); }
 
+// The q-quantile of every column (nearest rank).
+Eigen::VectorXd column_quantiles(const Eigen::MatrixXd& m, double q) {
+  Eigen::VectorXd out(m.cols());
+  for (Eigen::Index j = 0; j < m.cols(); ++j) {
+    std::vector<double> v(m.col(j).data(), m.col(j).data() + m.rows());
+    const auto rank = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(rank), v.end());
+    out[j] = v[rank];
+  }
+  return out;
+}
+
 Eigen::VectorXd column_std(const Eigen::MatrixXd& m) {
   const Eigen::MatrixXd centred = m.rowwise() - m.colwise().mean();
   return (centred.colwise().squaredNorm() / static_cast<double>(m.rows() - 1)).cwiseSqrt().transpose();
@@ -152,12 +166,15 @@ TEST_F(CounterfactualTests, EachFaultMovesItsTests) {
   const Eigen::VectorXd d1 = column_means(draws[1]);
   const Eigen::VectorXd d2 = column_means(draws[2]);
   const Eigen::VectorXd d3 = column_means(draws[3]);
-  // δ1: ego motion, optical flow and inter-frame transformation rise (the paper's Fig. 3).
-  EXPECT_GT(d1[2], h[2] + 0.5);
-  EXPECT_GT(d1[4], h[4] + 0.15);
-  // The estimates carry a fraction g ~ U(0, 1) of the spin's motion (the header), so the
-  // inter-frame test moves by about half of what the spinning truth would show.
-  EXPECT_GT(d1[5], h[5] + 0.3);
+  // δ1: ego motion, optical flow and inter-frame transformation rise (the paper's Fig. 3) in
+  // the draws whose estimate follows the spin; half of them model a frame that the EKF's gate
+  // rejected, whose estimate shows no spin (the header), so the upper quartile is compared.
+  const Eigen::VectorXd d1_upper = column_quantiles(draws[1], 0.75);
+  EXPECT_GT(d1_upper[2], h[2] + 0.5);
+  EXPECT_GT(d1_upper[4], h[4] + 0.15);
+  EXPECT_GT(d1_upper[5], h[5] + 0.3);
+  // The feature count does not depend on the estimate: every draw loses features to the blur.
+  EXPECT_GT(d1[0], h[0] + 0.05);
   // δ2: stationary pixels.
   EXPECT_GT(d2[1], h[1] + 0.5);
   // δ3: fewer features, the motion tests left healthy.
@@ -255,7 +272,8 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
         State seen_b = b;
         if (kind == FaultKind::DynamicScene) {
           // Header: the spin has built up to h ω_s at k-1 and is driven towards ω̂_z + ω_s; the
-          // estimates lie a fraction g of the way from the fault-free prediction to the truth.
+          // estimates lie a fraction g of the way from the fault-free prediction to the truth,
+          // g = 0 for a frame the gate rejected.
           std::uniform_real_distribution<double> unit(0.0, 1.0);
           const State healthy_a = a;
           const State healthy_b = b;
@@ -270,7 +288,8 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
                 dynamics.spacecraft().inertia_kg_m2);
             b = dynamics.step(b, dynamics.saturate(u), 0.02, cffdi::StateTangent::Zero(), tau);
           }
-          const double lag = unit(ref);
+          const bool rejected = unit(ref) < cffdi::kGateRejectionProbability;
+          const double lag = rejected ? 0.0 : unit(ref);
           seen_a = cffdi::state_plus(healthy_a, lag * cffdi::state_difference(a, healthy_a));
           seen_b = cffdi::state_plus(healthy_b, lag * cffdi::state_difference(b, healthy_b));
         }

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from cffdi._core import (
+    GATE_REJECTION_PROBABILITY,
     MILD_SEVERITY,
     CounterfactualConfig,
     CounterfactualSampler,
@@ -71,16 +72,16 @@ def test_faults_move_their_tests(
     sampler: CounterfactualSampler, default_simulation: Simulation
 ) -> None:
     sim = default_simulation
-    h, d1, d2, d3 = (
-        d.mean(axis=0)
-        for d in sampler.sample_all(
-            sim.initial_state, ZERO_P, ZERO_U, list(FAULT_KINDS), sim.sun_direction, Rng(8)
-        )
+    draws = sampler.sample_all(
+        sim.initial_state, ZERO_P, ZERO_U, list(FAULT_KINDS), sim.sun_direction, Rng(8)
     )
+    h, d1, d2, d3 = (d.mean(axis=0) for d in draws)
     assert (h < 0.05).all()
-    # The estimates carry a fraction g ~ U(0, 1) of the spin's motion, so the inter-frame test
-    # moves by about half of what the spinning truth would show.
-    assert d1[2] > h[2] + 0.5 and d1[4] > h[4] + 0.1 and d1[5] > h[5] + 0.3
+    # Half of δ1's draws model a frame whose pose the EKF's gate rejected, so their estimate
+    # shows no spin: the motion tests rise in the upper quartile, the feature count in all.
+    upper = np.quantile(draws[1], 0.75, axis=0)
+    assert upper[2] > h[2] + 0.5 and upper[4] > h[4] + 0.1 and upper[5] > h[5] + 0.3
+    assert d1[0] > h[0] + 0.05
     assert d2[1] > h[1] + 0.5
     assert d3[0] > h[0] + 0.05
     assert d3[2] == pytest.approx(h[2], abs=1e-9)
@@ -157,10 +158,12 @@ def _old_python_loop(
 ) -> np.ndarray:
     """The numpy-orchestrated loop distributions.py used before the C++ sampler, with the δ1
     model of counterfactual.h: the spin built up to a fraction h ~ U(0, 1) of ω_s at k-1 and
-    driven towards ω_s over the frame, the estimates a fraction g ~ U(0, 1) of the way from the
-    fault-free prediction to the spinning truth."""
+    driven towards ω_s over the frame, the estimates a fraction g of the way from the
+    fault-free prediction to the spinning truth (g = 0 for a frame the EKF's gate rejected,
+    else U(0, 1))."""
     rng = Rng(seed)
-    built, lags = np.random.default_rng(seed).uniform(0.0, 1.0, (2, samples))
+    built, lags, gate = np.random.default_rng(seed).uniform(0.0, 1.0, (3, samples))
+    lags[gate < GATE_REJECTION_PROBABILITY] = 0.0
     registry = sim.make_pipeline().registry
     inertia = sim.dynamics.spacecraft.inertia_kg_m2
     no_noise = np.zeros(12)

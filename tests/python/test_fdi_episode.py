@@ -6,15 +6,17 @@ from __future__ import annotations
 import pytest
 
 from cffdi.episode import run_episode
-from cffdi.scenario import load_scenario
+from cffdi.scenario import load_scenario, with_overrides
 from cffdi.simulation import Simulation, build_simulation
 
 FDI_KEYS = {"detected_at_s", "isolated_at_s", "isolated_fault", "final_weights", "mean_ei"}
 SEEDS = range(10)
 
 
-def _summary(repo_root, default_simulation: Simulation, name: str, method: str, seed: int):
-    scenario = load_scenario(repo_root / "scenarios" / f"{name}.toml")
+def _summary(
+    repo_root, default_simulation: Simulation, name: str, method: str, seed: int, **overrides
+):
+    scenario = with_overrides(load_scenario(repo_root / "scenarios" / f"{name}.toml"), overrides)
     sim = build_simulation(scenario, shape=default_simulation.shape)
     return run_episode(sim, method=method, seed=seed, progress=False).summary
 
@@ -59,3 +61,17 @@ def test_passive_fdi_records_the_ei_of_the_applied_control(repo_root, default_si
     assert s["mean_ei"] > 0.0
     assert s["step_time_ms"]["fdi"] > 0.0
     assert max(s["final_weights"], key=s["final_weights"].get) == "sensor_damage"
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["case1_dynamic_scene_severe", "case2_sensor_damage_severe", "case3_visually_deprived_severe"],
+)
+def test_kernel_densities_isolate_the_severe_faults_too(
+    repo_root, default_simulation, name
+) -> None:
+    for seed in range(3):
+        s = _summary(repo_root, default_simulation, name, "passive", seed, **{"fdi.density": "kde"})
+        assert s["isolated_fault"] == s["true_fault"], f"seed {seed}"
+        assert s["isolated_at_s"] - s["fault_onset_s"] <= 0.4 + 1e-9, f"seed {seed}"
+        assert s["mean_ei"] > 0.0

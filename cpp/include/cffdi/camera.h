@@ -10,6 +10,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 
 #include "cffdi/geometry.h"
 
@@ -63,6 +64,14 @@ class PinholeCamera {
   // accumulated over one exposure (the paper writes it with fx = fy = f).
   Eigen::Matrix<double, 2, 3> blur_matrix(const Eigen::Vector3d& p_camera) const {
     return exposure_s_ * projection_jacobian(p_camera);
+  }
+  // |H_blur v|, the streak of a point moving at camera-frame velocity v, without forming H_blur:
+  // the detection and the sharpness test evaluate it for every feature of every draw.
+  double blur_streak(const Eigen::Vector3d& p_camera, const Eigen::Vector3d& v_camera) const {
+    const double scale = exposure_s_ / (p_camera.z() * p_camera.z());
+    const double du = fx_ * (p_camera.z() * v_camera.x() - p_camera.x() * v_camera.z());
+    const double dv = fy_ * (p_camera.z() * v_camera.y() - p_camera.y() * v_camera.z());
+    return scale * std::sqrt(du * du + dv * dv);
   }
 
   // Points given in the asteroid frame (N x 3) into the camera frame of a spacecraft at

@@ -28,9 +28,13 @@
 // shows only a few frames later, and δ1 loses those frames to δ3.
 // The detected features move with the truth, but the tests that read the pipeline's estimate
 // (ego motion, sharpness, optical flow, inter-frame) see the EKF, which does not model the
-// disturbance and whose gate rejects the poses that show it: the estimates lie a fraction
-// g ~ U(0, 1) of the way from the fault-free prediction (the belief at k-1, its propagation
-// under u at k) to the spinning truth, x̂ = x_free ⊕ g (x ⊖ x_free), one g per draw.
+// disturbance and whose gate rejects the poses that show it: the estimates lie a fraction g of
+// the way from the fault-free prediction (the belief at k-1, its propagation under u at k) to
+// the spinning truth, x̂ = x_free ⊕ g (x ⊖ x_free), one g per draw: g = 0 with probability
+// kGateRejectionProbability (the gate rejected the frame's pose, so the estimate is the
+// prediction and shows no spin at all), otherwise g ~ U(0, 1). Without the rejected frames the
+// hypothesis cannot explain a first faulty frame that has lost features to the blur while the
+// estimate reports no motion, and δ1 loses it to δ3.
 // The prediction carries no process noise: the belief's P, not Q, is the uncertainty that
 // matters over one frame.
 //
@@ -46,8 +50,13 @@
 // numbers are the same as on the full map, at a fraction of the cost. Reliability tests see this
 // candidate map in their context, and the records' landmark ids index it.
 //
-// Cost and threads. The sampler owns its buffers (belief draws, propagated states, frame
-// records) and reuses them across calls, so `sample` and `sample_all` are not const: use one
+// Shared geometry. Under δ0, δ2 and δ3 the draws detect at the same states x_{k-1}, x_k, so
+// their fault-independent geometry (frontend.h's project_landmarks) is computed once per draw
+// and only the faults' selection and random effects run per hypothesis, with the same numbers
+// as a full detection.
+//
+// Cost and threads. The sampler owns its buffers (belief draws, propagated states, projections,
+// frame records) and reuses them across calls, so `sample` and `sample_all` are not const: use one
 // sampler per thread. The planner calls them at every tree node.
 #pragma once
 
@@ -62,6 +71,11 @@
 #include "cffdi/reliability.h"
 
 namespace cffdi {
+
+// The share of δ1's frames whose pose the EKF's chi-square gate rejects (see above): in the
+// closed loop (Case 1 severe, 10 seeds) 40 % of the frames of the fault's first second and two
+// thirds of its first three frames are rejected.
+inline constexpr double kGateRejectionProbability = 0.5;
 
 struct CounterfactualConfig {
   int samples = 30;         // N draws per hypothesis (the paper's 30 fault scenarios)
@@ -117,9 +131,8 @@ class CounterfactualSampler {
   void select_candidates(const Eigen::Vector3d& sun);
   State propagate(const State& x, const Eigen::Vector3d& wheel_torque,
                   const FaultScenario* spin) const;
-  void fill_record(FrameRecord& record, const State& x, const State& estimate, double time_s,
-                   const FaultScenario& fault, const Eigen::Vector3d& sun,
-                   std::mt19937_64& rng) const;
+  void fill_record(FrameRecord& record, Detections detections, const State& estimate,
+                   double time_s) const;
 
   LandmarkMap map_;
   PinholeCamera camera_;
@@ -133,6 +146,9 @@ class CounterfactualSampler {
   LandmarkMap candidate_;
   std::vector<State> belief_;
   std::vector<State> healthy_next_;
+  // The fault-independent half of the detection at belief_ and healthy_next_ (frontend.h).
+  std::vector<ProjectedLandmarks> projected_prev_;
+  std::vector<ProjectedLandmarks> projected_next_;
   FrameRecord records_[2];
   std::vector<const FrameRecord*> window_;
 };

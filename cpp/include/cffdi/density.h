@@ -23,8 +23,8 @@
 // draws come from the caller's generator; for a KDE p they are its own samples, and log p is
 // the leave-one-out density, because a sample's own kernel would add log(1/N) K(0) to every
 // term and bias the estimate upwards. When the ED is a single Gaussian (one admissible control)
-// D_detect is closed-form too. Logs are natural (nats). Draws use std::normal_distribution on
-// the caller's std::mt19937_64, so they repeat for a given seed and standard library.
+// D_detect is closed-form too. Logs are natural (nats). Gaussian draws are OpenCV's ziggurat
+// normals seeded from the caller's std::mt19937_64, so they repeat for a given seed.
 #pragma once
 
 #include <Eigen/Cholesky>

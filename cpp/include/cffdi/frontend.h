@@ -74,6 +74,26 @@ Detections detect_geometric(const LandmarkMap& map, const PinholeCamera& camera,
                             const GeometricDetectionConfig& config, const FaultScenario& fault,
                             std::mt19937_64& rng, const MeshVisibility& visibility = {});
 
+// The geometric detection in two halves, for callers that detect at one state under several
+// faults (the counterfactual sampler): the fault-independent geometry once, then the fault's
+// selection and random effects per fault. detect_projected(project_landmarks(...), ...) gives
+// exactly detect_geometric's numbers and draws.
+struct ProjectedLandmarks {
+  State state = State::Zero();               // where the camera was
+  std::vector<int> ids;                      // landmarks in view, facing, visible; increasing
+  Eigen::Matrix<double, Eigen::Dynamic, 3> camera_points;  // one row per id
+  Eigen::Matrix<double, Eigen::Dynamic, 2> pixels;         // their noise-free projections
+  Eigen::VectorXd brightness;                              // b_i, for the window of C(e)
+};
+// Fills `out` (reusing its storage).
+void project_landmarks(const LandmarkMap& map, const PinholeCamera& camera, const State& x,
+                       const Eigen::Vector3d& sun_direction,
+                       const GeometricDetectionConfig& config, ProjectedLandmarks& out,
+                       const MeshVisibility& visibility = {});
+Detections detect_projected(const ProjectedLandmarks& projected, const PinholeCamera& camera,
+                            const GeometricDetectionConfig& config, const FaultScenario& fault,
+                            std::mt19937_64& rng);
+
 struct AssociationConfig {
   double gate_px = 6.0;  // a detection further than this from a predicted landmark is unmatched
 };
