@@ -47,9 +47,12 @@ def save_view(image: NDArray[np.uint8], path: Path, title: str = "") -> Path:
 
 
 def plot_episode(result: EpisodeResult, path: Path) -> Path:
-    """Estimation errors, reliability tests, feature counts and torque against time."""
+    """Estimation errors, reliability tests, feature counts, torque and, with an FDI method,
+    the hypothesis weights and the isolated fault against time."""
     t = result.column("t_s")
-    fig, axes = plt.subplots(4, 1, figsize=(8.5, 10), dpi=110, sharex=True)
+    diagnosed = result.summary["method"] != "none"
+    rows = 5 if diagnosed else 4
+    fig, axes = plt.subplots(rows, 1, figsize=(8.5, 2.5 * rows), dpi=110, sharex=True)
     ax = axes[0]
     ax.plot(t, result.column("position_error_m"), color="tab:blue", label="position [m]")
     ax.plot(
@@ -70,8 +73,10 @@ def plot_episode(result: EpisodeResult, path: Path) -> Path:
     for axis, color in zip("xyz", ("tab:red", "tab:green", "tab:blue"), strict=True):
         axes[3].plot(t, 1e3 * result.column(f"torque_{axis}_nm"), color=color, label=axis)
     axes[3].set_ylabel("torque [mN m]")
-    axes[3].set_xlabel("time [s]")
     axes[3].legend(loc="upper right", ncols=3, fontsize=8)
+    if diagnosed:
+        _plot_diagnosis(axes[4], result)
+    axes[-1].set_xlabel("time [s]")
     summary = result.summary
     onset = summary.get("fault_onset_s")
     for ax in axes:
@@ -92,6 +97,24 @@ def plot_episode(result: EpisodeResult, path: Path) -> Path:
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def _plot_diagnosis(ax: plt.Axes, result: EpisodeResult) -> None:
+    """The faults' weights from the declaration on, and the isolated fault on the right axis."""
+    t = result.column("t_s")
+    declared = result.column("fdi_detected") > 0.5
+    names = list(FAULT_COLOURS)
+    for j, name in enumerate(names[1:], start=1):
+        weight = np.where(declared, result.column(f"w{j}"), np.nan)
+        ax.plot(t, weight, color=FAULT_COLOURS[name], label=f"w {name}")
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_ylabel("weight (declared)")
+    ax.legend(loc="center right", fontsize=7)
+    isolated = ax.twinx()
+    isolated.step(t, result.column("isolated"), where="post", color="k", lw=1.0)
+    isolated.set_ylim(-0.2, len(names) - 0.8)
+    isolated.set_yticks(range(len(names)), names, fontsize=7)
+    isolated.set_ylabel("isolated", fontsize=8)
 
 
 DENSITY_CEILING = 15.0  # a near-constant test is a spike; keep the others readable

@@ -75,3 +75,18 @@ def test_kernel_densities_isolate_the_severe_faults_too(
         assert s["isolated_fault"] == s["true_fault"], f"seed {seed}"
         assert s["isolated_at_s"] - s["fault_onset_s"] <= 0.4 + 1e-9, f"seed {seed}"
         assert s["mean_ei"] > 0.0
+
+
+def test_episode_plot_shows_the_diagnosis(repo_root, default_simulation, tmp_path) -> None:
+    import matplotlib.image
+
+    from cffdi.plots import plot_episode
+
+    scenario = load_scenario(repo_root / "scenarios" / "case3_visually_deprived_severe.toml")
+    sim = build_simulation(scenario, shape=default_simulation.shape)
+    passive = run_episode(sim, method="passive", seed=0, progress=False)
+    without = run_episode(sim, method="none", seed=0, progress=False)
+    tall = matplotlib.image.imread(plot_episode(passive, tmp_path / "passive.png"))
+    short = matplotlib.image.imread(plot_episode(without, tmp_path / "none.png"))
+    # One more panel, for the weights and the isolated fault.
+    assert tall.shape[0] > 1.2 * short.shape[0]
