@@ -1,11 +1,11 @@
-"""Cost of the counterfactual model for one control candidate: sample_all over the four
-hypotheses δ0..δ3 with 30 draws each, as the planner calls it at every tree node (the target is
-1 ms together with the EI), against the same sampling orchestrated from Python with numpy (the
-loop distributions.py ran before the C++ sampler: one bound call per fault scenario, RK4 step,
-detection and registry evaluation).
+"""Cost of the counterfactual model for one control candidate, as the planner pays it at every
+tree node: sample_all over the four hypotheses δ0..δ3 with 30 draws each, alone and together
+with the EI against an ED of 5 admissible controls (the target is 1 ms for both together);
+against the same computation orchestrated from Python with numpy and scipy (one bound call per
+fault scenario, RK4 step, detection and registry evaluation; bench_information's numpy EI).
 
-Measured on the default scenario at its initial state with the EKF's initial covariance and a
-small torque. Prints the figures (medians over rounds); asserts nothing.
+Measured on the default scenario at its initial state with a small belief covariance and
+torque. Prints the figures (medians over rounds) and the ratios; asserts nothing.
 
     python benchmarks/bench_counterfactual.py [--repeats N] [--rounds R] [--samples S]
 """

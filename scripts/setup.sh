@@ -61,5 +61,5 @@ log "building cffdi (editable, $PY_BUILD_DIR)"
   -Cbuild-dir="$PY_BUILD_DIR" -Ccmake.define.CFFDI_BUILD_TESTS=ON)
 
 export PATH="$VENV/bin:$PATH"
-export CFFDI_ROOT="$ROOT"
+export CFFDI_REPO="$ROOT"
 export CFFDI_PY_BUILD_DIR="$ROOT/$PY_BUILD_DIR"

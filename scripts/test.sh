@@ -4,7 +4,7 @@
 # a C++ consumer of the installed CMake package, the lint and stub checks, and pytest.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
-cd "$CFFDI_ROOT"
+cd "$CFFDI_REPO"
 JOBS="$(nproc)"
 step() { printf '\n==== %s\n' "$*"; }
 
