@@ -13,15 +13,12 @@ torque. Prints the figures (medians over rounds) and the ratios; asserts nothing
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 import cffdi._core as core
-from bench_information import KL_DRAWS, numpy_ei
+from bench_information import KL_DRAWS, numpy_ei, per_call_us
 from cffdi._core import (
     FaultKind,
     FaultScenario,
@@ -113,16 +110,6 @@ def _propagate(sim: Simulation, x: np.ndarray, u: np.ndarray) -> np.ndarray:
     return x
 
 
-def median_ms(fn: Callable[[], object], repeats: int, rounds: int) -> float:
-    times = []
-    for _ in range(rounds):
-        t0 = time.perf_counter()
-        for _ in range(repeats):
-            fn()
-        times.append((time.perf_counter() - t0) / repeats * 1e3)
-    return statistics.median(times)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--repeats", type=int, default=50, help="calls per round (C++)")
@@ -142,15 +129,23 @@ def main() -> None:
     rng = Rng(1)
     np_rng = np.random.default_rng(1)
 
-    cpp_ms = median_ms(
-        lambda: sampler.sample_all(x, covariance, torque, hypotheses, sim.sun_direction, rng),
-        args.repeats,
-        args.rounds,
+    cpp_ms = (
+        per_call_us(
+            lambda: sampler.sample_all(x, covariance, torque, hypotheses, sim.sun_direction, rng),
+            args.repeats,
+            args.rounds,
+        )
+        / 1e3
     )
-    py_ms = median_ms(
-        lambda: python_sample_all(sim, registry, x, covariance, torque, args.samples, rng, np_rng),
-        max(1, args.repeats // 25),
-        args.rounds,
+    py_ms = (
+        per_call_us(
+            lambda: python_sample_all(
+                sim, registry, x, covariance, torque, args.samples, rng, np_rng
+            ),
+            max(1, args.repeats // 25),
+            args.rounds,
+        )
+        / 1e3
     )
     draws = len(hypotheses) * args.samples
     print(
@@ -181,8 +176,8 @@ def main() -> None:
         draws = python_sample_all(sim, registry, x, covariance, torque, args.samples, rng, np_rng)
         return numpy_ei(draws, healthy, np_rng)
 
-    cpp_total = median_ms(cpp_candidate, args.repeats, args.rounds)
-    py_total = median_ms(numpy_candidate, max(1, args.repeats // 25), args.rounds)
+    cpp_total = per_call_us(cpp_candidate, args.repeats, args.rounds) / 1e3
+    py_total = per_call_us(numpy_candidate, max(1, args.repeats // 25), args.rounds) / 1e3
     print(
         f"C++ sample_all + EI       {cpp_total:8.3f} ms per control candidate "
         f"(ED of {ADMISSIBLE} controls, {KL_DRAWS} KL draws; target 1 ms)"

@@ -190,7 +190,8 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
     State spun0, spun1, seen0, seen1;
     const State* e0 = x0;
     const State* e1 = x1;
-    if (fault.kind == FaultKind::DynamicScene && fault.severity > 0.0) {
+    const bool spinning = fault.kind == FaultKind::DynamicScene && fault.severity > 0.0;
+    if (spinning) {
       // The spin builds up with the truth's time constant from an onset the hypothesis does not
       // know, so at k-1 it has reached a fraction h ~ U(0, 1) of ω_s, and the disturbance keeps
       // driving it towards ω_s over the frame (see the header).
@@ -217,7 +218,7 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
       e0 = &seen0;
       e1 = &seen1;
     }
-    if (x0 == &belief_[iu]) {
+    if (!spinning) {
       fill_record(records_[0], detect_projected(projected_prev_[iu], camera_, detection_, fault, rng),
                   *e0, 0.0);
       fill_record(records_[1], detect_projected(projected_next_[iu], camera_, detection_, fault, rng),

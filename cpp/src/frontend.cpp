@@ -194,9 +194,12 @@ Detections detect_projected(const ProjectedLandmarks& projected, const PinholeCa
   cv::RNG noise(rng());
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const double inv_blur_scale = 1.0 / config.blur_scale_px;
+  // The camera's motion matters only to the blur, so the DCM is built only under δ1.
   const State& x = projected.state;
   const Eigen::Vector3d velocity_camera =
-      quat_to_dcm(quat_normalize(x.segment<4>(kAttitude))) * x.segment<3>(kVelocity);
+      blur ? Eigen::Vector3d(quat_to_dcm(quat_normalize(x.segment<4>(kAttitude))) *
+                             x.segment<3>(kVelocity))
+           : Eigen::Vector3d::Zero();
   const Eigen::Vector3d rate = x.segment<3>(kRate);
   for (Eigen::Index k = 0; k < n_projected; ++k) {
     const Eigen::Vector2d pixel = projected.pixels.row(k).transpose();

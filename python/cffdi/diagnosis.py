@@ -87,6 +87,12 @@ class Diagnoser:
         # of the noise is the product of the noise scales.
         self.log_inlier = float(np.log1p(-fdi.outlier_weight))
         self.log_outlier = float(np.log(fdi.outlier_weight) + np.sum(np.log(self.noise)))
+        # Kernels h^2 Sigma + I (Scott's h; I the unit noise in these units), through the
+        # regularization 1/h^2 that fit_kde adds to Sigma before scaling by h^2.
+        self.bandwidth = scott_factor(fdi.samples, len(self.noise))
+        self.kde_config = InformationConfig(
+            model=DensityModel.Kde, kl_draws=KL_DRAWS, regularization=1.0 / self.bandwidth**2
+        )
 
     def step(
         self,
@@ -133,17 +139,9 @@ class Diagnoser:
     def _kde(
         self, scaled: list[NDArray[np.float64]], observed: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], InformationMetrics]:
-        """Log-likelihoods and information metrics under kernel densities.
-
-        The kernel covariance is h^2 Sigma + I (Scott's h; I the unit noise in these units),
-        through the regularization 1/h^2 that fit_kde adds to Sigma before scaling by h^2.
-        """
-        count, dimension = scaled[0].shape
-        h = scott_factor(count, dimension)
-        config = InformationConfig(
-            model=DensityModel.Kde, kl_draws=KL_DRAWS, regularization=1.0 / h**2
-        )
-        kdes = [fit_kde(s, h, config.regularization) for s in scaled]
+        """Log-likelihoods and information metrics under the kernel densities."""
+        config = self.kde_config
+        kdes = [fit_kde(s, self.bandwidth, config.regularization) for s in scaled]
         point = observed[np.newaxis, :]
         log_likelihoods = np.array([float(k.log_density(point)[0]) for k in kdes])
         metrics = information_metrics(
