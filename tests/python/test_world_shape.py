@@ -194,15 +194,18 @@ def test_load_missing_file_names_path(tmp_path):
         load_shape(path)
 
 
-def test_load_non_watertight_names_path_and_holes(small_shape, tmp_path):
+def test_load_fills_a_missing_face(small_shape, tmp_path):
     holed = small_shape.mesh.copy()
     keep = np.ones(len(holed.faces), dtype=bool)
     keep[0] = False
     holed.update_faces(keep)
     path = tmp_path / "holed.obj"
     holed.export(path)
-    with pytest.raises(ShapeModelError, match=r"holed\.obj.*3 open edges"):
-        load_shape(path)
+    loaded = load_shape(path)
+    assert loaded.repair is not None
+    assert (loaded.repair.filled_holes, loaded.repair.added_faces) == (1, 1)
+    assert loaded.mesh.is_watertight
+    assert loaded.volume_m3 == pytest.approx(small_shape.volume_m3, rel=1e-3)
 
 
 def test_load_unsupported_extension(tmp_path):
@@ -219,11 +222,14 @@ def test_load_file_without_faces(tmp_path):
         load_shape(path)
 
 
-def test_load_garbage_is_unreadable_or_empty(tmp_path):
-    path = tmp_path / "garbage.ply"
-    path.write_bytes(b"\x00\x01 not a ply file at all")
-    with pytest.raises(ShapeModelError, match=r"garbage\.ply"):
+@pytest.mark.parametrize("suffix", [".obj", ".ply", ".stl"])
+def test_load_garbage_names_the_file_and_nothing_internal(tmp_path, suffix):
+    path = tmp_path / f"garbage{suffix}"
+    path.write_bytes(b"\x00\x01" + np.random.default_rng(0).bytes(3000))
+    with pytest.raises(ShapeModelError, match=rf"garbage\{suffix}: (not|neither) a") as info:
         load_shape(path)
+    # The parsers' own failures (a missing optional decoder, an overflowing count) stay inside.
+    assert "module" not in str(info.value) and "Overflow" not in str(info.value)
 
 
 def test_load_bad_scale(small_shape, tmp_path):

@@ -10,8 +10,10 @@ it. Typical use::
 """
 
 from cffdi.world.albedo import ALBEDO_MAX, ALBEDO_MIN, AlbedoModel, fractal_noise
+from cffdi.world.bodies import generate_contact_binary, generate_pitted_body
 from cffdi.world.exposure import blur_streak_px, render_exposure, subframe_count
 from cffdi.world.landmarks import LANDMARK_ALBEDO_RANGE, Landmarks, sample_landmarks
+from cffdi.world.mesh_repair import ShapeRepair
 from cffdi.world.orbit import OrbitState, initial_state, orbit_plane_basis, sun_terminator_orbit
 from cffdi.world.render import (
     DEFAULT_GAIN,
@@ -44,9 +46,12 @@ __all__ = [
     "RenderedFrame",
     "Renderer",
     "ShapeModel",
+    "ShapeRepair",
     "blur_streak_px",
     "fractal_noise",
     "generate_apophis_like",
+    "generate_contact_binary",
+    "generate_pitted_body",
     "initial_state",
     "landmark_visibility",
     "load_shape",

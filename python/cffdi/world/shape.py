@@ -6,7 +6,10 @@ body, centred on its centre of mass, in metres. Two ways in:
 - :func:`generate_apophis_like` builds a synthetic stand-in for 99942 Apophis that needs no
   download: an elongated, bilobed body (radar shows two unequal lobes joined by a neck) with
   craters and boulders, so that images have relief and shadows to detect features on;
-- :func:`load_shape` reads a published shape model (OBJ/PLY/STL) and checks it is usable.
+- :func:`load_shape` reads a published shape model (OBJ/PLY/STL) as published, repairs what
+  publishing does to a mesh (:mod:`cffdi.world.mesh_repair`) and says what it repaired.
+
+:mod:`cffdi.world.bodies` builds other kinds of body from the same pieces.
 
 Frame: the asteroid frame A has its origin at the centre of mass and axes fixed to the body;
 generated bodies are also aligned with their principal axes, long axis = x.
@@ -14,8 +17,8 @@ generated bodies are also aligned with their principal axes, long axis = x.
 
 from __future__ import annotations
 
+import logging
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +27,10 @@ import trimesh
 from numpy.typing import NDArray
 
 from cffdi.errors import ShapeModelError
+from cffdi.world.mesh_repair import ShapeRepair, read_mesh, repair_mesh
+from cffdi.world.relief import RadiusFunction, ellipsoid_exit, hills, radial_relief
+
+logger = logging.getLogger(__name__)
 
 #: Newton's constant of gravitation, CODATA 2018, m^3 kg^-1 s^-2.
 GRAVITATIONAL_CONSTANT: float = 6.67430e-11
@@ -41,12 +48,14 @@ class ShapeModel:
     """A watertight body in the asteroid frame (metres, origin at the centre of mass).
 
     Equality is identity (``eq=False``): comparing two meshes vertex by vertex is rarely what a
-    caller means and a mutable mesh cannot be hashed safely.
+    caller means and a mutable mesh cannot be hashed safely. ``repair`` says what
+    :func:`load_shape` changed in the file's mesh; it is None for a generated body.
     """
 
     mesh: trimesh.Trimesh
     bulk_density_kg_m3: float
     name: str
+    repair: ShapeRepair | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.mesh, trimesh.Trimesh):
@@ -82,7 +91,7 @@ class ShapeModel:
     @property
     def long_axis_m(self) -> float:
         """Largest extent of the vertices along the principal axes of inertia."""
-        extents = np.ptp(self.mesh.vertices @ _principal_axes(self.mesh).T, axis=0)
+        extents = np.ptp(self.mesh.vertices @ principal_axes(self.mesh).T, axis=0)
         return float(extents.max())
 
     @property
@@ -91,7 +100,7 @@ class ShapeModel:
         return float(np.linalg.norm(self.mesh.vertices, axis=1).max())
 
 
-def _principal_axes(mesh: trimesh.Trimesh) -> NDArray[np.float64]:
+def principal_axes(mesh: trimesh.Trimesh) -> NDArray[np.float64]:
     """Rows are the principal axes, ascending moment (x = long axis), right-handed.
 
     The sign of the first two axes is fixed by the third moment of the vertex coordinates so
@@ -113,35 +122,54 @@ def _density(value: object) -> float:
     return float(value)
 
 
-def _recentre(mesh: trimesh.Trimesh) -> None:
+def recentre(mesh: trimesh.Trimesh) -> None:
+    """Translate ``mesh`` so that its centre of mass (uniform density) is the origin."""
     mesh.apply_translation(-np.asarray(mesh.center_mass, dtype=np.float64))
 
 
-def _ellipsoid_exit(
-    dirs: NDArray[np.float64], centre: NDArray[np.float64], semi: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Distance from the origin (inside the ellipsoid) to its surface along unit ``dirs``."""
-    d = dirs / semi
-    c = centre / semi
-    a = np.einsum("ij,ij->i", d, d)
-    b = -2.0 * (d @ c)
-    cc = float(c @ c) - 1.0
-    return (-b + np.sqrt(b * b - 4.0 * a * cc)) / (2.0 * a)
+def align_to_principal_axes(mesh: trimesh.Trimesh) -> None:
+    """Move the centre of mass to the origin and turn the principal axes onto x, y, z."""
+    recentre(mesh)
+    mesh.vertices = mesh.vertices @ principal_axes(mesh).T
 
 
-def _cap_distance(dirs: NDArray[np.float64], centre: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Great-circle angle between unit directions and one unit direction."""
-    return np.arccos(np.clip(dirs @ centre, -1.0, 1.0))
+def check_generator_arguments(
+    seed: object, subdivisions: object, craters: object, boulders: object, **lengths: object
+) -> None:
+    """The checks every body generator makes on its common arguments, naming the bad one."""
+    for name, value in (("seed", seed), ("subdivisions", subdivisions)):
+        if not isinstance(value, int | np.integer) or isinstance(value, bool):
+            raise ShapeModelError(f"{name} must be an int, got {value!r}")
+    if not 1 <= int(subdivisions) <= 8:  # type: ignore[call-overload]
+        raise ShapeModelError(f"subdivisions must be in [1, 8], got {subdivisions}")
+    for name, count in (("craters", craters), ("boulders", boulders)):
+        if not isinstance(count, int | np.integer) or isinstance(count, bool) or count < 0:
+            raise ShapeModelError(f"{name} must be a non-negative int, got {count!r}")
+    for name, length in lengths.items():
+        if (
+            isinstance(length, bool)
+            or not isinstance(length, int | float | np.floating | np.integer)
+            or not (math.isfinite(length) and length > 0)
+        ):
+            raise ShapeModelError(f"{name} must be finite and positive, got {length!r}")
 
 
-def _random_directions(rng: np.random.Generator, n: int) -> NDArray[np.float64]:
-    v = rng.normal(size=(n, 3))
-    return v / np.linalg.norm(v, axis=1, keepdims=True)
+def unit_icosphere(subdivisions: int) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Unit vertex directions and faces (outward winding) of an icosphere of 20 * 4^n faces."""
+    sphere = trimesh.creation.icosphere(subdivisions=subdivisions, radius=1.0)
+    dirs = np.asarray(sphere.vertices, dtype=np.float64)
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    return dirs, np.asarray(sphere.faces, dtype=np.int64)
+
+
+def shape_model(mesh: trimesh.Trimesh, bulk_density_kg_m3: object, name: str) -> ShapeModel:
+    """A generated body's ShapeModel, with the density checked as every generator does."""
+    return ShapeModel(mesh=mesh, bulk_density_kg_m3=_density(bulk_density_kg_m3), name=name)
 
 
 def _base_radius(
     dirs: NDArray[np.float64], rng: np.random.Generator
-) -> tuple[NDArray[np.float64], Callable[[NDArray[np.float64]], NDArray[np.float64]]]:
+) -> tuple[NDArray[np.float64], RadiusFunction]:
     """Radial function of two unequal ellipsoidal lobes joined by a smooth neck.
 
     Both lobes contain the origin, so their union is star-shaped and its radius is the max of
@@ -153,28 +181,16 @@ def _base_radius(
     big_s = np.array([156.0, 164.0, 147.0]) * jitter[:3]
     small_c = np.array([100.0, rng.uniform(-10, 10), rng.uniform(-10, 10)])
     small_s = np.array([120.0, 125.0, 114.0]) * jitter[3:]
-    hills = _random_directions(rng, 14)
-    hill_amp = rng.uniform(-0.05, 0.05, size=14)
-    hill_width = rng.uniform(0.25, 0.7, size=14)
+    modulation = hills(rng)
 
     def radius(u: NDArray[np.float64]) -> NDArray[np.float64]:
-        r1 = _ellipsoid_exit(u, big_c, big_s)
-        r2 = _ellipsoid_exit(u, small_c, small_s)
+        r1 = ellipsoid_exit(u, big_c, big_s)
+        r2 = ellipsoid_exit(u, small_c, small_s)
         k = 12.0  # p-norm: large enough for a waist, small enough for a smooth neck
         r = (r1**k + r2**k) ** (1.0 / k)
-        modulation = np.ones_like(r)
-        for centre, amp, width in zip(hills, hill_amp, hill_width, strict=True):
-            modulation += amp * np.exp(-((_cap_distance(u, centre) / width) ** 2))
-        return r * modulation
+        return r * modulation(u)
 
     return radius(dirs), radius
-
-
-def _power_law(rng: np.random.Generator, n: int, lo: float, hi: float, slope: float) -> NDArray:
-    """Sizes with a cumulative power law N(>D) ~ D^-slope between lo and hi (inverse CDF)."""
-    x = rng.uniform(size=n)
-    a, b = lo**-slope, hi**-slope
-    return (a - x * (a - b)) ** (-1.0 / slope)
 
 
 def generate_apophis_like(
@@ -202,20 +218,14 @@ def generate_apophis_like(
     ``subdivisions=6`` gives 81,920 faces, facets of about 4 m: fine enough for 1 m pixels at
     1 km to show boulder shadows, small enough to build in well under a second.
     """
-    for name, value in (("seed", seed), ("subdivisions", subdivisions)):
-        if not isinstance(value, int | np.integer) or isinstance(value, bool):
-            raise ShapeModelError(f"{name} must be an int, got {value!r}")
-    if not 1 <= subdivisions <= 8:
-        raise ShapeModelError(f"subdivisions must be in [1, 8], got {subdivisions}")
-    for name, count in (("craters", craters), ("boulders", boulders)):
-        if not isinstance(count, int | np.integer) or isinstance(count, bool) or count < 0:
-            raise ShapeModelError(f"{name} must be a non-negative int, got {count!r}")
-    for name, length in (
-        ("equivalent_diameter_m", equivalent_diameter_m),
-        ("long_axis_m", long_axis_m),
-    ):
-        if not (math.isfinite(length) and length > 0):
-            raise ShapeModelError(f"{name} must be finite and positive, got {length!r}")
+    check_generator_arguments(
+        seed,
+        subdivisions,
+        craters,
+        boulders,
+        equivalent_diameter_m=equivalent_diameter_m,
+        long_axis_m=long_axis_m,
+    )
     ratio = long_axis_m / equivalent_diameter_m
     if not 1.05 <= ratio <= 3.0:
         raise ShapeModelError(
@@ -224,38 +234,12 @@ def generate_apophis_like(
         )
 
     rng = np.random.default_rng(seed)
-    sphere = trimesh.creation.icosphere(subdivisions=subdivisions, radius=1.0)
-    dirs = np.asarray(sphere.vertices, dtype=np.float64)
-    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    dirs, faces = unit_icosphere(subdivisions)
     radius, radius_at = _base_radius(dirs, rng)
-    relief = np.zeros_like(radius)
-
-    crater_dirs = _random_directions(rng, craters)
-    crater_r = _power_law(rng, craters, 6.0, 45.0, 1.8)
-    crater_depth = crater_r * rng.uniform(0.18, 0.3, size=craters)
-    crater_rim = crater_r * rng.uniform(0.03, 0.07, size=craters)
-    crater_base = radius_at(crater_dirs)
-    for c, rc, depth, rim, rbase in zip(
-        crater_dirs, crater_r, crater_depth, crater_rim, crater_base, strict=True
-    ):
-        d = _cap_distance(dirs, c) * rbase / rc
-        inside = d < 1.0
-        relief[inside] -= depth * (1.0 - d[inside] ** 2)
-        relief += rim * np.exp(-(((d - 1.0) / 0.22) ** 2))
-
-    boulder_dirs = _random_directions(rng, boulders)
-    boulder_r = _power_law(rng, boulders, 5.0, 14.0, 2.0)
-    boulder_h = boulder_r * rng.uniform(0.4, 0.8, size=boulders)
-    boulder_base = radius_at(boulder_dirs)
-    for c, rb, height, rbase in zip(boulder_dirs, boulder_r, boulder_h, boulder_base, strict=True):
-        d2 = (_cap_distance(dirs, c) * rbase / rb) ** 2
-        inside = d2 < 1.0
-        relief[inside] += height * (1.0 - d2[inside]) ** 1.5
-
+    relief = radial_relief(dirs, radius_at, rng, craters, boulders)
     radius = np.maximum(radius + relief, 0.2 * radius)
-    mesh = trimesh.Trimesh(vertices=dirs * radius[:, None], faces=sphere.faces, process=False)
-    _recentre(mesh)
-    mesh.vertices = mesh.vertices @ _principal_axes(mesh).T
+    mesh = trimesh.Trimesh(vertices=dirs * radius[:, None], faces=faces, process=False)
+    align_to_principal_axes(mesh)
 
     volume0 = float(mesh.volume)
     length0 = float(np.ptp(mesh.vertices[:, 0]))
@@ -263,18 +247,8 @@ def generate_apophis_like(
     uniform = math.sqrt((volume / volume0) / (long_axis_m / length0))
     stretch = (long_axis_m / length0) / uniform
     mesh.vertices = mesh.vertices * (uniform * np.array([stretch, 1.0, 1.0]))
-    _recentre(mesh)  # a linear map keeps the centre of mass at 0; this removes rounding only
-    return ShapeModel(
-        mesh=mesh,
-        bulk_density_kg_m3=_density(bulk_density_kg_m3),
-        name=f"apophis-like(seed={seed})",
-    )
-
-
-def _open_edge_count(mesh: trimesh.Trimesh) -> tuple[int, int]:
-    """Edges used by one face only (holes) and by more than two (non-manifold)."""
-    _, counts = np.unique(mesh.edges_sorted, axis=0, return_counts=True)
-    return int(np.count_nonzero(counts == 1)), int(np.count_nonzero(counts > 2))
+    recentre(mesh)  # a linear map keeps the centre of mass at 0; this removes rounding only
+    return shape_model(mesh, bulk_density_kg_m3, f"apophis-like(seed={seed})")
 
 
 def load_shape(
@@ -286,11 +260,13 @@ def load_shape(
     """Read an OBJ, PLY or STL shape model and return it in metres, centred on its centre of mass.
 
     ``scale`` multiplies the file's coordinates into metres (radar models are usually in km:
-    ``scale=1000``). A file holding several meshes is concatenated. Duplicate vertices are
-    merged (STL stores none shared), and an inside-out mesh is flipped so its volume is
-    positive. Raises :class:`ShapeModelError` naming the path if the file is missing or
-    unreadable, of another format, has no faces, or is not watertight (with the count of open
-    and non-manifold edges, which is what a user needs to judge whether to repair it).
+    ``scale=1000``). A file holding several meshes is concatenated. The file is read as
+    published and repaired (:func:`cffdi.world.mesh_repair.repair_mesh`): coincident vertices
+    merged, collapsed and repeated faces dropped, small holes filled, the winding made
+    consistent and outward; ``ShapeModel.repair`` says what was done, and one INFO line is
+    logged. Raises :class:`ShapeModelError` naming the path if the file is missing, of another
+    format, unreadable, has no faces, or cannot be repaired into a closed body (with what is
+    wrong: open or non-manifold edges, or no enclosed volume).
     """
     p = Path(path)
     if not (isinstance(scale, int | float) and math.isfinite(scale) and scale > 0):
@@ -301,32 +277,15 @@ def load_shape(
         )
     if not p.is_file():
         raise ShapeModelError(f"{p}: no such file")
+    density = _density(bulk_density_kg_m3)
     try:
-        loaded = trimesh.load(str(p), file_type=p.suffix.lower()[1:], process=True)
-    except Exception as exc:  # trimesh raises many kinds for a bad file; name the path
-        raise ShapeModelError(f"{p}: unreadable shape model ({exc})") from exc
-    if isinstance(loaded, trimesh.Scene):
-        parts = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
-        if not parts:
-            raise ShapeModelError(f"{p}: file has no faces")
-        mesh = trimesh.util.concatenate(parts) if len(parts) > 1 else parts[0]
-    elif isinstance(loaded, trimesh.Trimesh):
-        mesh = loaded
-    else:
-        raise ShapeModelError(f"{p}: file has no faces (read a {type(loaded).__name__})")
-    if len(mesh.faces) == 0:
-        raise ShapeModelError(f"{p}: file has no faces")
-    mesh.merge_vertices()
-    if not mesh.is_watertight:
-        holes, non_manifold = _open_edge_count(mesh)
+        mesh, repair = repair_mesh(read_mesh(p))
+    except ShapeModelError as exc:
+        message = str(exc)
         raise ShapeModelError(
-            f"{p}: mesh is not watertight ({holes} open edges, {non_manifold} non-manifold "
-            "edges); repair it before use"
-        )
-    if not mesh.is_winding_consistent:
-        trimesh.repair.fix_winding(mesh)
-    if mesh.volume < 0:
-        mesh.invert()
+            message if message.startswith(f"{p}:") else f"{p}: {message}"
+        ) from None
+    logger.info("shape model %s: %s", p, repair.summary())
     mesh.apply_scale(float(scale))
-    _recentre(mesh)
-    return ShapeModel(mesh=mesh, bulk_density_kg_m3=_density(bulk_density_kg_m3), name=p.stem)
+    recentre(mesh)
+    return ShapeModel(mesh=mesh, bulk_density_kg_m3=density, name=p.stem, repair=repair)
