@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cffdi/error.h"
@@ -80,6 +81,18 @@ double positive_arg(double value, const char* name);
 double non_negative_arg(double value, const char* name);
 // A fault severity: finite, in [0, 1].
 double severity_arg(double value);
+
+// The setter of a config field that runs the struct's validate(): the field is set on a copy,
+// which must validate before it replaces the object, so a refused value changes nothing.
+template <class Config, class Value>
+auto validated_setter(Value Config::*field) {
+  return [field](Config& self, const Value& value) {
+    Config copy = self;
+    copy.*field = value;
+    copy.validate();
+    self = std::move(copy);
+  };
+}
 
 }  // namespace cffdi::bindings
 

@@ -10,9 +10,6 @@
 #include "cffdi/counterfactual.h"
 
 namespace py = pybind11;
-using cffdi::bindings::non_negative_arg;
-using cffdi::bindings::positive_arg;
-using cffdi::bindings::severity_arg;
 using cffdi::CounterfactualConfig;
 using cffdi::CounterfactualSampler;
 using cffdi::FaultKind;
@@ -20,17 +17,10 @@ using cffdi::InvalidArgument;
 using cffdi::bindings::ArrayLike;
 using cffdi::bindings::finite_arg;
 using cffdi::bindings::matrix_arg;
+using cffdi::bindings::validated_setter;
 using cffdi::bindings::vector_arg;
 
 namespace {
-
-int positive_int_arg(int value, const char* name) {
-  if (value < 1) {
-    throw InvalidArgument(std::string("argument '") + name + "': must be >= 1, got " +
-                          std::to_string(value));
-  }
-  return value;
-}
 
 std::vector<FaultKind> hypotheses_arg(const py::handle& obj) {
   if (!py::isinstance<py::sequence>(obj) || py::isinstance<py::str>(obj)) {
@@ -77,20 +67,28 @@ torque : (3,) array_like
 
 void bind_counterfactual(py::module_& m) {
   m.attr("GATE_REJECTION_PROBABILITY") = cffdi::kGateRejectionProbability;
-  py::class_<CounterfactualConfig>(m, "CounterfactualConfig",
-                                   "Draws, frame timing and fault severity of the counterfactual sampler.")
-      .def(py::init([](int samples, int steps_per_frame, double dt, double severity) {
+  m.attr("SPIN_LEARNED_PROBABILITY") = cffdi::kSpinLearnedProbability;
+  py::class_<CounterfactualConfig>(
+      m, "CounterfactualConfig",
+      "Draws, frame timing and the hypotheses' severity prior of the counterfactual sampler.")
+      .def(py::init([](int samples, int steps_per_frame, double dt, double severity_low,
+                       double severity_high, bool estimator) {
              CounterfactualConfig c;
-             c.samples = positive_int_arg(samples, "samples");
-             c.steps_per_frame = positive_int_arg(steps_per_frame, "steps_per_frame");
-             c.dt = positive_arg(dt, "dt");
-             c.severity = severity_arg(severity);
+             c.samples = samples;
+             c.steps_per_frame = steps_per_frame;
+             c.dt = dt;
+             c.severity_low = severity_low;
+             c.severity_high = severity_high;
+             c.estimator = estimator;
+             c.validate();
              return c;
            }),
            py::arg("samples") = CounterfactualConfig{}.samples,
            py::arg("steps_per_frame") = CounterfactualConfig{}.steps_per_frame,
            py::arg("dt") = CounterfactualConfig{}.dt,
-           py::arg("severity") = CounterfactualConfig{}.severity,
+           py::arg("severity_low") = CounterfactualConfig{}.severity_low,
+           py::arg("severity_high") = CounterfactualConfig{}.severity_high,
+           py::arg("estimator") = CounterfactualConfig{}.estimator,
            R"doc(Parameters
 ----------
 samples : int
@@ -99,42 +97,55 @@ steps_per_frame : int
     RK4 steps from frame k-1 to frame k (>= 1).
 dt : float
     Seconds per step (> 0).
-severity : float
-    Severity of the hypothesised faults, in [0, 1] (MILD_SEVERITY mild, 1 severe).
+severity_low, severity_high : float
+    The hypotheses' severity prior U(severity_low, severity_high), within [0, 1], not empty,
+    severity_high > 0; by default from MILD_SEVERITY to 1. Equal ends fix the severity.
+estimator : bool
+    Predict the pipeline's estimates through the EKF's update and gate (counterfactual.h);
+    off, the draws' states stand in for them.
 )doc")
       .def_property(
           "samples", [](const CounterfactualConfig& c) { return c.samples; },
-          [](CounterfactualConfig& c, int v) { c.samples = positive_int_arg(v, "samples"); },
-          "Draws N per hypothesis.")
+          validated_setter(&CounterfactualConfig::samples), "Draws N per hypothesis.")
       .def_property(
           "steps_per_frame", [](const CounterfactualConfig& c) { return c.steps_per_frame; },
-          [](CounterfactualConfig& c, int v) {
-            c.steps_per_frame = positive_int_arg(v, "steps_per_frame");
-          },
-          "RK4 steps per frame.")
+          validated_setter(&CounterfactualConfig::steps_per_frame), "RK4 steps per frame.")
       .def_property(
           "dt", [](const CounterfactualConfig& c) { return c.dt; },
-          [](CounterfactualConfig& c, double v) { c.dt = positive_arg(v, "dt"); },
-          "Seconds per RK4 step.")
+          validated_setter(&CounterfactualConfig::dt), "Seconds per RK4 step.")
       .def_property(
-          "severity", [](const CounterfactualConfig& c) { return c.severity; },
-          [](CounterfactualConfig& c, double v) { c.severity = severity_arg(v); },
-          "Severity of the hypothesised faults, in [0, 1].")
+          "severity_low", [](const CounterfactualConfig& c) { return c.severity_low; },
+          validated_setter(&CounterfactualConfig::severity_low),
+          "Lower end of the hypotheses' severity prior.")
+      .def_property(
+          "severity_high", [](const CounterfactualConfig& c) { return c.severity_high; },
+          validated_setter(&CounterfactualConfig::severity_high),
+          "Upper end of the hypotheses' severity prior.")
+      .def_property(
+          "estimator", [](const CounterfactualConfig& c) { return c.estimator; },
+          validated_setter(&CounterfactualConfig::estimator),
+          "Whether the estimates come from the EKF's update (the estimator model).")
+      .def("validate", &CounterfactualConfig::validate,
+           "Raise CffdiError naming the field that is out of range.")
       .def("__repr__", [](const CounterfactualConfig& c) {
         std::ostringstream s;
         s << "CounterfactualConfig(samples=" << c.samples
           << ", steps_per_frame=" << c.steps_per_frame << ", dt=" << c.dt
-          << ", severity=" << c.severity << ")";
+          << ", severity_low=" << c.severity_low << ", severity_high=" << c.severity_high
+          << ", estimator=" << (c.estimator ? "True" : "False") << ")";
         return s.str();
       });
 
   py::class_<CounterfactualSampler>(m, "CounterfactualSampler", R"doc(Samples p(r | do(u), do(delta_j)), the paper's eq. (intervention).
 
 Abduction: the EKF belief N(x_hat, P) at frame k-1. Action: the torque u over the frame and
-do(delta_j). Prediction: N draws of x_{k-1} from the belief, each with a fresh fault scenario
-(sample_fault_scenario), propagated to x_k under u (under dynamic_scene the scene's spin is
-added to the rate about +z_C and the disturbance holds it against the wheels), detected on the
-geometric model without the mesh, and scored by the registry's tests. See counterfactual.h.
+do(delta_j). Prediction: N draws of the true x_{k-1} from the belief, each with a severity from
+the prior and a fresh fault scenario (sample_fault_scenario), propagated to x_k under u (under
+dynamic_scene the scene's spin is added to the rate about +z_C and the disturbance holds it
+against the wheels), detected on the geometric model, and scored by the registry's tests on
+the pipeline's estimates: x_hat at k-1, and at k the EKF's update of its prediction with the
+pose PnP would measure from the draw's detections, through the filter's own gate. See
+counterfactual.h.
 
 Landmarks that no draw can detect (facing away from every sampled position, or darker than the
 healthy window) are set aside first, which changes no number; the registry's tests see this
@@ -142,9 +153,9 @@ candidate map in their context. The sampler reuses its buffers across calls: use
 per thread.
 )doc")
       .def(py::init<cffdi::LandmarkMap, const cffdi::PinholeCamera&, const cffdi::Dynamics&,
-                    const cffdi::GeometricDetectionConfig&, cffdi::ReliabilityRegistry,
+                    const cffdi::PipelineConfig&, cffdi::ReliabilityRegistry,
                     const cffdi::IlluminationWindow&, const CounterfactualConfig&>(),
-           py::arg("map"), py::arg("camera"), py::arg("dynamics"), py::arg("detection"),
+           py::arg("map"), py::arg("camera"), py::arg("dynamics"), py::arg("pipeline"),
            py::arg("registry"), py::arg("healthy"),
            py::arg_v("config", CounterfactualConfig{}, "CounterfactualConfig()"),
            R"doc(Parameters
@@ -152,7 +163,8 @@ per thread.
 map : LandmarkMap
 camera : PinholeCamera
 dynamics : Dynamics
-detection : GeometricDetectionConfig
+pipeline : PipelineConfig
+    The predicted pipeline's settings: detection, PnP, EKF and recovery.
 registry : ReliabilityRegistry
     Its window must be 2 frames (copied: tests in Python stay shared).
 healthy : IlluminationWindow
@@ -162,13 +174,14 @@ config : CounterfactualConfig
       .def(
           "sample",
           [](CounterfactualSampler& s, const ArrayLike& x, const ArrayLike& covariance,
-             const ArrayLike& torque, FaultKind kind, const ArrayLike& sun, std::mt19937_64& rng) {
+             const ArrayLike& torque, FaultKind kind, const ArrayLike& sun, std::mt19937_64& rng,
+             int consecutive_rejections) {
             const BeliefArgs a = belief_args(x, covariance, torque, sun);
             py::gil_scoped_release release;
-            return s.sample(a.x, a.covariance, a.torque, kind, a.sun, rng);
+            return s.sample(a.x, a.covariance, a.torque, kind, a.sun, rng, consecutive_rejections);
           },
           py::arg("x_prev_estimate"), py::arg("covariance"), py::arg("torque"), py::arg("kind"),
-          py::arg("sun_direction"), py::arg("rng"),
+          py::arg("sun_direction"), py::arg("rng"), py::arg("consecutive_rejections") = 0,
           (std::string(R"doc(Draws of the normalised tests r under do(u), do(kind); releases the GIL.
 
 Parameters
@@ -179,6 +192,9 @@ sun_direction : (3,) array_like
     Towards the sun, asteroid frame (any non-zero length).
 rng : Rng
     Advanced by the draws.
+consecutive_rejections : int
+    Poses the pipeline's EKF gate rejected in a row up to frame k-1
+    (PerceptionPipeline.consecutive_rejections): a further rejection restarts the filter.
 
 Returns
 -------
@@ -190,14 +206,16 @@ Returns
           "sample_all",
           [](CounterfactualSampler& s, const ArrayLike& x, const ArrayLike& covariance,
              const ArrayLike& torque, const py::object& hypotheses, const ArrayLike& sun,
-             std::mt19937_64& rng) {
+             std::mt19937_64& rng, int consecutive_rejections) {
             const BeliefArgs a = belief_args(x, covariance, torque, sun);
             const std::vector<FaultKind> h = hypotheses_arg(hypotheses);
             py::gil_scoped_release release;
-            return s.sample_all(a.x, a.covariance, a.torque, h, a.sun, rng);
+            return s.sample_all(a.x, a.covariance, a.torque, h, a.sun, rng,
+                                consecutive_rejections);
           },
           py::arg("x_prev_estimate"), py::arg("covariance"), py::arg("torque"),
           py::arg("hypotheses"), py::arg("sun_direction"), py::arg("rng"),
+          py::arg("consecutive_rejections") = 0,
           (std::string(R"doc(Draws under each hypothesis, with common belief draws; releases the GIL.
 
 The N belief samples are drawn once and shared by every hypothesis, so the differences
@@ -209,6 +227,7 @@ hypotheses : sequence of FaultKind
     Non-empty, in the order of the result.
 sun_direction : (3,) array_like
 rng : Rng
+consecutive_rejections : int
 
 Returns
 -------
@@ -221,6 +240,18 @@ list of (N, D) ndarray
           "config", [](const CounterfactualSampler& s) { return s.config(); },
           "The CounterfactualConfig (a copy).")
       .def_property_readonly(
+          "last_update_statuses",
+          [](const CounterfactualSampler& s) { return s.last_update_statuses(); },
+          R"doc(The EKF's verdict on each draw's pose at frame k in the last sample or sample_all call.
+
+A list with one (N,) int array per hypothesis, values of UpdateStatus (accepted 0, rejected 1,
+skipped 2): the back-end's own reliability signal, which the pipeline reports beside r
+(FrameResult.update).
+)doc")
+      .def_property_readonly(
+          "pipeline", [](const CounterfactualSampler& s) { return s.pipeline(); },
+          "The PipelineConfig (a copy).")
+      .def_property_readonly(
           "registry", [](const CounterfactualSampler& s) { return s.registry(); },
           "The ReliabilityRegistry (a copy sharing the tests).")
       .def_property_readonly(
@@ -232,7 +263,8 @@ list of (N, D) ndarray
         std::ostringstream o;
         o << "CounterfactualSampler(landmarks=" << s.map().size()
           << ", tests=" << s.registry().size() << ", samples=" << s.config().samples
-          << ", severity=" << s.config().severity << ")";
+          << ", severity=[" << s.config().severity_low << ", " << s.config().severity_high
+          << "])";
         return o.str();
       });
 }

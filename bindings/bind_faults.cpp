@@ -19,6 +19,7 @@ using cffdi::bindings::finite_arg;
 using cffdi::bindings::rows_arg;
 using cffdi::bindings::vector_arg;
 using cffdi::bindings::matrix_arg;
+using cffdi::bindings::validated_setter;
 
 namespace {
 
@@ -51,15 +52,23 @@ Eigen::Matrix3d inertia_arg(const ArrayLike& obj) {
   return matrix_arg<3, 3>(obj, "inertia");
 }
 
+Eigen::Vector3d spin_axis_arg(const py::handle& obj) {
+  const Eigen::Vector3d a = vector_arg<3>(obj, "spin_axis");
+  if (std::abs(a.norm() - 1.0) > 1e-6) {
+    throw InvalidArgument("argument 'spin_axis': must be a unit vector (within 1e-6)");
+  }
+  return a.normalized();
+}
+
 py::tuple scenario_state(const FaultScenario& f) {
   return py::make_tuple(static_cast<int>(f.kind), f.severity, f.spin_rate_rad_s,
                         Eigen::Vector2d(f.lens_centre_px), f.lens_radius_px, f.spurious_rate,
                         Eigen::Matrix<double, Eigen::Dynamic, 2>(f.stuck_pixels), f.window.low,
-                        f.window.high);
+                        f.window.high, Eigen::Vector3d(f.spin_axis), f.stuck_jitter_px);
 }
 
 FaultScenario scenario_from_state(const py::tuple& t) {
-  if (t.size() != 9) throw InvalidArgument("argument 'state': not a pickled FaultScenario");
+  if (t.size() != 11) throw InvalidArgument("argument 'state': not a pickled FaultScenario");
   const int kind = t[0].cast<int>();
   if (kind < 0 || kind >= cffdi::kFaultKindCount) {
     throw InvalidArgument("argument 'state': unknown FaultKind value " + std::to_string(kind));
@@ -74,6 +83,8 @@ FaultScenario scenario_from_state(const py::tuple& t) {
   f.stuck_pixels = t[6].cast<Eigen::Matrix<double, Eigen::Dynamic, 2>>();
   f.window.low = t[7].cast<double>();
   f.window.high = t[8].cast<double>();
+  f.spin_axis = spin_axis_arg(t[9]);
+  f.stuck_jitter_px = non_negative_arg(t[10].cast<double>(), "stuck_jitter_px");
   return f;
 }
 
@@ -216,7 +227,15 @@ also be set by hand (each setter checks its value).
       .def_property(
           "spin_rate_rad_s", [](const FaultScenario& f) { return f.spin_rate_rad_s; },
           [](FaultScenario& f, double v) { f.spin_rate_rad_s = finite_arg(v, "spin_rate_rad_s"); },
-          "δ1: the spin rate about +z_C that the disturbance drives the body to, rad/s (signed).")
+          "δ1: the spin rate about spin_axis that the disturbance drives the body to, rad/s (signed).")
+      .def_property(
+          "spin_axis", [](const FaultScenario& f) { return Eigen::Vector3d(f.spin_axis); },
+          [](FaultScenario& f, const ArrayLike& a) { f.spin_axis = spin_axis_arg(a); },
+          "δ1: the unit spin axis, body (= camera) frame; +z_C, the optical axis, by default.")
+      .def_property(
+          "stuck_jitter_px", [](const FaultScenario& f) { return f.stuck_jitter_px; },
+          [](FaultScenario& f, double v) { f.stuck_jitter_px = non_negative_arg(v, "stuck_jitter_px"); },
+          "δ2: per-frame N(0, jitter^2) offset of each stuck pixel's detection, px.")
       .def_property(
           "lens_centre_px",
           [](const FaultScenario& f) { return Eigen::Vector2d(f.lens_centre_px); },
@@ -281,13 +300,76 @@ bool or (N,) ndarray of bool
            })
       .def(py::pickle(&scenario_state, &scenario_from_state));
 
+  py::enum_<cffdi::WindowShape>(m, "WindowShape",
+                                "How a variant of δ3 narrows the window of detectable brightness.")
+      .value("both", cffdi::WindowShape::Both, "Both ends move in (the hypotheses' model).")
+      .value("dark", cffdi::WindowShape::Dark, "Only the dark end rises: a dim scene.")
+      .value("bright", cffdi::WindowShape::Bright, "Only the bright end falls: glare.");
+
+  py::class_<cffdi::FaultVariant>(m, "FaultVariant", R"doc(How the truth's fault generator differs from the hypotheses' (faults.h).
+
+The default is no difference. The scenario's ``mismatch`` section sets it for the truth only.
+)doc")
+      .def(py::init([](double spin_axis_tilt_rad, double stuck_jitter_px, double stuck_cluster_px,
+                       cffdi::WindowShape window_shape) {
+             cffdi::FaultVariant v;
+             v.spin_axis_tilt_rad = spin_axis_tilt_rad;
+             v.stuck_jitter_px = stuck_jitter_px;
+             v.stuck_cluster_px = stuck_cluster_px;
+             v.window_shape = window_shape;
+             v.validate();
+             return v;
+           }),
+           py::arg("spin_axis_tilt_rad") = 0.0, py::arg("stuck_jitter_px") = 0.0,
+           py::arg("stuck_cluster_px") = 0.0,
+           py::arg_v("window_shape", cffdi::WindowShape::Both, "WindowShape.both"),
+           R"doc(Parameters
+----------
+spin_axis_tilt_rad : float
+    δ1: tilt of the spin axis from the optical axis, in [0, pi/2].
+stuck_jitter_px : float
+    δ2: per-frame jitter of the stuck pixels, >= 0.
+stuck_cluster_px : float
+    δ2: radius of the cluster the stuck pixels lie in, >= 0 (0: spread over the disc).
+window_shape : WindowShape
+    δ3: which ends of the brightness window move.
+)doc")
+      .def_property("spin_axis_tilt_rad",
+                    [](const cffdi::FaultVariant& v) { return v.spin_axis_tilt_rad; },
+                    validated_setter(&cffdi::FaultVariant::spin_axis_tilt_rad),
+                    "δ1: tilt of the spin axis from the optical axis, rad.")
+      .def_property("stuck_jitter_px",
+                    [](const cffdi::FaultVariant& v) { return v.stuck_jitter_px; },
+                    validated_setter(&cffdi::FaultVariant::stuck_jitter_px),
+                    "δ2: per-frame jitter of the stuck pixels, px.")
+      .def_property("stuck_cluster_px",
+                    [](const cffdi::FaultVariant& v) { return v.stuck_cluster_px; },
+                    validated_setter(&cffdi::FaultVariant::stuck_cluster_px),
+                    "δ2: radius of the stuck pixels' cluster, px (0: spread).")
+      .def_property("window_shape", [](const cffdi::FaultVariant& v) { return v.window_shape; },
+                    validated_setter(&cffdi::FaultVariant::window_shape),
+                    "δ3: which ends of the brightness window move.")
+      .def("validate", &cffdi::FaultVariant::validate,
+           "Raise CffdiError naming the field that is out of range.")
+      .def("__repr__", [](const cffdi::FaultVariant& v) {
+        std::ostringstream s;
+        s << "FaultVariant(spin_axis_tilt_rad=" << v.spin_axis_tilt_rad
+          << ", stuck_jitter_px=" << v.stuck_jitter_px
+          << ", stuck_cluster_px=" << v.stuck_cluster_px
+          << ", window_shape=" << static_cast<int>(v.window_shape) << ")";
+        return s.str();
+      });
+
   m.def(
       "sample_fault_scenario",
       [](FaultKind kind, double severity, const cffdi::PinholeCamera& camera,
-         const IlluminationWindow& healthy, std::mt19937_64& rng) {
-        return cffdi::sample_fault_scenario(kind, severity_arg(severity), camera, healthy, rng);
+         const IlluminationWindow& healthy, std::mt19937_64& rng,
+         const cffdi::FaultVariant& variant) {
+        return cffdi::sample_fault_scenario(kind, severity_arg(severity), camera, healthy, rng,
+                                            variant);
       },
       py::arg("kind"), py::arg("severity"), py::arg("camera"), py::arg("healthy"), py::arg("rng"),
+      py::arg_v("variant", cffdi::FaultVariant{}, "FaultVariant()"),
       R"doc(One draw of a fault's randomised scenario (the distributions of faults.h).
 
 Parameters
@@ -301,6 +383,8 @@ healthy : IlluminationWindow
     The healthy window, which δ3 narrows.
 rng : Rng
     Advanced by the draw.
+variant : FaultVariant
+    How the generator differs from the hypotheses' (the default: not at all).
 
 Returns
 -------
@@ -318,8 +402,9 @@ FaultScenario
       py::arg("fault"), py::arg("rate"), py::arg("wheel_torque"), py::arg("inertia"),
       R"doc(The disturbance torque of δ1, body frame, N m.
 
-tau_z = -u_z + J_zz (spin_rate - omega_z) / SPIN_TIME_CONSTANT, zero about x and y, and zero
-altogether unless the fault is a dynamic scene of positive severity.
+tau = a (-(u . a) + J_aa (spin_rate - omega . a) / SPIN_TIME_CONSTANT) about the fault's unit
+spin_axis a (J_aa = a^T J a; for a = +z_C, tau_z = -u_z + J_zz (spin_rate - omega_z) / tau_s),
+and zero unless the fault is a dynamic scene of positive severity.
 
 Parameters
 ----------

@@ -135,6 +135,8 @@ FrameResult
           py::arg("image"), py::arg("time_s"),
           "Detect corners on a (H, W) uint8 image, then run the frame; returns a FrameResult.")
       .def_property_readonly("estimate", &PerceptionPipeline::estimate, "EKF state (13,).")
+      .def_property_readonly("consecutive_rejections", &PerceptionPipeline::consecutive_rejections,
+                             "Poses the EKF's gate rejected in a row up to the last frame.")
       .def_property_readonly("covariance", &PerceptionPipeline::covariance, "EKF covariance (12, 12).")
       .def_property_readonly("registry", &PerceptionPipeline::registry, "The ReliabilityRegistry.")
       .def_property_readonly("camera", &PerceptionPipeline::camera, "The PinholeCamera.");

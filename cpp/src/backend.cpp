@@ -247,10 +247,8 @@ bool refine_pose(const Points& points, const Pixels& pixels, const std::vector<i
   return finite_pose(*pose);
 }
 
-// Reprojection statistics and the covariance of [δp, δθ] (our parametrisation, q = q̂ ⊗ exp(δθ))
-// at the pose: p_C = T(q) (P - p) gives d p_C / dδp = -T and d p_C / dδθ = [p_C]x, so the
-// Jacobian of a residual is J_π [-T, [p_C]x]. The information is Σ w_i J_i^T J_i / σ^2 with the
-// Huber weights ρ'(|r_i|^2) of the refinement, so landmarks the loss discounts count less.
+// Reprojection statistics and the covariance of [δp, δθ] at the pose (pose_information), with
+// the Huber weights ρ'(|r_i|^2) of the refinement, so landmarks the loss discounts count less.
 struct Fit {
   double rms_px = 0.0;
   Matrix6d covariance = Matrix6d::Identity();
@@ -261,46 +259,25 @@ Fit evaluate_fit(const Points& points, const Pixels& pixels, const std::vector<i
                  const PinholeCamera& camera, const CameraPose& pose, double huber_scale_px,
                  double sigma_px) {
   Fit fit;
-  Matrix6d information = Matrix6d::Zero();
+  const auto n = static_cast<Eigen::Index>(inliers.size());
+  if (n == 0) return fit;
+  Points camera_points(n, 3);
+  Eigen::VectorXd weights(n);
   double sum_sq = 0.0;
-  double depth = 0.0;
   const double b = huber_scale_px * huber_scale_px;
-  for (const int i : inliers) {
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const int i = inliers[static_cast<std::size_t>(k)];
     const Eigen::Vector3d pc = pose.r * points.row(i).transpose() + pose.t;
-    const Eigen::Vector2d e = camera.project(pc) - pixels.row(i).transpose();
-    const double s = e.squaredNorm();
+    const double s = (camera.project(pc) - pixels.row(i).transpose()).squaredNorm();
     sum_sq += s;
-    depth += pc.z();
-    const double w = s <= b ? 1.0 : std::sqrt(b / s);
-    Eigen::Matrix<double, 3, 6> dpc;
-    dpc.leftCols<3>() = -pose.r;
-    dpc.rightCols<3>() = skew(pc);
-    const Eigen::Matrix<double, 2, 6> j = camera.projection_jacobian(pc) * dpc;
-    information.noalias() += w * j.transpose() * j;
+    camera_points.row(k) = pc.transpose();
+    weights[k] = s <= b ? 1.0 : std::sqrt(b / s);
   }
-  const double n = static_cast<double>(inliers.size());
-  if (n == 0.0) return fit;
-  fit.rms_px = std::sqrt(sum_sq / n);
-  information /= sigma_px * sigma_px;
-  if (!information.allFinite()) return fit;
-
-  // The conditioning test runs on [δp / depth, δθ], where both blocks move the image by the same
-  // amount per unit; in metres and radians the blocks differ by depth^2 ~ 1e6 on their own.
-  depth /= n;
-  Eigen::Matrix<double, 6, 1> scale;
-  scale << Eigen::Vector3d::Constant(depth), Eigen::Vector3d::Ones();
-  const Matrix6d scaled = scale.asDiagonal() * information * scale.asDiagonal();
-  const Eigen::SelfAdjointEigenSolver<Matrix6d> eig(scaled);
-  if (eig.info() != Eigen::Success) return fit;
-  const double lmax = eig.eigenvalues().maxCoeff();
-  const double lmin = eig.eigenvalues().minCoeff();
-  if (!(lmax > 0.0) || !(lmin > kMinReciprocalCondition * lmax)) return fit;
-  const Matrix6d scaled_cov = eig.eigenvectors() *
-                              eig.eigenvalues().cwiseInverse().asDiagonal() *
-                              eig.eigenvectors().transpose();
-  fit.covariance = scale.asDiagonal() * scaled_cov * scale.asDiagonal();
-  fit.covariance = 0.5 * (fit.covariance + fit.covariance.transpose()).eval();
-  fit.observable = fit.covariance.allFinite();
+  fit.rms_px = std::sqrt(sum_sq / static_cast<double>(n));
+  fit.observable = pose_covariance(pose_information(camera_points, pose.r, camera, sigma_px,
+                                                    &weights),
+                                   camera_points, fit.covariance);
+  if (!fit.observable) fit.covariance = Matrix6d::Identity();
   return fit;
 }
 
@@ -312,6 +289,53 @@ void set_pose(const CameraPose& pose, PoseEstimate* out) {
 }
 
 }  // namespace
+
+Eigen::Matrix<double, 6, 6> pose_information(
+    const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3>>& camera_points,
+    const Eigen::Matrix3d& dcm, const PinholeCamera& camera, double sigma_px,
+    const Eigen::VectorXd* weights) {
+  CFFDI_CHECK(std::isfinite(sigma_px) && sigma_px > 0.0,
+              "sigma_px must be positive and finite, got " << sigma_px);
+  CFFDI_CHECK(weights == nullptr || weights->size() == camera_points.rows(),
+              "weights has " << (weights ? weights->size() : 0) << " entries for "
+                             << camera_points.rows() << " points");
+  Matrix6d information = Matrix6d::Zero();
+  Eigen::Matrix<double, 3, 6> dpc;
+  dpc.leftCols<3>() = -dcm;
+  for (Eigen::Index i = 0; i < camera_points.rows(); ++i) {
+    const Eigen::Vector3d pc = camera_points.row(i).transpose();
+    dpc.rightCols<3>() = skew(pc);
+    const Eigen::Matrix<double, 2, 6> j = camera.projection_jacobian(pc) * dpc;
+    const double w = weights == nullptr ? 1.0 : (*weights)[i];
+    information.noalias() += w * j.transpose() * j;
+  }
+  return information / (sigma_px * sigma_px);
+}
+
+bool pose_covariance(const Eigen::Matrix<double, 6, 6>& information,
+                     const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3>>& camera_points,
+                     Eigen::Matrix<double, 6, 6>& covariance) {
+  if (camera_points.rows() == 0 || !information.allFinite()) return false;
+  // The conditioning test runs on [δp / depth, δθ], where both blocks move the image by the same
+  // amount per unit; in metres and radians the blocks differ by depth^2 ~ 1e6 on their own.
+  const double depth = camera_points.col(2).mean();
+  Eigen::Matrix<double, 6, 1> scale;
+  scale << Eigen::Vector3d::Constant(depth), Eigen::Vector3d::Ones();
+  const Matrix6d scaled = scale.asDiagonal() * information * scale.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eig(scaled);
+  if (eig.info() != Eigen::Success) return false;
+  const double lmax = eig.eigenvalues().maxCoeff();
+  const double lmin = eig.eigenvalues().minCoeff();
+  if (!(lmax > 0.0) || !(lmin > kMinReciprocalCondition * lmax)) return false;
+  const Matrix6d scaled_cov = eig.eigenvectors() *
+                              eig.eigenvalues().cwiseInverse().asDiagonal() *
+                              eig.eigenvectors().transpose();
+  Matrix6d c = scale.asDiagonal() * scaled_cov * scale.asDiagonal();
+  c = 0.5 * (c + c.transpose()).eval();
+  if (!c.allFinite()) return false;
+  covariance = c;
+  return true;
+}
 
 PoseEstimate estimate_pose(const Points& points, const Pixels& pixels, const PinholeCamera& camera,
                            const PnpConfig& config, const State* prior) {
@@ -568,49 +592,90 @@ void Ekf::predict(const Eigen::Vector3d& torque, double dt) {
   p_ = p;
 }
 
-UpdateStatus Ekf::update_pose(const PoseEstimate& pose) {
-  CFFDI_CHECK(initialized_, "initialize the EKF before update_pose");
-  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  last_chi2_ = kNaN;
-  if (!pose.ok()) return UpdateStatus::Skipped;
+namespace {
+
+// The pose innovation of the prior (x, P) and the gate's verdict on it: Accepted means the
+// correction may be applied (status, residual, P H^T and the factor of S are then set).
+struct Innovation {
+  UpdateStatus status = UpdateStatus::Skipped;
+  double chi2 = std::numeric_limits<double>::quiet_NaN();
+  Eigen::Matrix<double, 6, 1> residual = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Matrix<double, 12, 6> pht = Eigen::Matrix<double, 12, 6>::Zero();
+  Matrix6d meas_cov = Matrix6d::Zero();
+  Eigen::LLT<Matrix6d> llt;
+};
+
+Innovation pose_innovation(const State& x, const Eigen::Matrix<double, 12, 12>& p,
+                           const PoseEstimate& pose, double gate_chi2) {
+  Innovation out;
+  if (!pose.ok()) return out;
   // A measurement that carries no usable information (non-finite, or a covariance that is not
   // positive definite) is skipped like a failed PnP: the hot loop never throws on data.
   const double qn = pose.attitude.norm();
   if (!pose.position.allFinite() || !pose.attitude.allFinite() || !pose.covariance.allFinite() ||
       !(qn > 0.5 && qn < 2.0)) {
-    return UpdateStatus::Skipped;
+    return out;
   }
   const Quaternion q_meas = pose.attitude / qn;
-  const Quaternion& q_hat = x_.segment<4>(kAttitude);
-
-  Eigen::Matrix<double, 6, 1> r;
-  r.head<3>() = pose.position - x_.segment<3>(kPosition);
-  r.tail<3>() = quat_log(quat_multiply(quat_conjugate(q_hat), q_meas));
+  const Quaternion& q_hat = x.segment<4>(kAttitude);
+  out.residual.head<3>() = pose.position - x.segment<3>(kPosition);
+  out.residual.tail<3>() = quat_log(quat_multiply(quat_conjugate(q_hat), q_meas));
 
   // H selects [δp, δθ]: H P H^T and P H^T are sub-blocks of P.
-  Eigen::Matrix<double, 12, 6> pht;
-  for (int k = 0; k < 6; ++k) pht.col(k) = p_.col(kMeasured[k]);
+  for (int k = 0; k < 6; ++k) out.pht.col(k) = p.col(kMeasured[k]);
   Matrix6d hph;
-  for (int k = 0; k < 6; ++k) hph.row(k) = pht.row(kMeasured[k]);
-  const Matrix6d meas_cov = 0.5 * (pose.covariance + pose.covariance.transpose());
+  for (int k = 0; k < 6; ++k) hph.row(k) = out.pht.row(kMeasured[k]);
+  out.meas_cov = 0.5 * (pose.covariance + pose.covariance.transpose());
   // S = H P H^T + R can be positive definite while R is not (a large prior variance hides a
   // negative measurement variance), and such an R would drive the Joseph form indefinite.
-  if (Eigen::LLT<Matrix6d>(meas_cov).info() != Eigen::Success) return UpdateStatus::Skipped;
-  const Matrix6d s = hph + meas_cov;
-  const Eigen::LLT<Matrix6d> llt(s);
-  if (llt.info() != Eigen::Success) return UpdateStatus::Skipped;
-  const double chi2 = r.dot(llt.solve(r));
-  if (!std::isfinite(chi2)) return UpdateStatus::Skipped;
-  last_chi2_ = chi2;
-  if (chi2 > config_.gate_chi2) return UpdateStatus::Rejected;
+  if (Eigen::LLT<Matrix6d>(out.meas_cov).info() != Eigen::Success) return out;
+  out.llt.compute(hph + out.meas_cov);
+  if (out.llt.info() != Eigen::Success) return out;
+  const double chi2 = out.residual.dot(out.llt.solve(out.residual));
+  if (!std::isfinite(chi2)) return out;
+  out.chi2 = chi2;
+  out.status = chi2 > gate_chi2 ? UpdateStatus::Rejected : UpdateStatus::Accepted;
+  return out;
+}
 
-  // K = P H^T S^-1, from S K^T = H P.
-  const Eigen::Matrix<double, 12, 6> k = llt.solve(pht.transpose()).transpose();
-  const StateTangent dx = k * r;
+// K = P H^T S^-1, from S K^T = H P.
+Eigen::Matrix<double, 12, 6> kalman_gain(const Innovation& innovation) {
+  return innovation.llt.solve(innovation.pht.transpose()).transpose();
+}
+
+}  // namespace
+
+PoseCorrection correct_with_pose(const State& prior, const Eigen::Matrix<double, 12, 12>& covariance,
+                                 const PoseEstimate& pose, double gate_chi2) {
+  const Innovation innovation = pose_innovation(prior, covariance, pose, gate_chi2);
+  PoseCorrection out;
+  out.status = innovation.status;
+  out.chi2 = innovation.chi2;
+  out.state = prior;
+  if (innovation.status != UpdateStatus::Accepted) return out;
+  const State x = state_plus(prior, kalman_gain(innovation) * innovation.residual);
+  if (!x.allFinite()) {
+    out.status = UpdateStatus::Skipped;
+    out.chi2 = std::numeric_limits<double>::quiet_NaN();
+    return out;
+  }
+  out.state = x;
+  return out;
+}
+
+UpdateStatus Ekf::update_pose(const PoseEstimate& pose) {
+  CFFDI_CHECK(initialized_, "initialize the EKF before update_pose");
+  const Innovation innovation = pose_innovation(x_, p_, pose, config_.gate_chi2);
+  last_chi2_ = innovation.chi2;
+  if (innovation.status != UpdateStatus::Accepted) return innovation.status;
+
+  const Eigen::Matrix<double, 12, 6> k = kalman_gain(innovation);
+  const StateTangent dx = k * innovation.residual;
   Eigen::Matrix<double, 12, 12> ikh = Eigen::Matrix<double, 12, 12>::Identity();
   for (int c = 0; c < 6; ++c) ikh.col(kMeasured[c]) -= k.col(c);
   // Joseph form: stays positive semi-definite even with the round-off of a near-singular gain.
-  Eigen::Matrix<double, 12, 12> p = ikh * p_ * ikh.transpose() + k * meas_cov * k.transpose();
+  Eigen::Matrix<double, 12, 12> p =
+      ikh * p_ * ikh.transpose() + k * innovation.meas_cov * k.transpose();
 
   // Injecting δθ̂ moves the reference of the attitude error: with q̂' = q̂ ⊗ exp(δθ̂) the error
   // becomes log(exp(-δθ̂) exp(δθ)) ≈ J_r(δθ̂) (δθ - δθ̂), so the covariance is mapped by the reset
@@ -623,7 +688,7 @@ UpdateStatus Ekf::update_pose(const PoseEstimate& pose) {
 
   const State x = state_plus(x_, dx);
   if (!x.allFinite() || !p.allFinite()) {
-    last_chi2_ = kNaN;
+    last_chi2_ = std::numeric_limits<double>::quiet_NaN();
     return UpdateStatus::Skipped;
   }
   x_ = x;

@@ -37,27 +37,35 @@ Covariance covariance_root(const Covariance& p) {
 
 }  // namespace
 
+void CounterfactualConfig::validate() const {
+  CFFDI_CHECK(samples >= 1, "samples must be >= 1, got " << samples);
+  CFFDI_CHECK(steps_per_frame >= 1, "steps_per_frame must be >= 1, got " << steps_per_frame);
+  CFFDI_CHECK(std::isfinite(dt) && dt > 0.0, "dt must be positive and finite, got " << dt);
+  CFFDI_CHECK(std::isfinite(severity_low) && std::isfinite(severity_high) &&
+                  severity_low >= 0.0 && severity_high <= 1.0,
+              "the severity prior [severity_low, severity_high] must lie in [0, 1], got ["
+                  << severity_low << ", " << severity_high << "]");
+  CFFDI_CHECK(severity_low <= severity_high,
+              "the severity prior is empty: severity_low " << severity_low
+                                                           << " > severity_high " << severity_high);
+  CFFDI_CHECK(severity_high > 0.0,
+              "the severity prior [0, 0] holds no fault: severity_high must be > 0");
+}
+
 CounterfactualSampler::CounterfactualSampler(LandmarkMap map, const PinholeCamera& camera,
                                              const Dynamics& dynamics,
-                                             const GeometricDetectionConfig& detection,
+                                             const PipelineConfig& pipeline,
                                              ReliabilityRegistry registry,
                                              const IlluminationWindow& healthy,
                                              const CounterfactualConfig& config)
     : map_(std::move(map)),
       camera_(camera),
       dynamics_(dynamics),
-      detection_(detection),
+      pipeline_(pipeline),
       registry_(std::move(registry)),
       healthy_(healthy),
       config_(config) {
-  CFFDI_CHECK(config_.samples >= 1, "samples must be >= 1, got " << config_.samples);
-  CFFDI_CHECK(config_.steps_per_frame >= 1,
-              "steps_per_frame must be >= 1, got " << config_.steps_per_frame);
-  CFFDI_CHECK(std::isfinite(config_.dt) && config_.dt > 0.0,
-              "dt must be positive and finite, got " << config_.dt);
-  CFFDI_CHECK(std::isfinite(config_.severity) && config_.severity >= 0.0 &&
-                  config_.severity <= 1.0,
-              "severity must lie in [0, 1], got " << config_.severity);
+  config_.validate();
   // The belief is of frame k-1 and the prediction gives frame k: the model is the paper's W = 2.
   CFFDI_CHECK(registry_.window() == 2,
               "the counterfactual model samples windows of 2 frames [x_{k-1}, x_k], the "
@@ -69,11 +77,19 @@ CounterfactualSampler::CounterfactualSampler(LandmarkMap map, const PinholeCamer
                   healthy_.low < healthy_.high,
               "the healthy illumination window must be finite with low < high, got ["
                   << healthy_.low << ", " << healthy_.high << "]");
+  CFFDI_CHECK(pipeline_.pnp.min_inliers >= 1,
+              "pnp.min_inliers must be >= 1, got " << pipeline_.pnp.min_inliers);
+  CFFDI_CHECK(std::isfinite(pipeline_.pnp.pixel_sigma_px) && pipeline_.pnp.pixel_sigma_px > 0.0,
+              "pnp.pixel_sigma_px must be positive and finite, got "
+                  << pipeline_.pnp.pixel_sigma_px);
+  // The filter's own checks, once, instead of at the first FDI step.
+  Ekf check(dynamics_, pipeline_.ekf);
   const auto n = static_cast<std::size_t>(config_.samples);
   belief_.resize(n);
   healthy_next_.resize(n);
   projected_prev_.resize(n);
   projected_next_.resize(n);
+  pose_points_.resize(map_.size(), 3);
   window_ = {&records_[0], &records_[1]};
 }
 
@@ -116,8 +132,8 @@ void CounterfactualSampler::select_candidates(const Eigen::Vector3d& sun) {
     radius = std::max({radius, (belief_[i].segment<3>(kPosition) - centre).norm(),
                        (healthy_next_[i].segment<3>(kPosition) - centre).norm()});
   }
-  const double cos_max = std::cos(detection_.max_view_angle_rad);
-  const double brightness_scale = detection_.gain / 255.0;
+  const double cos_max = std::cos(pipeline_.detection.max_view_angle_rad);
+  const double brightness_scale = pipeline_.detection.gain / 255.0;
   const Eigen::Vector3d sun_unit = sun.normalized();
   // Margins far above round-off, so that a landmark the detection would keep is never dropped
   // for a last-bit difference in the same formula.
@@ -152,13 +168,29 @@ void CounterfactualSampler::select_candidates(const Eigen::Vector3d& sun) {
 
 void CounterfactualSampler::draw_belief(const State& x_prev_estimate, const Covariance& covariance,
                                         const Eigen::Vector3d& torque,
-                                        const Eigen::Vector3d& sun, std::mt19937_64& rng) {
+                                        const Eigen::Vector3d& sun, int consecutive_rejections,
+                                        std::mt19937_64& rng) {
   CFFDI_CHECK(x_prev_estimate.allFinite(), "x_prev_estimate contains NaN or infinity");
   CFFDI_CHECK(torque.allFinite(), "torque contains NaN or infinity");
   CFFDI_CHECK(sun.allFinite() && sun.norm() > 0.0, "sun direction must be finite and non-zero");
+  CFFDI_CHECK(consecutive_rejections >= 0,
+              "consecutive_rejections must be >= 0, got " << consecutive_rejections);
   State mean = x_prev_estimate;
   mean.segment<4>(kAttitude) = quat_normalize(mean.segment<4>(kAttitude));
   const Covariance root = covariance_root(covariance);
+  estimate_prev_ = mean;
+  consecutive_rejections_ = consecutive_rejections;
+  {
+    // The filter needs a positive-definite P; a semi-definite belief (a point belief, or one
+    // certain of a block) gets a floor far below any real uncertainty on its diagonal.
+    Covariance p = 0.5 * (covariance + covariance.transpose());
+    if (Eigen::LLT<Covariance>(p).info() != Eigen::Success) p.diagonal().array() += 1e-12;
+    Ekf filter(dynamics_, pipeline_.ekf);
+    filter.initialize(mean, p);
+    for (int s = 0; s < config_.steps_per_frame; ++s) filter.predict(torque, config_.dt);
+    prior_next_ = filter.state();
+    prior_covariance_ = filter.covariance();
+  }
   std::normal_distribution<double> normal(0.0, 1.0);
   StateTangent xi;
   for (std::size_t i = 0; i < belief_.size(); ++i) {
@@ -168,69 +200,121 @@ void CounterfactualSampler::draw_belief(const State& x_prev_estimate, const Cova
   }
   select_candidates(sun);
   // Every hypothesis but δ1 detects at these very states: their geometry is computed once.
+  const GeometricDetectionConfig& detection = pipeline_.detection;
   for (std::size_t i = 0; i < belief_.size(); ++i) {
-    project_landmarks(candidate_, camera_, belief_[i], sun, detection_, projected_prev_[i]);
-    project_landmarks(candidate_, camera_, healthy_next_[i], sun, detection_, projected_next_[i]);
+    project_landmarks(candidate_, camera_, belief_[i], sun, detection, projected_prev_[i]);
+    project_landmarks(candidate_, camera_, healthy_next_[i], sun, detection, projected_next_[i]);
   }
+}
+
+State CounterfactualSampler::estimate_next(const ProjectedLandmarks& truth,
+                                           const Detections& detections, std::mt19937_64& rng,
+                                           UpdateStatus& verdict) {
+  verdict = UpdateStatus::Skipped;
+  // The detected landmarks' camera-frame points: detections of landmarks come first, in the
+  // increasing order of truth.ids (frontend.h), so one walk pairs them.
+  Eigen::Index n = 0;
+  std::size_t row = 0;
+  for (const int id : detections.truth_landmark) {
+    if (id < 0) continue;
+    while (row < truth.ids.size() && truth.ids[row] != id) ++row;
+    if (row == truth.ids.size()) break;
+    pose_points_.row(n++) = truth.camera_points.row(static_cast<Eigen::Index>(row));
+  }
+  const PnpConfig& pnp = pipeline_.pnp;
+  if (n < pnp.min_inliers) return prior_next_;
+  const State& x = truth.state;
+  const auto points = pose_points_.topRows(n);
+  const Eigen::Matrix3d dcm = quat_to_dcm(quat_normalize(x.segment<4>(kAttitude)));
+  PoseEstimate pose;
+  if (!pose_covariance(pose_information(points, dcm, camera_, pnp.pixel_sigma_px), points,
+                       pose.covariance)) {
+    return prior_next_;
+  }
+  const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(pose.covariance);
+  if (llt.info() != Eigen::Success) return prior_next_;
+  std::normal_distribution<double> normal(0.0, 1.0);
+  Eigen::Matrix<double, 6, 1> eta;
+  for (int d = 0; d < 6; ++d) eta[d] = normal(rng);
+  const double sigma_ratio = pipeline_.detection.pixel_noise_px / pnp.pixel_sigma_px;
+  const Eigen::Matrix<double, 6, 1> error =
+      sigma_ratio * Eigen::Matrix<double, 6, 1>(llt.matrixL() * eta);
+  pose.status = PoseStatus::Ok;
+  pose.position = x.segment<3>(kPosition) + error.head<3>();
+  pose.attitude = quat_multiply(quat_normalize(x.segment<4>(kAttitude)), quat_exp(error.tail<3>()));
+  const PoseCorrection update =
+      correct_with_pose(prior_next_, prior_covariance_, pose, pipeline_.ekf.gate_chi2);
+  verdict = update.status;
+  if (update.status == UpdateStatus::Rejected &&
+      consecutive_rejections_ + 1 >= pipeline_.recovery.max_rejections) {
+    return make_state(pose.position, prior_next_.segment<3>(kVelocity), pose.attitude,
+                      prior_next_.segment<3>(kRate));
+  }
+  return update.state;
 }
 
 void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torque,
                                      const Eigen::Vector3d& sun, std::mt19937_64& rng,
-                                     Eigen::MatrixXd& out) {
+                                     Eigen::MatrixXd& out, Eigen::VectorXi& verdicts) {
   const int n = config_.samples;
   const ReliabilityContext context{&candidate_, &camera_};
+  const GeometricDetectionConfig& detection = pipeline_.detection;
   const double t1 = frame_dt();
+  std::uniform_real_distribution<double> severity_prior(config_.severity_low,
+                                                        config_.severity_high);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
   out.resize(n, registry_.size());
+  verdicts.resize(n);
   for (int i = 0; i < n; ++i) {
     const auto iu = static_cast<std::size_t>(i);
-    const FaultScenario fault =
-        sample_fault_scenario(kind, config_.severity, camera_, healthy_, rng);
-    const State* x0 = &belief_[iu];
-    const State* x1 = &healthy_next_[iu];
-    State spun0, spun1, seen0, seen1;
-    const State* e0 = x0;
-    const State* e1 = x1;
+    const double severity = kind == FaultKind::None ? 0.0 : severity_prior(rng);
+    const FaultScenario fault = sample_fault_scenario(kind, severity, camera_, healthy_, rng);
+    const ProjectedLandmarks* prev = &projected_prev_[iu];
+    const ProjectedLandmarks* next = &projected_next_[iu];
     const bool spinning = fault.kind == FaultKind::DynamicScene && fault.severity > 0.0;
+    const State* e0 = &belief_[iu];
+    const State* e1 = &healthy_next_[iu];
+    State seen0, seen1;
     if (spinning) {
-      // The spin builds up with the truth's time constant from an onset the hypothesis does not
-      // know, so at k-1 it has reached a fraction h ~ U(0, 1) of ω_s, and the disturbance keeps
-      // driving it towards ω_s over the frame (see the header).
-      std::uniform_real_distribution<double> unit(0.0, 1.0);
-      const double built = unit(rng);
-      const double believed = belief_[iu][kRate + 2];
-      spun0 = belief_[iu];
-      spun0[kRate + 2] += built * fault.spin_rate_rad_s;
-      FaultScenario drive;
-      drive.kind = FaultKind::DynamicScene;
-      drive.severity = fault.severity;
-      drive.spin_rate_rad_s = believed + fault.spin_rate_rad_s;
-      spun1 = propagate(spun0, torque, &drive);
-      x0 = &spun0;
-      x1 = &spun1;
-      // The EKF's model does not know the disturbance and its gate rejects the poses that
-      // show it, so the estimates lag the spin: they lie a fraction g of the way from the
-      // fault-free prediction to the spinning truth, g = 0 when the gate rejected the frame and
-      // g ~ U(0, 1) otherwise (see the header).
-      const bool rejected = unit(rng) < kGateRejectionProbability;
-      const double lag = rejected ? 0.0 : unit(rng);
-      seen0 = state_plus(belief_[iu], lag * state_difference(spun0, belief_[iu]));
-      seen1 = state_plus(healthy_next_[iu], lag * state_difference(spun1, healthy_next_[iu]));
-      e0 = &seen0;
+      State spun = belief_[iu];
+      const double believed = spun[kRate + 2];
+      FaultScenario drive = fault;
+      if (!config_.estimator) {
+        // The spin has built up to h ω_s on top of the believed rate (see the header).
+        spun[kRate + 2] += unit(rng) * fault.spin_rate_rad_s;
+        drive.spin_rate_rad_s = believed + fault.spin_rate_rad_s;
+      } else if (unit(rng) < kSpinLearnedProbability) {
+        // The filter has learned the spin already: the disturbance holds the believed rate.
+        drive.spin_rate_rad_s = believed;
+      } else {
+        spun[kRate + 2] = believed + unit(rng) * (fault.spin_rate_rad_s - believed);
+      }
+      const State spun_next = propagate(spun, torque, &drive);
+      project_landmarks(candidate_, camera_, spun, sun, detection, spun_prev_);
+      project_landmarks(candidate_, camera_, spun_next, sun, detection, spun_next_);
+      prev = &spun_prev_;
+      next = &spun_next_;
+      if (!config_.estimator) {
+        // The estimates lag the spin by a fraction g, 0 for a frame the gate rejected.
+        const bool rejected = unit(rng) < kGateRejectionProbability;
+        const double lag = rejected ? 0.0 : unit(rng);
+        seen0 = state_plus(belief_[iu], lag * state_difference(spun, belief_[iu]));
+        seen1 = state_plus(healthy_next_[iu], lag * state_difference(spun_next, healthy_next_[iu]));
+        e0 = &seen0;
+        e1 = &seen1;
+      }
+    }
+    Detections detected_prev = detect_projected(*prev, camera_, detection, fault, rng);
+    Detections detected_next = detect_projected(*next, camera_, detection, fault, rng);
+    UpdateStatus verdict = UpdateStatus::Skipped;
+    if (config_.estimator) {
+      seen1 = estimate_next(*next, detected_next, rng, verdict);
+      e0 = &estimate_prev_;
       e1 = &seen1;
     }
-    if (!spinning) {
-      fill_record(records_[0], detect_projected(projected_prev_[iu], camera_, detection_, fault, rng),
-                  *e0, 0.0);
-      fill_record(records_[1], detect_projected(projected_next_[iu], camera_, detection_, fault, rng),
-                  *e1, t1);
-    } else {
-      fill_record(records_[0],
-                  detect_geometric(candidate_, camera_, *x0, sun, detection_, fault, rng), *e0,
-                  0.0);
-      fill_record(records_[1],
-                  detect_geometric(candidate_, camera_, *x1, sun, detection_, fault, rng), *e1,
-                  t1);
-    }
+    verdicts[i] = static_cast<int>(verdict);
+    fill_record(records_[0], std::move(detected_prev), *e0, 0.0);
+    fill_record(records_[1], std::move(detected_next), *e1, t1);
     out.row(i) = registry_.evaluate(window_, context).transpose();
   }
 }
@@ -238,20 +322,26 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
 Eigen::MatrixXd CounterfactualSampler::sample(const State& x_prev_estimate,
                                               const Covariance& covariance,
                                               const Eigen::Vector3d& torque, FaultKind kind,
-                                              const Eigen::Vector3d& sun, std::mt19937_64& rng) {
-  draw_belief(x_prev_estimate, covariance, torque, sun, rng);
+                                              const Eigen::Vector3d& sun, std::mt19937_64& rng,
+                                              int consecutive_rejections) {
+  draw_belief(x_prev_estimate, covariance, torque, sun, consecutive_rejections, rng);
   Eigen::MatrixXd out;
-  evaluate(kind, torque, sun, rng, out);
+  verdicts_.resize(1);
+  evaluate(kind, torque, sun, rng, out, verdicts_[0]);
   return out;
 }
 
 std::vector<Eigen::MatrixXd> CounterfactualSampler::sample_all(
     const State& x_prev_estimate, const Covariance& covariance, const Eigen::Vector3d& torque,
-    const std::vector<FaultKind>& hypotheses, const Eigen::Vector3d& sun, std::mt19937_64& rng) {
+    const std::vector<FaultKind>& hypotheses, const Eigen::Vector3d& sun, std::mt19937_64& rng,
+    int consecutive_rejections) {
   CFFDI_CHECK(!hypotheses.empty(), "hypotheses is empty");
-  draw_belief(x_prev_estimate, covariance, torque, sun, rng);
+  draw_belief(x_prev_estimate, covariance, torque, sun, consecutive_rejections, rng);
   std::vector<Eigen::MatrixXd> out(hypotheses.size());
-  for (std::size_t h = 0; h < hypotheses.size(); ++h) evaluate(hypotheses[h], torque, sun, rng, out[h]);
+  verdicts_.resize(hypotheses.size());
+  for (std::size_t h = 0; h < hypotheses.size(); ++h) {
+    evaluate(hypotheses[h], torque, sun, rng, out[h], verdicts_[h]);
+  }
   return out;
 }
 

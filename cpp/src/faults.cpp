@@ -45,13 +45,20 @@ Eigen::Vector2d uniform_in_disc(const Eigen::Vector2d& centre, double radius,
   return centre + r * Eigen::Vector2d(std::cos(phi), std::sin(phi));
 }
 
-void sample_dynamic_scene(FaultScenario& f, std::mt19937_64& rng) {
+void sample_dynamic_scene(FaultScenario& f, const FaultVariant& variant, std::mt19937_64& rng) {
   const double magnitude = uniform(rng, 0.25, 1.0) * f.severity * kSevereSpinRate;
   const bool positive = std::bernoulli_distribution(0.5)(rng);
   f.spin_rate_rad_s = positive ? magnitude : -magnitude;
+  if (variant.spin_axis_tilt_rad > 0.0) {
+    const double azimuth = uniform(rng, 0.0, 2.0 * M_PI);
+    const double tilt = variant.spin_axis_tilt_rad;
+    f.spin_axis = Eigen::Vector3d(std::sin(tilt) * std::cos(azimuth),
+                                  std::sin(tilt) * std::sin(azimuth), std::cos(tilt));
+  }
 }
 
-void sample_sensor_damage(FaultScenario& f, const PinholeCamera& camera, std::mt19937_64& rng) {
+void sample_sensor_damage(FaultScenario& f, const PinholeCamera& camera,
+                          const FaultVariant& variant, std::mt19937_64& rng) {
   const double w = camera.width();
   const double h = camera.height();
   f.lens_radius_px = uniform(rng, 0.15, 0.3) * f.severity * std::min(w, h);
@@ -63,6 +70,14 @@ void sample_sensor_damage(FaultScenario& f, const PinholeCamera& camera, std::mt
   const int n_stuck =
       static_cast<int>(std::lround(f.severity * kSevereStuckCount * uniform(rng, 0.5, 1.0)));
   f.stuck_pixels.resize(n_stuck, 2);
+  f.stuck_jitter_px = variant.stuck_jitter_px;
+  // Clustered stuck pixels lie in a small disc around one point of the lens region (kept on it).
+  Eigen::Vector2d spread_centre = f.lens_centre_px;
+  double spread = rho;
+  if (variant.stuck_cluster_px > 0.0 && n_stuck > 0) {
+    spread = std::min(variant.stuck_cluster_px, rho);
+    spread_centre = uniform_in_disc(f.lens_centre_px, rho - spread, rng);
+  }
   for (int i = 0; i < n_stuck; ++i) {
     // Stuck pixels are whole pixels (the image mode saturates pixel blocks there), so a draw is
     // rounded to a pixel centre and redrawn when rounding leaves the disc. Any disc of radius
@@ -70,7 +85,7 @@ void sample_sensor_damage(FaultScenario& f, const PinholeCamera& camera, std::mt
     // for the default constants; the bound on the attempts only guards hand-made cameras.
     Eigen::Vector2d p = f.lens_centre_px.array().round();
     for (int attempt = 0; attempt < 64; ++attempt) {
-      const Eigen::Vector2d q = uniform_in_disc(f.lens_centre_px, rho, rng).array().round();
+      const Eigen::Vector2d q = uniform_in_disc(spread_centre, spread, rng).array().round();
       if (f.in_lens(q) && camera.in_image(q)) {
         p = q;
         break;
@@ -81,10 +96,19 @@ void sample_sensor_damage(FaultScenario& f, const PinholeCamera& camera, std::mt
 }
 
 void sample_visually_deprived(FaultScenario& f, const IlluminationWindow& healthy,
-                              std::mt19937_64& rng) {
+                              const FaultVariant& variant, std::mt19937_64& rng) {
   const double s = f.severity;
-  const double low = healthy.low + s * uniform(rng, 0.25, 0.4);
-  double high = healthy.high - s * uniform(rng, 0.25, 0.4);
+  const double rise = s * uniform(rng, 0.25, 0.4);
+  const double fall = s * uniform(rng, 0.25, 0.4);
+  double low = healthy.low + rise;
+  double high = healthy.high - fall;
+  if (variant.window_shape == WindowShape::Dark) {
+    low = healthy.low + rise + fall;
+    high = healthy.high;
+  } else if (variant.window_shape == WindowShape::Bright) {
+    low = healthy.low;
+    high = healthy.high - rise - fall;
+  }
   // At s = 0 the healthy window is kept as it is, even one narrower than 0.05.
   if (s > 0.0) high = std::max(high, low + 0.05);
   f.window.low = low;
@@ -93,8 +117,22 @@ void sample_visually_deprived(FaultScenario& f, const IlluminationWindow& health
 
 }  // namespace
 
+void FaultVariant::validate() const {
+  CFFDI_CHECK(std::isfinite(spin_axis_tilt_rad) && spin_axis_tilt_rad >= 0.0 &&
+                  spin_axis_tilt_rad <= 0.5 * M_PI,
+              "spin_axis_tilt_rad must lie in [0, pi/2], got " << spin_axis_tilt_rad);
+  CFFDI_CHECK(std::isfinite(stuck_jitter_px) && stuck_jitter_px >= 0.0,
+              "stuck_jitter_px must be finite and >= 0, got " << stuck_jitter_px);
+  CFFDI_CHECK(std::isfinite(stuck_cluster_px) && stuck_cluster_px >= 0.0,
+              "stuck_cluster_px must be finite and >= 0, got " << stuck_cluster_px);
+  const int shape = static_cast<int>(window_shape);
+  CFFDI_CHECK(shape >= 0 && shape <= 2, "window_shape must be Both, Dark or Bright, got " << shape);
+}
+
 FaultScenario sample_fault_scenario(FaultKind kind, double severity, const PinholeCamera& camera,
-                                    const IlluminationWindow& healthy, std::mt19937_64& rng) {
+                                    const IlluminationWindow& healthy, std::mt19937_64& rng,
+                                    const FaultVariant& variant) {
+  variant.validate();
   CFFDI_CHECK(std::isfinite(severity) && severity >= 0.0 && severity <= 1.0,
               "severity must lie in [0, 1], got " << severity);
   CFFDI_CHECK(std::isfinite(healthy.low) && std::isfinite(healthy.high) &&
@@ -112,15 +150,15 @@ FaultScenario sample_fault_scenario(FaultKind kind, double severity, const Pinho
       break;
     case FaultKind::DynamicScene:
       f.severity = severity;
-      sample_dynamic_scene(f, rng);
+      sample_dynamic_scene(f, variant, rng);
       break;
     case FaultKind::SensorDamage:
       f.severity = severity;
-      sample_sensor_damage(f, camera, rng);
+      sample_sensor_damage(f, camera, variant, rng);
       break;
     case FaultKind::VisuallyDeprived:
       f.severity = severity;
-      sample_visually_deprived(f, healthy, rng);
+      sample_visually_deprived(f, healthy, variant, rng);
       break;
     default:
       throw InvalidArgument("unknown FaultKind value " +
@@ -136,9 +174,10 @@ Eigen::Vector3d dynamic_scene_torque(const FaultScenario& fault, const Eigen::Ve
   // Severity 0 must be no effect at all: without this guard a zero spin rate would still
   // cancel the wheels about z and damp the body rate to zero.
   if (fault.kind != FaultKind::DynamicScene || fault.severity <= 0.0) return tau;
-  tau.z() = -wheel_torque.z() +
-            inertia(2, 2) * (fault.spin_rate_rad_s - rate.z()) / kSpinTimeConstant;
-  return tau;
+  const Eigen::Vector3d& a = fault.spin_axis;
+  const double inertia_about_axis = a.dot(inertia * a);
+  return a * (-wheel_torque.dot(a) +
+              inertia_about_axis * (fault.spin_rate_rad_s - rate.dot(a)) / kSpinTimeConstant);
 }
 
 }  // namespace cffdi

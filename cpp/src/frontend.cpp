@@ -69,6 +69,8 @@ void check_fault_inputs(const GeometricDetectionConfig& config, const FaultScena
   CFFDI_CHECK(std::isfinite(fault.spurious_rate) && fault.spurious_rate >= 0.0,
               "the fault's spurious_rate must be finite and >= 0, got " << fault.spurious_rate);
   CFFDI_CHECK(fault.stuck_pixels.allFinite(), "the fault's stuck pixels contain NaN or infinity");
+  CFFDI_CHECK(std::isfinite(fault.stuck_jitter_px) && fault.stuck_jitter_px >= 0.0,
+              "the fault's stuck_jitter_px must be finite and >= 0, got " << fault.stuck_jitter_px);
 }
 
 // True when the landmark faces the camera; `d` = q_i - p, the ray from the camera.
@@ -165,7 +167,6 @@ Detections detect_projected(const ProjectedLandmarks& projected, const PinholeCa
                             const GeometricDetectionConfig& config, const FaultScenario& fault,
                             std::mt19937_64& rng) {
   check_fault_inputs(config, fault);
-  const bool blur = fault.kind == FaultKind::DynamicScene && fault.severity > 0.0;
   const bool damage = fault.kind == FaultKind::SensorDamage;
   const bool lens = has_lens(fault);
 
@@ -194,13 +195,14 @@ Detections detect_projected(const ProjectedLandmarks& projected, const PinholeCa
   cv::RNG noise(rng());
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const double inv_blur_scale = 1.0 / config.blur_scale_px;
-  // The camera's motion matters only to the blur, so the DCM is built only under δ1.
+  // Whatever moves the camera blurs the image: the streak follows from the state's motion under
+  // every fault, the healthy camera included (its slow nadir-pointing motion streaks by a
+  // thousandth of a pixel, a slew by pixels).
   const State& x = projected.state;
   const Eigen::Vector3d velocity_camera =
-      blur ? Eigen::Vector3d(quat_to_dcm(quat_normalize(x.segment<4>(kAttitude))) *
-                             x.segment<3>(kVelocity))
-           : Eigen::Vector3d::Zero();
+      quat_to_dcm(quat_normalize(x.segment<4>(kAttitude))) * x.segment<3>(kVelocity);
   const Eigen::Vector3d rate = x.segment<3>(kRate);
+  const bool blur = camera.exposure_s() > 0.0;
   for (Eigen::Index k = 0; k < n_projected; ++k) {
     const Eigen::Vector2d pixel = projected.pixels.row(k).transpose();
     if (!selected(fault, lens, projected.brightness[k], pixel)) continue;
@@ -231,7 +233,14 @@ Detections detect_projected(const ProjectedLandmarks& projected, const PinholeCa
     // A hand-made disc may overhang the image; a detector never reports beyond it.
     if (camera.in_image(p)) push(p, -1);
   }
-  for (Eigen::Index k = 0; k < n_stuck; ++k) push(fault.stuck_pixels.row(k).transpose(), -1);
+  for (Eigen::Index k = 0; k < n_stuck; ++k) {
+    Eigen::Vector2d p = fault.stuck_pixels.row(k).transpose();
+    if (fault.stuck_jitter_px > 0.0) {
+      p.x() += noise.gaussian(fault.stuck_jitter_px);
+      p.y() += noise.gaussian(fault.stuck_jitter_px);
+    }
+    push(p, -1);
+  }
 
   if (count < capacity) out.pixels.conservativeResize(count, 2);
   return out;

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'BandwidthRule', 'CounterfactualConfig', 'CounterfactualSampler', 'DEFAULT_REGULARIZATION', 'DensityModel', 'Detections', 'Dynamics', 'EffectDistribution', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FrameRecord', 'FrameResult', 'GATE_REJECTION_PROBABILITY', 'GaussianMixture', 'GaussianModel', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'InformationConfig', 'InformationMetrics', 'KernelDensity', 'LandmarkMap', 'MILD_SEVERITY', 'MeshVisibility', 'NadirPointingController', 'PassiveFdi', 'PassiveFdiConfig', 'PassiveFdiResult', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'PnpConfig', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'ThresholdBaselineConfig', 'UpdateStatus', 'apply_image_effects', 'associate', 'detect_corners', 'detect_geometric', 'detectability', 'detectable_landmarks', 'dynamic_scene_torque', 'ed_mixture', 'effect_distribution', 'effective_information', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'fit_gaussian', 'fit_kde', 'information_metrics', 'isolability', 'kl', 'kl_estimate', 'kl_gaussian', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'mixture_of', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'scott_factor', 'silverman_factor', 'skew', 'state_difference', 'state_plus', 'threshold_baseline', 'update_status_name', 'weighted_ei']
+__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'BandwidthRule', 'CounterfactualConfig', 'CounterfactualSampler', 'DEFAULT_REGULARIZATION', 'DensityModel', 'Detections', 'Dynamics', 'EffectDistribution', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FaultVariant', 'FrameRecord', 'FrameResult', 'GATE_REJECTION_PROBABILITY', 'GaussianMixture', 'GaussianModel', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'InformationConfig', 'InformationMetrics', 'KernelDensity', 'LandmarkMap', 'MILD_SEVERITY', 'MeshVisibility', 'NadirPointingController', 'PassiveFdi', 'PassiveFdiConfig', 'PassiveFdiResult', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'PnpConfig', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SPIN_LEARNED_PROBABILITY', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'ThresholdBaselineConfig', 'UpdateStatus', 'WindowShape', 'apply_image_effects', 'associate', 'detect_corners', 'detect_geometric', 'detectability', 'detectable_landmarks', 'dynamic_scene_torque', 'ed_mixture', 'effect_distribution', 'effective_information', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'fit_gaussian', 'fit_kde', 'information_metrics', 'isolability', 'kl', 'kl_estimate', 'kl_gaussian', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'mixture_of', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'scott_factor', 'silverman_factor', 'skew', 'state_difference', 'state_plus', 'threshold_baseline', 'update_status_name', 'weighted_ei']
 class PinholeCamera:
     """
     Pinhole camera without distortion.
@@ -566,9 +566,17 @@ class FaultScenario:
     def severity(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def spin_axis(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        δ1: the unit spin axis, body (= camera) frame; +z_C, the optical axis, by default.
+        """
+    @spin_axis.setter
+    def spin_axis(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+    @property
     def spin_rate_rad_s(self) -> float:
         """
-        δ1: the spin rate about +z_C that the disturbance drives the body to, rad/s (signed).
+        δ1: the spin rate about spin_axis that the disturbance drives the body to, rad/s (signed).
         """
     @spin_rate_rad_s.setter
     def spin_rate_rad_s(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -580,6 +588,14 @@ class FaultScenario:
         """
     @spurious_rate.setter
     def spurious_rate(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def stuck_jitter_px(self) -> float:
+        """
+        δ2: per-frame N(0, jitter^2) offset of each stuck pixel's detection, px.
+        """
+    @stuck_jitter_px.setter
+    def stuck_jitter_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def stuck_pixels(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
@@ -596,6 +612,113 @@ class FaultScenario:
         """
     @window.setter
     def window(self, arg1: IlluminationWindow) -> None:
+        ...
+class WindowShape:
+    """
+    How a variant of δ3 narrows the window of detectable brightness.
+    
+    Members:
+    
+      both : Both ends move in (the hypotheses' model).
+    
+      dark : Only the dark end rises: a dim scene.
+    
+      bright : Only the bright end falls: glare.
+    """
+    __members__: typing.ClassVar[dict[str, WindowShape]]
+    both: typing.ClassVar[WindowShape]
+    bright: typing.ClassVar[WindowShape]
+    dark: typing.ClassVar[WindowShape]
+    @typing.overload
+    def __eq__(self, other: WindowShape) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: WindowShape) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class FaultVariant:
+    """
+    How the truth's fault generator differs from the hypotheses' (faults.h).
+    
+    The default is no difference. The scenario's ``mismatch`` section sets it for the truth only.
+    """
+    def __init__(self, spin_axis_tilt_rad: typing.SupportsFloat | typing.SupportsIndex = 0.0, stuck_jitter_px: typing.SupportsFloat | typing.SupportsIndex = 0.0, stuck_cluster_px: typing.SupportsFloat | typing.SupportsIndex = 0.0, window_shape: WindowShape = ...) -> None:
+        """
+        Parameters
+        ----------
+        spin_axis_tilt_rad : float
+            δ1: tilt of the spin axis from the optical axis, in [0, pi/2].
+        stuck_jitter_px : float
+            δ2: per-frame jitter of the stuck pixels, >= 0.
+        stuck_cluster_px : float
+            δ2: radius of the cluster the stuck pixels lie in, >= 0 (0: spread over the disc).
+        window_shape : WindowShape
+            δ3: which ends of the brightness window move.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
+    @property
+    def spin_axis_tilt_rad(self) -> float:
+        """
+        δ1: tilt of the spin axis from the optical axis, rad.
+        """
+    @spin_axis_tilt_rad.setter
+    def spin_axis_tilt_rad(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def stuck_cluster_px(self) -> float:
+        """
+        δ2: radius of the stuck pixels' cluster, px (0: spread).
+        """
+    @stuck_cluster_px.setter
+    def stuck_cluster_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def stuck_jitter_px(self) -> float:
+        """
+        δ2: per-frame jitter of the stuck pixels, px.
+        """
+    @stuck_jitter_px.setter
+    def stuck_jitter_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def window_shape(self) -> WindowShape:
+        """
+        δ3: which ends of the brightness window move.
+        """
+    @window_shape.setter
+    def window_shape(self, arg1: WindowShape) -> None:
         ...
 class LandmarkMap:
     """
@@ -1655,6 +1778,11 @@ class PerceptionPipeline:
         The PinholeCamera.
         """
     @property
+    def consecutive_rejections(self) -> int:
+        """
+        Poses the EKF's gate rejected in a row up to the last frame.
+        """
+    @property
     def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 12]"]:
         """
         EKF covariance (12, 12).
@@ -2009,9 +2137,9 @@ class EffectDistribution:
         """
 class CounterfactualConfig:
     """
-    Draws, frame timing and fault severity of the counterfactual sampler.
+    Draws, frame timing and the hypotheses' severity prior of the counterfactual sampler.
     """
-    def __init__(self, samples: typing.SupportsInt | typing.SupportsIndex = 30, steps_per_frame: typing.SupportsInt | typing.SupportsIndex = 5, dt: typing.SupportsFloat | typing.SupportsIndex = 0.02, severity: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
+    def __init__(self, samples: typing.SupportsInt | typing.SupportsIndex = 30, steps_per_frame: typing.SupportsInt | typing.SupportsIndex = 5, dt: typing.SupportsFloat | typing.SupportsIndex = 0.02, severity_low: typing.SupportsFloat | typing.SupportsIndex = 0.35, severity_high: typing.SupportsFloat | typing.SupportsIndex = 1.0, estimator: bool = False) -> None:
         """
         Parameters
         ----------
@@ -2021,11 +2149,19 @@ class CounterfactualConfig:
             RK4 steps from frame k-1 to frame k (>= 1).
         dt : float
             Seconds per step (> 0).
-        severity : float
-            Severity of the hypothesised faults, in [0, 1] (MILD_SEVERITY mild, 1 severe).
+        severity_low, severity_high : float
+            The hypotheses' severity prior U(severity_low, severity_high), within [0, 1], not empty,
+            severity_high > 0; by default from MILD_SEVERITY to 1. Equal ends fix the severity.
+        estimator : bool
+            Predict the pipeline's estimates through the EKF's update and gate (counterfactual.h);
+            off, the draws' states stand in for them.
         """
     def __repr__(self) -> str:
         ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
     @property
     def dt(self) -> float:
         """
@@ -2033,6 +2169,14 @@ class CounterfactualConfig:
         """
     @dt.setter
     def dt(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def estimator(self) -> bool:
+        """
+        Whether the estimates come from the EKF's update (the estimator model).
+        """
+    @estimator.setter
+    def estimator(self, arg1: bool) -> None:
         ...
     @property
     def samples(self) -> int:
@@ -2043,12 +2187,20 @@ class CounterfactualConfig:
     def samples(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
-    def severity(self) -> float:
+    def severity_high(self) -> float:
         """
-        Severity of the hypothesised faults, in [0, 1].
+        Upper end of the hypotheses' severity prior.
         """
-    @severity.setter
-    def severity(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @severity_high.setter
+    def severity_high(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def severity_low(self) -> float:
+        """
+        Lower end of the hypotheses' severity prior.
+        """
+    @severity_low.setter
+    def severity_low(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def steps_per_frame(self) -> int:
@@ -2063,24 +2215,28 @@ class CounterfactualSampler:
     Samples p(r | do(u), do(delta_j)), the paper's eq. (intervention).
     
     Abduction: the EKF belief N(x_hat, P) at frame k-1. Action: the torque u over the frame and
-    do(delta_j). Prediction: N draws of x_{k-1} from the belief, each with a fresh fault scenario
-    (sample_fault_scenario), propagated to x_k under u (under dynamic_scene the scene's spin is
-    added to the rate about +z_C and the disturbance holds it against the wheels), detected on the
-    geometric model without the mesh, and scored by the registry's tests. See counterfactual.h.
+    do(delta_j). Prediction: N draws of the true x_{k-1} from the belief, each with a severity from
+    the prior and a fresh fault scenario (sample_fault_scenario), propagated to x_k under u (under
+    dynamic_scene the scene's spin is added to the rate about +z_C and the disturbance holds it
+    against the wheels), detected on the geometric model, and scored by the registry's tests on
+    the pipeline's estimates: x_hat at k-1, and at k the EKF's update of its prediction with the
+    pose PnP would measure from the draw's detections, through the filter's own gate. See
+    counterfactual.h.
     
     Landmarks that no draw can detect (facing away from every sampled position, or darker than the
     healthy window) are set aside first, which changes no number; the registry's tests see this
     candidate map in their context. The sampler reuses its buffers across calls: use one sampler
     per thread.
     """
-    def __init__(self, map: LandmarkMap, camera: PinholeCamera, dynamics: Dynamics, detection: GeometricDetectionConfig, registry: ReliabilityRegistry, healthy: IlluminationWindow, config: CounterfactualConfig = ...) -> None:
+    def __init__(self, map: LandmarkMap, camera: PinholeCamera, dynamics: Dynamics, pipeline: PipelineConfig, registry: ReliabilityRegistry, healthy: IlluminationWindow, config: CounterfactualConfig = ...) -> None:
         """
         Parameters
         ----------
         map : LandmarkMap
         camera : PinholeCamera
         dynamics : Dynamics
-        detection : GeometricDetectionConfig
+        pipeline : PipelineConfig
+            The predicted pipeline's settings: detection, PnP, EKF and recovery.
         registry : ReliabilityRegistry
             Its window must be 2 frames (copied: tests in Python stay shared).
         healthy : IlluminationWindow
@@ -2089,7 +2245,7 @@ class CounterfactualSampler:
         """
     def __repr__(self) -> str:
         ...
-    def sample(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, kind: FaultKind, sun_direction: numpy.typing.ArrayLike, rng: Rng) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+    def sample(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, kind: FaultKind, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
         """
         Draws of the normalised tests r under do(u), do(kind); releases the GIL.
         
@@ -2108,13 +2264,16 @@ class CounterfactualSampler:
             Towards the sun, asteroid frame (any non-zero length).
         rng : Rng
             Advanced by the draws.
+        consecutive_rejections : int
+            Poses the pipeline's EKF gate rejected in a row up to frame k-1
+            (PerceptionPipeline.consecutive_rejections): a further rejection restarts the filter.
         
         Returns
         -------
         (N, D) ndarray
             One row per draw, D = registry.size.
         """
-    def sample_all(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, hypotheses: typing.Any, sun_direction: numpy.typing.ArrayLike, rng: Rng) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+    def sample_all(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, hypotheses: typing.Any, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
         """
         Draws under each hypothesis, with common belief draws; releases the GIL.
         
@@ -2134,6 +2293,7 @@ class CounterfactualSampler:
             Non-empty, in the order of the result.
         sun_direction : (3,) array_like
         rng : Rng
+        consecutive_rejections : int
         
         Returns
         -------
@@ -2154,6 +2314,20 @@ class CounterfactualSampler:
     def healthy_window(self) -> IlluminationWindow:
         """
         The healthy IlluminationWindow (a copy).
+        """
+    @property
+    def last_update_statuses(self) -> list[typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"]]:
+        """
+        The EKF's verdict on each draw's pose at frame k in the last sample or sample_all call.
+        
+        A list with one (N,) int array per hypothesis, values of UpdateStatus (accepted 0, rejected 1,
+        skipped 2): the back-end's own reliability signal, which the pipeline reports beside r
+        (FrameResult.update).
+        """
+    @property
+    def pipeline(self) -> PipelineConfig:
+        """
+        The PipelineConfig (a copy).
         """
     @property
     def registry(self) -> ReliabilityRegistry:
@@ -2491,8 +2665,9 @@ def dynamic_scene_torque(fault: FaultScenario, rate: numpy.typing.ArrayLike, whe
     """
     The disturbance torque of δ1, body frame, N m.
     
-    tau_z = -u_z + J_zz (spin_rate - omega_z) / SPIN_TIME_CONSTANT, zero about x and y, and zero
-    altogether unless the fault is a dynamic scene of positive severity.
+    tau = a (-(u . a) + J_aa (spin_rate - omega . a) / SPIN_TIME_CONSTANT) about the fault's unit
+    spin_axis a (J_aa = a^T J a; for a = +z_C, tau_z = -u_z + J_zz (spin_rate - omega_z) / tau_s),
+    and zero unless the fault is a dynamic scene of positive severity.
     
     Parameters
     ----------
@@ -2845,7 +3020,7 @@ def rotation_to_quat(rotation: numpy.typing.ArrayLike) -> typing.Annotated[numpy
     -------
     (4,) ndarray
     """
-def sample_fault_scenario(kind: FaultKind, severity: typing.SupportsFloat | typing.SupportsIndex, camera: PinholeCamera, healthy: IlluminationWindow, rng: Rng) -> FaultScenario:
+def sample_fault_scenario(kind: FaultKind, severity: typing.SupportsFloat | typing.SupportsIndex, camera: PinholeCamera, healthy: IlluminationWindow, rng: Rng, variant: FaultVariant = ...) -> FaultScenario:
     """
     One draw of a fault's randomised scenario (the distributions of faults.h).
     
@@ -2860,6 +3035,8 @@ def sample_fault_scenario(kind: FaultKind, severity: typing.SupportsFloat | typi
         The healthy window, which δ3 narrows.
     rng : Rng
         Advanced by the draw.
+    variant : FaultVariant
+        How the generator differs from the hypotheses' (the default: not at all).
     
     Returns
     -------
@@ -2950,6 +3127,7 @@ MILD_SEVERITY: float = 0.35
 SEVERE_SPIN_RATE: float = 0.5
 SEVERE_SPURIOUS_RATE: float = 25.0
 SEVERE_STUCK_COUNT: int = 30
+SPIN_LEARNED_PROBABILITY: float = 0.5
 SPIN_TIME_CONSTANT: float = 0.3
 STATE_SIZE: int = 13
 TANGENT_SIZE: int = 12

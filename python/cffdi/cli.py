@@ -1,6 +1,7 @@
 """The ``cffdi`` command line: ``cffdi run`` flies an episode, ``cffdi campaign`` flies many
 into one resumable results table, ``cffdi validate`` checks scenario files, ``cffdi
-distributions`` draws the reliability-test distributions of two views (the paper's Fig. 3).
+distributions`` draws the reliability-test distributions of two views (the paper's Fig. 3),
+``cffdi calibrate`` measures how well the counterfactual model's predictions fit the pipeline.
 Exit status 0 on success, 1 on a bad scenario or a failed run, 2 on bad usage.
 """
 
@@ -75,6 +76,22 @@ def _parser() -> argparse.ArgumentParser:
     dist.add_argument("--seed", type=int, default=0, help="seed of the draws")
     dist.add_argument(
         "--severity", type=float, default=1.0, help="fault severity in [0, 1] (default severe)"
+    )
+
+    cal = sub.add_parser(
+        "calibrate",
+        help="coverage and PIT of the observed r under the counterfactual model's predictions",
+    )
+    cal.add_argument("scenario", type=Path, help="scenario TOML file")
+    cal.add_argument("--seeds", type=int, default=20, help="number of seeds (default 20)")
+    cal.add_argument("--seed-start", type=int, default=0, help="first seed (default 0)")
+    cal.add_argument("--out", type=Path, required=True, help="output directory")
+    cal.add_argument("--workers", type=int, default=1, help="local processes (default 1)")
+    cal.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bar (default: on a terminal only)",
     )
     return parser
 
@@ -219,6 +236,38 @@ def _campaign(args: argparse.Namespace) -> int:
     return 0
 
 
+def _calibrate(args: argparse.Namespace) -> int:
+    from cffdi.calibration import calibrate
+    from cffdi.calibration_report import format_table, output_dir, write_calibration
+    from cffdi.scenario import load_scenario
+
+    problems = []
+    if args.seeds < 1:
+        problems.append(f"--seeds must be at least 1, got {args.seeds}")
+    if args.seed_start < 0:
+        problems.append(f"--seed-start must be at least 0, got {args.seed_start}")
+    if args.workers < 1:
+        problems.append(f"--workers must be at least 1, got {args.workers}")
+    if not problems:
+        # Checked before any episode flies, so a bad --out costs nothing.
+        try:
+            output_dir(args.out)
+        except CffdiError as exc:
+            problems.append(f"--{exc}")
+    for line in problems:
+        print(f"cffdi calibrate: {line}", file=sys.stderr)
+    if problems:
+        return 2
+    scenario = load_scenario(args.scenario)
+    seeds = range(args.seed_start, args.seed_start + args.seeds)
+    result = calibrate(scenario, seeds, workers=args.workers, progress=args.progress)
+    files = write_calibration(result, args.out)
+    print(format_table(result))
+    for path in files:
+        print(f"  wrote {path}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``cffdi`` command."""
     args = _parser().parse_args(argv)
@@ -229,6 +278,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _distributions(args)
         if args.command == "campaign":
             return _campaign(args)
+        if args.command == "calibrate":
+            return _calibrate(args)
         return _run(args)
     except CffdiError as exc:
         print(f"cffdi {args.command}: {exc}", file=sys.stderr)

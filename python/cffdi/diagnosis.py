@@ -6,7 +6,9 @@ geometric model) gives p(r | do(u), do(δ_j)) for δ_0..δ_M, fitted in units of
 eps_r with that noise added (so a test constant over the draws keeps a proper density): per-test
 Gaussians, or kernel densities whose kernels are Scott's bandwidth plus the noise. Every density
 is mixed with a small uniform outlier component over [0, 1]^D, so a frame that no hypothesis
-explains carries little evidence between them. The observed r' gives the likelihood ratios
+explains carries little evidence between them. The EKF's verdict on the frame's pose (accepted,
+rejected, skipped) is evidence too, weighed by its share among each hypothesis' draws. The
+observed r' and verdict give the likelihood ratios
 against δ_0 and the Bayes weight update, both in C++ (fdi.h). The EI of the applied control,
 EI_w(u) = Σ_i w_i (D_detect^i + D_isolate^i), is recorded at each step on the same densities.
 
@@ -36,7 +38,7 @@ from cffdi._core import (
     threshold_baseline,
     weighted_ei,
 )
-from cffdi.distributions import FAULT_KINDS, make_sampler
+from cffdi.distributions import FAULT_KINDS, diagnosis_sampler
 from cffdi.simulation import Simulation
 
 FDI_METHODS = ("passive", "threshold")
@@ -52,6 +54,21 @@ def _diagonal_gaussian(samples: NDArray[np.float64]) -> GaussianModel:
     mean = samples.mean(axis=0)
     variance = samples.var(axis=0, ddof=1) + 1.0
     return GaussianModel(mean, np.diag(variance))
+
+
+def verdict_log_likelihoods(
+    predicted: list[NDArray[np.int32]], observed: int
+) -> NDArray[np.float64]:
+    """log P(verdict | δ_j) per hypothesis: the share of the draws whose pose the EKF gave the
+    observed verdict, with add-one smoothing over the three verdicts so that a verdict no draw
+    reached is unlikely, not impossible.
+    """
+    return np.array(
+        [
+            np.log((np.count_nonzero(np.asarray(v) == observed) + 1.0) / (len(v) + 3.0))
+            for v in predicted
+        ]
+    )
 
 
 @dataclass
@@ -77,7 +94,7 @@ class Diagnoser:
         # to the covariance adds diag(eps_r^2) in units of r.
         self.noise = np.asarray(fdi.test_noise, dtype=np.float64)
         self.rng = Rng(seed)
-        self.sampler = make_sampler(sim, 1.0, fdi.samples)
+        self.sampler = diagnosis_sampler(sim)
         self.passive = PassiveFdi(
             len(FAULT_KINDS) - 1, PassiveFdiConfig(tau=fdi.tau, weight_floor=fdi.weight_floor)
         )
@@ -100,8 +117,15 @@ class Diagnoser:
         covariance: NDArray[np.float64],
         torque: NDArray[np.float64],
         r: NDArray[np.float64],
+        consecutive_rejections: int = 0,
+        update_status: int | None = None,
     ) -> DiagnosisStep:
-        """One FDI step: the belief at k-1, the torque applied since, the observed r' at k."""
+        """One FDI step: the belief at k-1, the torque applied since, the observed r' at k.
+
+        `consecutive_rejections` is the pipeline's count of gate rejections in a row up to k-1,
+        `update_status` its EKF's verdict on the pose at k (an UpdateStatus value; None leaves
+        it out of the evidence).
+        """
         if self.method == "threshold":
             kind = threshold_baseline(r)
             isolated = int(kind)
@@ -110,7 +134,13 @@ class Diagnoser:
                 weights[isolated - 1] = 1.0
             return DiagnosisStep(isolated > 0, isolated, weights, np.nan, np.nan)
         samples = self.sampler.sample_all(
-            belief, covariance, torque, list(FAULT_KINDS), self.sun, self.rng
+            belief,
+            covariance,
+            torque,
+            list(FAULT_KINDS),
+            self.sun,
+            self.rng,
+            consecutive_rejections=consecutive_rejections,
         )
         scaled = [s / self.noise for s in samples]
         observed = r / self.noise
@@ -120,6 +150,10 @@ class Diagnoser:
             models = [_diagonal_gaussian(s) for s in scaled]
             log_likelihoods = np.array([float(m.log_density(observed)) for m in models])
             metrics = information_metrics(models, mixture_of([models[0]]), KL_DRAWS, self.rng)
+        if update_status is not None and self.sampler.config.estimator:
+            log_likelihoods = log_likelihoods + verdict_log_likelihoods(
+                self.sampler.last_update_statuses, update_status
+            )
         log_likelihoods = np.logaddexp(self.log_inlier + log_likelihoods, self.log_outlier)
         result = self.passive.step(log_likelihoods)
         if not result.declared:

@@ -5,9 +5,8 @@ the scene and the motion even under one fault.
 The draws come from the C++ counterfactual sampler (counterfactual.h) with a point belief at
 the given state and no control input: each draw takes a fresh randomised fault scenario
 (faults.h), forms the two frames of the window (the state and its one-frame propagation; under
-δ1 both carry the scene's spin about the optical axis), detects on both with the fast
-visibility approximation of frontend.h, and evaluates the registry's tests with the states as
-the estimates.
+δ1 both carry the scene's spin about the optical axis), detects on both, and evaluates the
+registry's tests on the pipeline's estimates (counterfactual.h).
 """
 
 from __future__ import annotations
@@ -32,23 +31,36 @@ FAULT_KINDS = (
 )
 
 
-def make_sampler(sim: Simulation, severity: float, samples: int) -> CounterfactualSampler:
-    """The scenario's counterfactual sampler: its map, camera, dynamics, detection and tests."""
+def make_sampler(
+    sim: Simulation, severity: float | tuple[float, float], samples: int
+) -> CounterfactualSampler:
+    """The scenario's counterfactual sampler: its map, camera, dynamics, pipeline and tests.
+
+    `severity` is the hypotheses' severity, one value or a (low, high) uniform prior.
+    """
+    low, high = (severity, severity) if isinstance(severity, float | int) else severity
     config = CounterfactualConfig(
         samples=samples,
         steps_per_frame=sim.steps_per_frame,
         dt=sim.dynamics_dt_s,
-        severity=severity,
+        severity_low=float(low),
+        severity_high=float(high),
     )
     return CounterfactualSampler(
         sim.landmark_map,
         sim.camera,
         sim.dynamics,
-        sim.pipeline_config.detection,
+        sim.pipeline_config,
         sim.make_pipeline().registry,
         sim.healthy_window,
         config,
     )
+
+
+def diagnosis_sampler(sim: Simulation) -> CounterfactualSampler:
+    """The sampler the FDI uses: the scenario's draws and severity prior (fdi section)."""
+    fdi = sim.scenario.fdi
+    return make_sampler(sim, tuple(fdi.severity_prior), fdi.samples)
 
 
 def sample_reliability(

@@ -6,6 +6,7 @@ a summary with DESIGN.md's keys.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -95,6 +96,19 @@ class EpisodeResult:
         return self.rows[:, [self.columns.index(t) for t in TESTS]]
 
 
+@dataclass(frozen=True)
+class FdiStepInput:
+    """What the FDI receives at one step: the belief at k-1, the torque since, the r' at k."""
+
+    t: float
+    belief: NDArray[np.float64]
+    covariance: NDArray[np.float64]
+    torque: NDArray[np.float64]  # mean over the frame
+    r: NDArray[np.float64]
+    fault_active: bool  # the truth's fault at t, which the FDI never sees
+    consecutive_rejections: int = 0  # the pipeline's gate rejections in a row up to k-1
+
+
 def tracking_error(sim: Simulation, x: NDArray[np.float64]) -> float:
     """|x ⊖ x_d| with x_d the nadir-pointing reference: attitude (rad) and rate (rad/s) parts.
 
@@ -123,8 +137,12 @@ def run_episode(
     method: str = "none",
     seed: int | None = None,
     progress: bool | None = None,
+    on_fdi_step: Callable[[FdiStepInput], None] | None = None,
 ) -> EpisodeResult:
     """Fly the scenario's closed loop for its duration; `seed` overrides the scenario's.
+
+    `on_fdi_step`, if given, is called at every FDI step, whatever the method, with what the
+    FDI receives there.
 
     Every random draw comes from generators seeded here from one seed (numpy for the process
     noise and the initial estimate, the C++ Rng for detection, fault draws and image effects), so
@@ -152,29 +170,54 @@ def run_episode(
     clock = _Clock()
     torque = np.zeros(3)
     mean_torque = np.zeros(3)
-    belief = (pipeline.estimate.copy(), pipeline.covariance.copy())
+    belief = (pipeline.estimate.copy(), pipeline.covariance.copy(), 0)
     disable = None if progress is None else not progress
     for k in tqdm(range(sim.frame_count), desc="episode", unit="frame", disable=disable):
         t = k * sim.steps_per_frame * sim.dynamics_dt_s
         active = sim.fault_active(t)
         if active and fault is None:
             fault = sample_fault_scenario(
-                sim.fault_kind, sim.fault_severity, sim.camera, sim.healthy_window, fault_rng
+                sim.fault_kind,
+                sim.fault_severity,
+                sim.camera,
+                sim.healthy_window,
+                fault_rng,
+                sim.fault_variant,
             )
         scenario_now = fault if active and fault is not None else healthy
         result, ms = perceive(sim, pipeline, x, scenario_now, t, sensor_rng)
         clock.perception.append(ms)
         diagnosis = None
-        if (
-            diagnoser is not None
-            and t >= sim.scenario.fdi.start_s - 1e-9
-            and len(result.reliability)
-        ):
+        fdi_step = t >= sim.scenario.fdi.start_s - 1e-9 and len(result.reliability) > 0
+        if diagnoser is not None and fdi_step:
             t0 = time.perf_counter()
-            diagnosis = diagnoser.step(*belief, mean_torque, np.asarray(result.reliability))
+            diagnosis = diagnoser.step(
+                belief[0],
+                belief[1],
+                mean_torque,
+                np.asarray(result.reliability),
+                belief[2],
+                int(result.update),
+            )
             clock.fdi.append(1e3 * (time.perf_counter() - t0))
+        if on_fdi_step is not None and fdi_step:
+            on_fdi_step(
+                FdiStepInput(
+                    t,
+                    belief[0].copy(),
+                    belief[1].copy(),
+                    mean_torque.copy(),
+                    np.array(result.reliability, dtype=np.float64),
+                    active,
+                    belief[2],
+                )
+            )
         rows[k] = _row(sim, t, x, result, torque, active, diagnosis)
-        belief = (np.asarray(result.estimate), np.asarray(result.covariance))
+        belief = (
+            np.asarray(result.estimate),
+            np.asarray(result.covariance),
+            pipeline.consecutive_rejections,
+        )
         if k + 1 < sim.frame_count:
             x, torque, mean_torque = _fly_one_frame(
                 sim, pipeline, x, scenario_now, active, rng, clock

@@ -18,6 +18,7 @@ from cffdi._core import (
     EkfConfig,
     Environment,
     FaultKind,
+    FaultVariant,
     GeometricDetectionConfig,
     IlluminationWindow,
     ImageNoiseConfig,
@@ -30,6 +31,7 @@ from cffdi._core import (
     ReliabilityConfig,
     ReliabilityRegistry,
     SpacecraftParams,
+    WindowShape,
     fault_from_name,
 )
 from cffdi.scenario import Scenario
@@ -87,6 +89,17 @@ class Simulation:
         """Severity in [0, 1]: mild 0.35, severe 1, or the scenario's custom level."""
         fault = self.scenario.fault
         return {"mild": MILD_SEVERITY, "severe": 1.0}.get(fault.severity, fault.severity_level)
+
+    @property
+    def fault_variant(self) -> FaultVariant:
+        """How the truth's fault generator differs from the hypotheses' (the mismatch section)."""
+        m = self.scenario.mismatch
+        return FaultVariant(
+            spin_axis_tilt_rad=float(np.radians(m.spin_axis_tilt_deg)),
+            stuck_jitter_px=m.stuck_jitter_px,
+            stuck_cluster_px=m.stuck_cluster_px,
+            window_shape=getattr(WindowShape, m.window_shape),
+        )
 
     def fault_active(self, t: float) -> bool:
         """Whether the scenario's fault acts at time t."""

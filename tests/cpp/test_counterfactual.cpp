@@ -67,13 +67,16 @@ Covariance belief_covariance() {
 
 class CounterfactualTests : public ::testing::Test {
  protected:
-  CounterfactualSampler make(const CounterfactualConfig& config = {}) const {
-    return CounterfactualSampler(map, camera, dynamics, cffdi::GeometricDetectionConfig{},
+  // The estimator model, which these tests describe.
+  CounterfactualSampler make(CounterfactualConfig config = {}) const {
+    config.estimator = true;
+    return CounterfactualSampler(map, camera, dynamics, pipeline,
                                  cffdi::ReliabilityRegistry::paper(), cffdi::IlluminationWindow{},
                                  config);
   }
 
   cffdi::LandmarkMap map = sphere_map(600);
+  cffdi::PipelineConfig pipeline;
   cffdi::PinholeCamera camera = cffdi::PinholeCamera::from_fov(512, 512, 30.0 * M_PI / 180.0, 0.04);
   cffdi::Dynamics dynamics = test_dynamics();
   Eigen::Vector3d sun = dynamics.environment().sun_direction;
@@ -157,7 +160,9 @@ TEST_F(CounterfactualTests, HealthySamplesAreNearZero) {
 }
 
 TEST_F(CounterfactualTests, EachFaultMovesItsTests) {
-  auto sampler = make();
+  CounterfactualConfig severe;
+  severe.severity_low = 1.0;
+  auto sampler = make(severe);
   std::mt19937_64 rng(7);
   const std::vector<FaultKind> all = {FaultKind::None, FaultKind::DynamicScene,
                                       FaultKind::SensorDamage, FaultKind::VisuallyDeprived};
@@ -166,21 +171,24 @@ TEST_F(CounterfactualTests, EachFaultMovesItsTests) {
   const Eigen::VectorXd d1 = column_means(draws[1]);
   const Eigen::VectorXd d2 = column_means(draws[2]);
   const Eigen::VectorXd d3 = column_means(draws[3]);
-  // δ1: ego motion, optical flow and inter-frame transformation rise (the paper's Fig. 3) in
-  // the draws whose estimate follows the spin; half of them model a frame that the EKF's gate
-  // rejected, whose estimate shows no spin (the header), so the upper quartile is compared.
-  const Eigen::VectorXd d1_upper = column_quantiles(draws[1], 0.75);
-  EXPECT_GT(d1_upper[2], h[2] + 0.5);
-  EXPECT_GT(d1_upper[4], h[4] + 0.15);
-  EXPECT_GT(d1_upper[5], h[5] + 0.3);
+  // δ1 at a point belief: the EKF expects no spin, so its gate rejects every spinning pose and
+  // the estimate is the prediction (the motion tests stay healthy); the blur still takes
+  // features. At the pipeline's second rejection in a row the filter restarts at the pose, and
+  // the inter-frame transformation shows the spin.
+  EXPECT_NEAR(d1[5], h[5], 0.05);
+  std::mt19937_64 again(7);
+  const auto restarted =
+      sampler.sample_all(x, point, no_torque, all, sun, again, pipeline.recovery.max_rejections - 1);
+  EXPECT_GT(column_quantiles(restarted[1], 0.75)[5], h[5] + 0.3);
   // The feature count does not depend on the estimate: every draw loses features to the blur.
   EXPECT_GT(d1[0], h[0] + 0.05);
   // δ2: stationary pixels.
   EXPECT_GT(d2[1], h[1] + 0.5);
-  // δ3: fewer features, the motion tests left healthy.
+  // δ3: fewer features, the motion tests left healthy (the estimate moves only with the
+  // pose's noise from fewer landmarks).
   EXPECT_GT(d3[0], h[0] + 0.02);
-  EXPECT_NEAR(d3[2], h[2], 1e-9);
-  EXPECT_NEAR(d3[5], h[5], 1e-9);
+  EXPECT_NEAR(d3[2], h[2], 0.01);
+  EXPECT_NEAR(d3[5], h[5], 0.01);
   EXPECT_LT(d3[1], 0.05);
 }
 
@@ -191,13 +199,24 @@ TEST_F(CounterfactualTests, BeliefCovarianceWidensTheSpread) {
       column_std(sampler.sample(x, point, no_torque, FaultKind::None, sun, r1));
   const Eigen::VectorXd spread =
       column_std(sampler.sample(x, wide, no_torque, FaultKind::None, sun, r2));
-  // Ego motion and inter-frame transformation depend on the state alone: a point belief gives
-  // one value, a wide one many.
-  EXPECT_LT(narrow[2], 1e-12);
-  EXPECT_LT(narrow[5], 1e-12);
-  EXPECT_GT(spread[2], 1e-3);
-  EXPECT_GT(spread[5], 1e-3);
+  // At a point belief the estimate at k varies only with the pose's measurement noise; a wide
+  // belief moves the true state, which the filter's update follows.
+  EXPECT_GT(narrow[5], 0.0);
+  EXPECT_GT(spread[5], 3.0 * narrow[5]);
   EXPECT_GT(spread[0], narrow[0]);
+}
+
+TEST_F(CounterfactualTests, EstimateFollowsThePoseThroughTheFilter) {
+  // Without pixel noise the measured pose is the true one: at a point belief the estimate is the
+  // filter's update towards it, so the prediction of the inter-frame transformation collapses to
+  // one value, the same under δ0 and δ3 (which lose features but not the pose).
+  pipeline.detection.pixel_noise_px = 0.0;
+  auto sampler = make();
+  std::mt19937_64 rng(4);
+  const std::vector<FaultKind> pair = {FaultKind::None, FaultKind::VisuallyDeprived};
+  const auto draws = sampler.sample_all(x, point, no_torque, pair, sun, rng);
+  EXPECT_LT(column_std(draws[0])[5], 1e-9);
+  EXPECT_NEAR(draws[0](0, 5), draws[1](0, 5), 1e-9);
 }
 
 TEST_F(CounterfactualTests, WheelTorqueAboutTheOpticalAxisIsPowerlessUnderDynamicScene) {
@@ -218,13 +237,36 @@ TEST_F(CounterfactualTests, WheelTorqueAboutTheOpticalAxisIsPowerlessUnderDynami
 }
 
 TEST_F(CounterfactualTests, SampleAllSharesTheBeliefDraws) {
+  // Without pixel noise, with a still camera and a belief uncertain in position only (no motion
+  // to blur), δ0
+  // draws nothing of its own, so two δ0 hypotheses of one call see the same true states and
+  // agree draw by draw, while a second call draws other states.
+  pipeline.detection.pixel_noise_px = 0.0;
   auto sampler = make();
+  Covariance positional = Covariance::Zero();
+  positional.diagonal().head<3>().setConstant(25.0);
+  State still = x;
+  still.segment<3>(cffdi::kVelocity).setZero();
   std::mt19937_64 rng(13);
-  const std::vector<FaultKind> pair = {FaultKind::None, FaultKind::VisuallyDeprived};
-  const auto draws = sampler.sample_all(x, wide, no_torque, pair, sun, rng);
-  // δ3 changes only the detections: the state-only tests agree draw by draw.
-  EXPECT_LT((draws[0].col(2) - draws[1].col(2)).cwiseAbs().maxCoeff(), 1e-12);
-  EXPECT_LT((draws[0].col(5) - draws[1].col(5)).cwiseAbs().maxCoeff(), 1e-12);
+  const std::vector<FaultKind> twice = {FaultKind::None, FaultKind::None};
+  const auto draws = sampler.sample_all(still, positional, no_torque, twice, sun, rng);
+  EXPECT_LT((draws[0] - draws[1]).cwiseAbs().maxCoeff(), 1e-12);
+  const auto other = sampler.sample_all(still, positional, no_torque, twice, sun, rng);
+  EXPECT_GT((draws[0] - other[0]).cwiseAbs().maxCoeff(), 1e-3);
+}
+
+TEST_F(CounterfactualTests, SeverityPriorSpreadsTheSpin) {
+  // A fixed severe prior loses more features to the blur than a fixed mild one.
+  CounterfactualConfig mild, severe;
+  mild.severity_low = mild.severity_high = cffdi::kMildSeverity;
+  severe.severity_low = severe.severity_high = 1.0;
+  std::mt19937_64 r1(8), r2(8);
+  auto a = make(mild);
+  auto b = make(severe);
+  const double r1_mild = column_means(a.sample(x, point, no_torque, FaultKind::DynamicScene, sun, r1))[0];
+  const double r1_severe =
+      column_means(b.sample(x, point, no_torque, FaultKind::DynamicScene, sun, r2))[0];
+  EXPECT_GT(r1_severe, r1_mild + 0.02);
 }
 
 TEST_F(CounterfactualTests, SemiDefiniteCovarianceIsAccepted) {
@@ -237,12 +279,14 @@ TEST_F(CounterfactualTests, SemiDefiniteCovarianceIsAccepted) {
   EXPECT_GT(column_std(r)[2], 1e-3);
 }
 
-// The prediction written out on the full map, drawing from the generator in the sampler's order
-// (belief draws first, then per draw the scenario and the two detections): the candidate map
-// must change nothing.
+// The prediction written out on the full map from the library's public pieces, drawing from the
+// generator in the sampler's order (belief draws first, then per draw the severity, the
+// scenario, the spin-up, the two detections and the pose's noise): the candidate map must change
+// nothing.
 TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
   CounterfactualConfig config;
   config.samples = 10;
+  config.estimator = true;
   auto sampler = make(config);
   const auto registry = cffdi::ReliabilityRegistry::paper();
   const cffdi::ReliabilityContext context{&map, &camera};
@@ -250,6 +294,12 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
   const std::vector<FaultKind> all = {FaultKind::None, FaultKind::DynamicScene,
                                       FaultKind::SensorDamage, FaultKind::VisuallyDeprived};
   for (const Covariance& p : {point, wide}) {
+    // The filter's prediction for frame k.
+    cffdi::Ekf filter(dynamics, pipeline.ekf);
+    Covariance p0 = p;
+    if (p.isZero()) p0.diagonal().array() += 1e-12;
+    filter.initialize(x, p0);
+    for (int k = 0; k < 5; ++k) filter.predict(u, 0.02);
     for (FaultKind kind : all) {
       std::mt19937_64 rng(21), ref(21);
       const Eigen::MatrixXd r = sampler.sample(x, p, u, kind, sun, rng);
@@ -264,23 +314,26 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
                                               : (root * xi).eval());
       }
       for (int i = 0; i < 10; ++i) {
-        const auto fault = cffdi::sample_fault_scenario(kind, 1.0, camera, {}, ref);
+        const double severity =
+            kind == FaultKind::None
+                ? 0.0
+                : std::uniform_real_distribution<double>(config.severity_low,
+                                                         config.severity_high)(ref);
+        const auto fault = cffdi::sample_fault_scenario(kind, severity, camera, {}, ref);
         State a = x0[static_cast<std::size_t>(i)];
         State b = a;
         for (int k = 0; k < 5; ++k) b = dynamics.step(b, u, 0.02);
-        State seen_a = a;
-        State seen_b = b;
         if (kind == FaultKind::DynamicScene) {
-          // Header: the spin has built up to h ω_s at k-1 and is driven towards ω̂_z + ω_s; the
-          // estimates lie a fraction g of the way from the fault-free prediction to the truth,
-          // g = 0 for a frame the gate rejected.
+          // Header: either the filter has learned the spin (the disturbance holds the believed
+          // rate), or the rate has gone a fraction h towards ω_s at k-1 and is driven to ω_s.
           std::uniform_real_distribution<double> unit(0.0, 1.0);
-          const State healthy_a = a;
-          const State healthy_b = b;
-          const double built = unit(ref);
-          a[cffdi::kRate + 2] += built * fault.spin_rate_rad_s;
+          const double believed = a[cffdi::kRate + 2];
           auto drive = fault;
-          drive.spin_rate_rad_s = healthy_a[cffdi::kRate + 2] + fault.spin_rate_rad_s;
+          if (unit(ref) < cffdi::kSpinLearnedProbability) {
+            drive.spin_rate_rad_s = believed;
+          } else {
+            a[cffdi::kRate + 2] = believed + unit(ref) * (fault.spin_rate_rad_s - believed);
+          }
           b = a;
           for (int k = 0; k < 5; ++k) {
             const Eigen::Vector3d tau = cffdi::dynamic_scene_torque(
@@ -288,24 +341,48 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
                 dynamics.spacecraft().inertia_kg_m2);
             b = dynamics.step(b, dynamics.saturate(u), 0.02, cffdi::StateTangent::Zero(), tau);
           }
-          const bool rejected = unit(ref) < cffdi::kGateRejectionProbability;
-          const double lag = rejected ? 0.0 : unit(ref);
-          seen_a = cffdi::state_plus(healthy_a, lag * cffdi::state_difference(a, healthy_a));
-          seen_b = cffdi::state_plus(healthy_b, lag * cffdi::state_difference(b, healthy_b));
+        }
+        const auto det0 = cffdi::detect_geometric(map, camera, a, sun, pipeline.detection, fault, ref);
+        const auto det1 = cffdi::detect_geometric(map, camera, b, sun, pipeline.detection, fault, ref);
+        // The pipeline's estimate at k: the filter's update with the pose of det1's landmarks.
+        State estimate = filter.state();
+        Points pc(0, 3);
+        const Eigen::Matrix3d dcm = cffdi::quat_to_dcm(b.segment<4>(cffdi::kAttitude));
+        for (const int id : det1.truth_landmark) {
+          if (id < 0) continue;
+          pc.conservativeResize(pc.rows() + 1, 3);
+          pc.row(pc.rows() - 1) =
+              (dcm * (map.points.row(id).transpose() - b.segment<3>(cffdi::kPosition))).transpose();
+        }
+        cffdi::PoseEstimate pose;
+        if (pc.rows() >= pipeline.pnp.min_inliers &&
+            cffdi::pose_covariance(
+                cffdi::pose_information(pc, dcm, camera, pipeline.pnp.pixel_sigma_px), pc,
+                pose.covariance)) {
+          std::normal_distribution<double> eta_normal(0.0, 1.0);
+          Eigen::Matrix<double, 6, 1> eta;
+          for (int d = 0; d < 6; ++d) eta[d] = eta_normal(ref);
+          const Eigen::Matrix<double, 6, 1> e =
+              (pipeline.detection.pixel_noise_px / pipeline.pnp.pixel_sigma_px) *
+              Eigen::Matrix<double, 6, 1>(pose.covariance.llt().matrixL() * eta);
+          pose.status = cffdi::PoseStatus::Ok;
+          pose.position = b.segment<3>(cffdi::kPosition) + e.head<3>();
+          pose.attitude = cffdi::quat_multiply(b.segment<4>(cffdi::kAttitude), cffdi::quat_exp(e.tail<3>()));
+          estimate = cffdi::correct_with_pose(filter.state(), filter.covariance(), pose,
+                                              pipeline.ekf.gate_chi2)
+                         .state;
         }
         cffdi::FrameRecord f0, f1;
-        for (auto [f, s, e, t] :
-             {std::tuple<cffdi::FrameRecord*, const State*, const State*, double>{
-                  &f0, &a, &seen_a, 0.0},
-              {&f1, &b, &seen_b, 0.1}}) {
-          const auto det = cffdi::detect_geometric(map, camera, *s, sun, {}, fault, ref);
-          f->time_s = t;
-          f->estimate = *e;
-          f->pixels = det.pixels;
-          f->landmarks = det.truth_landmark;
-        }
+        f0.time_s = 0.0;
+        f0.estimate = x;
+        f0.pixels = det0.pixels;
+        f0.landmarks = det0.truth_landmark;
+        f1.time_s = 0.1;
+        f1.estimate = estimate;
+        f1.pixels = det1.pixels;
+        f1.landmarks = det1.truth_landmark;
         const Eigen::VectorXd expected = registry.evaluate({&f0, &f1}, context);
-        EXPECT_LT((r.row(i).transpose() - expected).cwiseAbs().maxCoeff(), 1e-12)
+        EXPECT_LT((r.row(i).transpose() - expected).cwiseAbs().maxCoeff(), 1e-9)
             << cffdi::fault_name(kind) << " draw " << i;
       }
       EXPECT_EQ(rng, ref) << cffdi::fault_name(kind);
@@ -324,12 +401,19 @@ TEST_F(CounterfactualTests, BadArgumentsThrow) {
   bad.steps_per_frame = 0;
   EXPECT_THROW(make(bad), cffdi::InvalidArgument);
   bad = {};
-  bad.severity = 1.5;
+  bad.severity_high = 1.5;
   EXPECT_THROW(make(bad), cffdi::InvalidArgument);
-  EXPECT_THROW(CounterfactualSampler(map, camera, dynamics, {}, cffdi::ReliabilityRegistry(3),
+  bad = {};
+  bad.severity_low = 0.8;
+  bad.severity_high = 0.5;
+  EXPECT_THROW(make(bad), cffdi::InvalidArgument);
+  bad = {};
+  bad.severity_low = bad.severity_high = 0.0;
+  EXPECT_THROW(make(bad), cffdi::InvalidArgument);
+  EXPECT_THROW(CounterfactualSampler(map, camera, dynamics, pipeline, cffdi::ReliabilityRegistry(3),
                                      {}, {}),
                cffdi::InvalidArgument);
-  EXPECT_THROW(CounterfactualSampler(map, camera, dynamics, {}, cffdi::ReliabilityRegistry(2),
+  EXPECT_THROW(CounterfactualSampler(map, camera, dynamics, pipeline, cffdi::ReliabilityRegistry(2),
                                      {}, {}),
                cffdi::InvalidArgument);
 
@@ -353,6 +437,8 @@ TEST_F(CounterfactualTests, BadArgumentsThrow) {
                               rng),
                cffdi::InvalidArgument);
   EXPECT_THROW(sampler.sample_all(x, point, no_torque, {}, sun, rng), cffdi::InvalidArgument);
+  EXPECT_THROW(sampler.sample(x, point, no_torque, FaultKind::None, sun, rng, -1),
+               cffdi::InvalidArgument);
 }
 
 }  // namespace

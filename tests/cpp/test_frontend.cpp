@@ -196,8 +196,9 @@ TEST(FrontendDetectable, RejectsBadInput) {
 TEST(FrontendGeometric, NoiselessDetectionIsTheProjectionOfTheDetectableSet) {
   const auto map = wall(20, 250.0);
   const auto cam = test_camera();
-  // A tilted attitude and an offset position, so that the frames are not trivially aligned.
-  const State x = cffdi::make_state({20.0, -10.0, 50.0}, {0.1, 0.0, 0.0},
+  // A tilted attitude and an offset position, so that the frames are not trivially aligned; a
+  // still camera, whose image does not blur.
+  const State x = cffdi::make_state({20.0, -10.0, 50.0}, {0.0, 0.0, 0.0},
                                     cffdi::quat_exp(Eigen::Vector3d(0.02, -0.03, 0.3)),
                                     {0.0, 0.0, 0.0});
   const auto ids = cffdi::detectable_landmarks(map, cam, x, kSun, noiseless(), {});
@@ -260,10 +261,19 @@ TEST(FrontendGeometric, BlurLossFollowsTheStreakModel) {
   for (int i = 0; i < n; ++i) {
     lost += cffdi::detect_geometric(map, cam, x, kSun, noiseless(), spin, rng).pixels.rows() == 0;
   }
-  EXPECT_NEAR(static_cast<double>(lost) / n, p_lost, 5.0 * std::sqrt(p_lost * (1 - p_lost) / n));
-  // The same rate without the fault loses nothing: blur loss belongs to δ1.
+  const double tolerance = 5.0 * std::sqrt(p_lost * (1 - p_lost) / n);
+  EXPECT_NEAR(static_cast<double>(lost) / n, p_lost, tolerance);
+  // The blur follows the motion, not the fault's label: the same rate blurs a healthy camera
+  // alike, and a still one loses nothing.
+  int lost_healthy = 0;
+  for (int i = 0; i < n; ++i) {
+    lost_healthy += cffdi::detect_geometric(map, cam, x, kSun, noiseless(), {}, rng).pixels.rows() == 0;
+  }
+  EXPECT_NEAR(static_cast<double>(lost_healthy) / n, p_lost, tolerance);
   for (int i = 0; i < 100; ++i) {
-    EXPECT_EQ(cffdi::detect_geometric(map, cam, x, kSun, noiseless(), {}, rng).pixels.rows(), 1);
+    EXPECT_EQ(cffdi::detect_geometric(map, cam, origin_state(), kSun, noiseless(), spin, rng)
+                  .pixels.rows(),
+              1);
   }
 }
 

@@ -39,13 +39,21 @@ def sampler(default_simulation: Simulation) -> CounterfactualSampler:
 
 def test_config_defaults_and_checks() -> None:
     c = CounterfactualConfig()
-    assert (c.samples, c.steps_per_frame, c.dt, c.severity) == (30, 5, 0.02, 1.0)
+    assert (c.samples, c.steps_per_frame, c.dt) == (30, 5, 0.02)
+    assert (c.severity_low, c.severity_high, c.estimator) == (MILD_SEVERITY, 1.0, False)
     with pytest.raises(CffdiError, match="samples"):
         CounterfactualConfig(samples=0)
     with pytest.raises(CffdiError, match="dt"):
         CounterfactualConfig(dt=-1.0)
     with pytest.raises(CffdiError, match="severity"):
-        CounterfactualConfig(severity=2.0)
+        CounterfactualConfig(severity_high=2.0)
+    with pytest.raises(CffdiError, match="empty"):
+        CounterfactualConfig(severity_low=0.9, severity_high=0.5)
+    with pytest.raises(CffdiError, match="no fault"):
+        CounterfactualConfig(severity_low=0.0, severity_high=0.0)
+    with pytest.raises(CffdiError, match="empty"):
+        c.severity_low = 1.5
+    assert c.severity_low == MILD_SEVERITY  # a refused value changes nothing
     with pytest.raises(CffdiError, match="steps_per_frame"):
         c.steps_per_frame = 0
 
@@ -68,10 +76,10 @@ def test_sample_shapes_and_determinism(
     assert sampler.config.samples == 30
 
 
-def test_faults_move_their_tests(
-    sampler: CounterfactualSampler, default_simulation: Simulation
-) -> None:
+def test_faults_move_their_tests(default_simulation: Simulation) -> None:
     sim = default_simulation
+    # Enough draws that the quartiles below are the model's, not the Monte Carlo noise's.
+    sampler = make_sampler(sim, 1.0, 400)
     draws = sampler.sample_all(
         sim.initial_state, ZERO_P, ZERO_U, list(FAULT_KINDS), sim.sun_direction, Rng(8)
     )
@@ -112,7 +120,7 @@ def test_bad_arguments_name_themselves(
             sim.landmark_map,
             sim.camera,
             sim.dynamics,
-            sim.pipeline_config.detection,
+            sim.pipeline_config,
             ReliabilityRegistry(3),
             sim.healthy_window,
         )
@@ -136,7 +144,7 @@ def test_python_test_in_the_registry_runs_with_the_gil_released(
         sim.landmark_map,
         sim.camera,
         sim.dynamics,
-        sim.pipeline_config.detection,
+        sim.pipeline_config,
         registry,
         sim.healthy_window,
         CounterfactualConfig(samples=4),

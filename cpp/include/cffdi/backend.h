@@ -68,6 +68,23 @@ PoseEstimate estimate_pose_opencv_only(const Eigen::Matrix<double, Eigen::Dynami
                                        const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels,
                                        const PinholeCamera& camera);
 
+// The Fisher information of a pose's [δp, δθ] (the parametrisation of PoseEstimate::covariance)
+// from landmarks at camera-frame points p_C,i (rows), pixel noise sigma_px and optional weights:
+// Σ w_i J_i^T J_i / σ², J_i = J_π(p_C,i) [-T, [p_C,i]x], T = dcm the asteroid-to-camera
+// rotation (p_C = T (q_i - p) gives d p_C / dδp = -T and d p_C / dδθ = [p_C]x).
+// estimate_pose's covariance is its inverse at the refined pose with the refinement's Huber
+// weights; the counterfactual sampler uses it as the noise model of the pose it predicts.
+Eigen::Matrix<double, 6, 6> pose_information(
+    const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3>>& camera_points,
+    const Eigen::Matrix3d& dcm, const PinholeCamera& camera, double sigma_px,
+    const Eigen::VectorXd* weights = nullptr);
+// Its inverse into `covariance`, or false (covariance untouched) when a direction of the pose is
+// unobserved (reciprocal condition of the information, with the position scaled by the mean
+// depth of the points, below 1e-12) or the points are empty.
+bool pose_covariance(const Eigen::Matrix<double, 6, 6>& information,
+                     const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3>>& camera_points,
+                     Eigen::Matrix<double, 6, 6>& covariance);
+
 struct EkfConfig {
   // Per-second process noise densities of the tangent blocks [p, v, θ, ω]: Q = diag(σ^2) dt.
   Eigen::Matrix<double, 12, 1> process_noise_density =
@@ -82,6 +99,17 @@ struct EkfConfig {
 
 enum class UpdateStatus { Accepted = 0, Rejected = 1, Skipped = 2 };
 std::string update_status_name(UpdateStatus status);
+
+// The EKF's pose update of a prior (x, P) without its covariance: the gate's verdict and the
+// corrected state (the prior itself unless Accepted). Ekf::update_pose runs exactly this test
+// and correction before it updates P; the counterfactual sampler calls it once per draw.
+struct PoseCorrection {
+  UpdateStatus status = UpdateStatus::Skipped;
+  double chi2 = 0.0;  // squared Mahalanobis distance of the innovation, NaN when skipped
+  State state = State::Zero();
+};
+PoseCorrection correct_with_pose(const State& prior, const Eigen::Matrix<double, 12, 12>& covariance,
+                                 const PoseEstimate& pose, double gate_chi2);
 
 // Extended Kalman filter with the error state [δp, δv, δθ, δω] (12), the attitude error
 // multiplicative in the body frame: q = q̂ ⊗ exp(δθ). The propagation uses Dynamics::step with

@@ -1,42 +1,65 @@
-// The counterfactual model p(r | do(u), do(δ_j)) of the paper's eq. (intervention), by sampling:
+// The counterfactual model p(r | do(u), do(δ_j)) of the paper's eq. (intervention), by sampling.
+// It predicts what the perception pipeline (pipeline.h) would report, knowing only what the
+// flight system knows: the EKF belief, the applied control, the map, the pipeline's settings and
+// the hypotheses with their severity prior.
 //
 //   abduction   the EKF belief at frame k-1, N(x̂_{k-1}, P) with P over the tangent space
 //               [δp, δv, δθ, δω] of geometry.h;
 //   action      the torque u (body frame, N m) held over the frame, and do(δ_j);
 //   prediction  for each of N draws:
-//                 x_{k-1} = x̂_{k-1} ⊕ L ξ, ξ ~ N(0, I_12), L L^T = P;
-//                 a fresh fault scenario from sample_fault_scenario(δ_j, severity) (faults.h);
-//                 under δ1 a fraction h ~ U(0, 1) of the scenario's spin ω_s is added to the
-//                 rate about +z_C of x_{k-1};
+//                 the true state x_{k-1} = x̂_{k-1} ⊕ L ξ, ξ ~ N(0, I_12), L L^T = P;
+//                 a severity s ~ U(severity_low, severity_high) and a fresh fault scenario from
+//                 sample_fault_scenario(δ_j, s) (faults.h);
+//                 under δ1 the scene's spin about +z_C (below);
 //                 x_k = steps_per_frame RK4 steps of dt under u (Dynamics::step) and, under δ1,
-//                 the fault's disturbance torque towards ω̂_z + ω_s;
-//                 detections at x_{k-1} and x_k on the geometric perception model with the fast
-//                 visibility approximation of frontend.h (no mesh);
-//                 FrameRecords with the sampled states as the estimates (under δ1 the lagging
-//                 estimates below) and the detections'
-//                 truth landmark ids as the association;
-//                 r = the registry's normalised tests of the window [x_{k-1}, x_k].
+//                 the fault's disturbance torque;
+//                 detections at x_{k-1} and x_k on the geometric perception model (frontend.h),
+//                 the blur following the streak of each state's motion under every hypothesis;
+//                 the pipeline's estimates (below): x̂_{k-1} itself at k-1, and at k the EKF's
+//                 update of its prediction with the pose that PnP would return from the
+//                 detections of x_k (with `estimator` off, the draws' states instead);
+//                 r = the registry's normalised tests of the window [k-1, k], the detections'
+//                 truth landmark ids standing in for the association.
 //
-// δ1 and the disturbance torque. The spin is added to the belief's rate (the hypothesis is
-// "the scene turns about the optical axis on top of what the estimator believes"). In the truth
-// the spin builds up with the time constant of faults.h from an onset the hypothesis does not
-// know, so at x_{k-1} it has reached a fraction h ~ U(0, 1) of ω_s, one h per draw; over the
-// frame the disturbance drives the rate towards ω̂_z + ω_s, as the truth's drives it towards ω_s
-// from a healthy ω̂_z ≈ 0. The disturbance overpowers the wheels about z, so u_z does not move
-// the spinning truth under δ1, as in the truth (where τ_d cancels u_z). Without the spin-up the
-// hypothesis predicts the full blur and motion from the first faulty frame, which the truth
-// shows only a few frames later, and δ1 loses those frames to δ3.
-// The detected features move with the truth, but the tests that read the pipeline's estimate
-// (ego motion, sharpness, optical flow, inter-frame) see the EKF, which does not model the
-// disturbance and whose gate rejects the poses that show it: the estimates lie a fraction g of
-// the way from the fault-free prediction (the belief at k-1, its propagation under u at k) to
-// the spinning truth, x̂ = x_free ⊕ g (x ⊖ x_free), one g per draw: g = 0 with probability
-// kGateRejectionProbability (the gate rejected the frame's pose, so the estimate is the
-// prediction and shows no spin at all), otherwise g ~ U(0, 1). Without the rejected frames the
-// hypothesis cannot explain a first faulty frame that has lost features to the blur while the
-// estimate reports no motion, and δ1 loses it to δ3.
+// The estimator (CounterfactualConfig::estimator). The tests that read the pipeline's estimate (ego motion, sharpness, optical
+// flow, inter-frame) see the filter, not the state: the estimate at k-1 is the belief's mean
+// (what the pipeline reported), and at k it is
+//   x̂⁻_k, P⁻_k  the EKF's prediction from (x̂_{k-1}, P) under u (Ekf::predict, once per call);
+//   z_k         the PnP pose of the draw's detections at x_k: the true pose of x_k with an error
+//               N(0, R σ_d² / σ_p²), R = pose_information(...)^-1 of the detected landmarks at
+//               the refinement's assumed pixel noise σ_p (pnp.pixel_sigma_px), σ_d the detector's
+//               (detection.pixel_noise_px): the Cramér-Rao bound, which the Ceres refinement
+//               attains on inlier-only data. Fewer than pnp.min_inliers detected landmarks, or
+//               an unobservable pose, fail PnP like the pipeline's and the update is skipped;
+//   x̂_k         correct_with_pose(x̂⁻_k, P⁻_k, z_k, gate): the EKF's own update and gate. A
+//               rejected pose leaves the prediction, or, when it is the pipeline's
+//               recovery.max_rejections-th rejection in a row (`consecutive_rejections` counts
+//               those before k), the filter restarts at the pose, keeping the predicted
+//               velocity and rate, as PerceptionPipeline does.
+// The gate's verdict on each draw's pose (accepted, rejected, skipped) is kept beside r
+// (last_update_statuses): the pipeline reports its own verdict at k, which is what tells a spin
+// the filter rejects from a scene that merely shows fewer features.
+// Left out, with their effect: the pipeline's association and RANSAC (the records carry the
+// truth ids, so spurious δ2 features that the pipeline associates within its gate are not
+// counted in s1: a few at most per frame), and the per-step commanded torques (the filter here
+// predicts under their mean over the frame).
+//
+// δ1 and the disturbance torque. In the truth the disturbance drives the body rate about the
+// optical axis to the spin ω_s with the time constant of faults.h, from an onset the hypothesis
+// does not know. With the estimator model, a draw either has the filter already tracking the
+// spin (odds kSpinLearnedProbability: the disturbance holds the believed rate) or the rate at
+// x_{k-1} has gone a fraction h ~ U(0, 1) of the way from the belief's towards ω_s, and over the
+// frame the disturbance keeps driving it there; without it, the rate at x_{k-1} is the belief's
+// plus h ω_s and the disturbance drives it towards ω̂_z + ω_s. It
+// overpowers the wheels about z, so u_z does not move the spinning truth under δ1, as in the
+// truth (where τ_d cancels u_z). Without the spin-up the hypothesis predicts the full blur and
+// motion from the first faulty frame, which the truth shows only a few frames later. The EKF,
+// which does not model the disturbance, sees the spin through the poses its gate lets in.
 // The prediction carries no process noise: the belief's P, not Q, is the uncertainty that
 // matters over one frame.
+//
+// Severity. The diagnoser does not know how severe a fault is: each draw takes its own severity
+// from the prior, by default uniform between the mild (kMildSeverity) and severe (1) ends.
 //
 // Common random numbers. sample_all draws the N belief samples ξ once and uses them under every
 // hypothesis, so that the differences between the hypotheses' distributions (the EI's KL terms)
@@ -68,76 +91,108 @@
 #include "cffdi/faults.h"
 #include "cffdi/frontend.h"
 #include "cffdi/geometry.h"
+#include "cffdi/pipeline.h"
 #include "cffdi/reliability.h"
 
 namespace cffdi {
 
-// The share of δ1's frames whose pose the EKF's chi-square gate rejects (see above): in the
-// closed loop (Case 1 severe, 10 seeds) 40 % of the frames of the fault's first second and two
-// thirds of its first three frames are rejected.
+// Without the estimator model: the share of δ1's frames whose pose the EKF's chi-square gate
+// rejects, measured in the closed loop (Case 1 severe, 10 seeds: 40 % of the frames of the
+// fault's first second, two thirds of its first three frames).
 inline constexpr double kGateRejectionProbability = 0.5;
+// With it: the prior odds that, under δ1, the filter has already learned the spin (the
+// disturbance holds the believed rate) rather than the spin still building up from an onset
+// the hypothesis does not know. Even odds: nothing in the belief says which.
+inline constexpr double kSpinLearnedProbability = 0.5;
 
 struct CounterfactualConfig {
   int samples = 30;         // N draws per hypothesis (the paper's 30 fault scenarios)
   int steps_per_frame = 5;  // RK4 steps from frame k-1 to frame k
   double dt = 0.02;         // s per step
-  double severity = 1.0;    // of the hypothesised faults, in [0, 1]
+  // The hypotheses' severity prior: each draw's severity ~ U(severity_low, severity_high).
+  double severity_low = kMildSeverity;
+  double severity_high = 1.0;
+  // The pipeline's estimates from the filter's update (the estimator model above). Off, the
+  // draws' true states stand in for the estimates, and under δ1 the estimates lag the spin by
+  // a fraction g ~ U(0, 1), g = 0 for a share kGateRejectionProbability of frames that the gate
+  // rejects: the earlier model, kept as the default while the estimator model's δ1 is
+  // confused with δ3 on a share of severe Case 3 flights (docs/counterfactual.md).
+  bool estimator = false;
+
+  // Throws InvalidArgument naming the field that is out of range: samples < 1,
+  // steps_per_frame < 1, dt <= 0, a severity prior outside [0, 1], empty (low > high) or
+  // without any fault (high = 0).
+  void validate() const;
 };
 
 class CounterfactualSampler {
  public:
-  // Throws InvalidArgument for samples < 1, steps_per_frame < 1, dt <= 0, a severity outside
-  // [0, 1], a registry without tests or whose window is not 2 frames, an empty map or a healthy
-  // window with low >= high.
+  // `pipeline` is the configuration of the pipeline whose tests are predicted (its detection,
+  // PnP, EKF and recovery settings). Throws InvalidArgument for an invalid config, a registry
+  // without tests or whose window is not 2 frames, an empty map or a healthy window with
+  // low >= high.
   CounterfactualSampler(LandmarkMap map, const PinholeCamera& camera, const Dynamics& dynamics,
-                        const GeometricDetectionConfig& detection, ReliabilityRegistry registry,
+                        const PipelineConfig& pipeline, ReliabilityRegistry registry,
                         const IlluminationWindow& healthy, const CounterfactualConfig& config);
 
-  // N x D draws of r under do(u), do(kind), D = registry().size(). Throws InvalidArgument for a
-  // non-finite state or torque, a zero sun direction, or a covariance that is not finite,
-  // symmetric (to 1e-9 relative) and positive semi-definite (a zero covariance is a point
-  // belief).
+  // N x D draws of r under do(u), do(kind), D = registry().size(); `consecutive_rejections` is
+  // the pipeline's count of poses its gate rejected in a row up to k-1 (see the estimator).
+  // Throws InvalidArgument for a non-finite state or torque, a zero sun direction, a negative
+  // count, or a covariance that is not finite, symmetric (to 1e-9 relative) and positive
+  // semi-definite (a zero covariance is a point belief).
   Eigen::MatrixXd sample(const State& x_prev_estimate,
                          const Eigen::Matrix<double, 12, 12>& covariance,
                          const Eigen::Vector3d& torque, FaultKind kind,
-                         const Eigen::Vector3d& sun, std::mt19937_64& rng);
+                         const Eigen::Vector3d& sun, std::mt19937_64& rng,
+                         int consecutive_rejections = 0);
 
   // One N x D matrix per hypothesis, in order, with common belief draws (see above).
   std::vector<Eigen::MatrixXd> sample_all(const State& x_prev_estimate,
                                           const Eigen::Matrix<double, 12, 12>& covariance,
                                           const Eigen::Vector3d& torque,
                                           const std::vector<FaultKind>& hypotheses,
-                                          const Eigen::Vector3d& sun, std::mt19937_64& rng);
+                                          const Eigen::Vector3d& sun, std::mt19937_64& rng,
+                                          int consecutive_rejections = 0);
+
+  // The EKF's verdict on each draw's pose at frame k (UpdateStatus as int), one vector per
+  // hypothesis of the last sample / sample_all call: the back-end's own reliability signal,
+  // observed by the pipeline alongside r (FrameResult::update).
+  const std::vector<Eigen::VectorXi>& last_update_statuses() const { return verdicts_; }
 
   const LandmarkMap& map() const { return map_; }
   const PinholeCamera& camera() const { return camera_; }
   const Dynamics& dynamics() const { return dynamics_; }
-  const GeometricDetectionConfig& detection() const { return detection_; }
+  const GeometricDetectionConfig& detection() const { return pipeline_.detection; }
+  const PipelineConfig& pipeline() const { return pipeline_; }
   const ReliabilityRegistry& registry() const { return registry_; }
   const IlluminationWindow& healthy_window() const { return healthy_; }
   const CounterfactualConfig& config() const { return config_; }
   double frame_dt() const { return config_.steps_per_frame * config_.dt; }
 
  private:
-  // Checks the inputs and fills belief_ (N states x_{k-1}) and healthy_next_ (their x_k under u
-  // without a fault) from fresh draws.
+  // Checks the inputs, fills belief_ (N states x_{k-1}) and healthy_next_ (their x_k under u
+  // without a fault) from fresh draws, and the filter's prediction for frame k.
   void draw_belief(const State& x_prev_estimate, const Eigen::Matrix<double, 12, 12>& covariance,
                    const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
-                   std::mt19937_64& rng);
+                   int consecutive_rejections, std::mt19937_64& rng);
   // N x D draws under `kind` from the current belief_ / healthy_next_.
   void evaluate(FaultKind kind, const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
-                std::mt19937_64& rng, Eigen::MatrixXd& out);
+                std::mt19937_64& rng, Eigen::MatrixXd& out, Eigen::VectorXi& verdicts);
   // Fills candidate_ from map_ for the current belief_ / healthy_next_.
   void select_candidates(const Eigen::Vector3d& sun);
   State propagate(const State& x, const Eigen::Vector3d& wheel_torque,
                   const FaultScenario* spin) const;
+  // The pipeline's estimate at frame k from the draw's detections at its true state (see the
+  // estimator in the header comment).
+  State estimate_next(const ProjectedLandmarks& truth, const Detections& detections,
+                      std::mt19937_64& rng, UpdateStatus& verdict);
   void fill_record(FrameRecord& record, Detections detections, const State& estimate,
                    double time_s) const;
 
   LandmarkMap map_;
   PinholeCamera camera_;
   Dynamics dynamics_;
-  GeometricDetectionConfig detection_;
+  PipelineConfig pipeline_;
   ReliabilityRegistry registry_;
   IlluminationWindow healthy_;
   CounterfactualConfig config_;
@@ -149,6 +204,14 @@ class CounterfactualSampler {
   // The fault-independent half of the detection at belief_ and healthy_next_ (frontend.h).
   std::vector<ProjectedLandmarks> projected_prev_;
   std::vector<ProjectedLandmarks> projected_next_;
+  ProjectedLandmarks spun_prev_, spun_next_;  // δ1's own geometry, per draw
+  // The filter at k-1 and its prediction for k (see the estimator).
+  State estimate_prev_ = State::Zero();
+  State prior_next_ = State::Zero();
+  Eigen::Matrix<double, 12, 12> prior_covariance_ = Eigen::Matrix<double, 12, 12>::Identity();
+  int consecutive_rejections_ = 0;
+  Eigen::Matrix<double, Eigen::Dynamic, 3> pose_points_;  // the detected landmarks' p_C
+  std::vector<Eigen::VectorXi> verdicts_;
   FrameRecord records_[2];
   std::vector<const FrameRecord*> window_;
 };

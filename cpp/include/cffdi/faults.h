@@ -26,6 +26,22 @@
 //      brightness [b_lo, b_hi] narrows: b_lo = b_lo0 + s · U(0.25, 0.4),
 //      b_hi = b_hi0 - s · U(0.25, 0.4) (never below b_lo + 0.05): features on saturated,
 //      high-illumination ground and on dark, low-illumination ground are not detected.
+//
+// Every fault's image effects act through the physics, not the label: the blur of frontend.h
+// follows the streak the camera's motion makes, under δ0 as under δ1.
+//
+// Variants (FaultVariant): the truth's generator can be told to differ from the hypotheses' (the
+// scenario's `mismatch` section), to test a diagnoser against a world that is not its own
+// model. The default variant is the model above and draws exactly its numbers.
+//   δ1 spin_axis_tilt_rad: the disturbance spins the body about an axis tilted by this angle
+//      from +z_C, towards a uniformly drawn azimuth: τ_d = a (-(u · a) + J_aa (ω_s - ω · a) / τ_s)
+//      with J_aa = a^T J a, which is the formula above for a = +z_C.
+//   δ2 stuck_jitter_px: each stuck pixel is detected N(0, jitter²) per axis off its place, each
+//      frame (a stuck pixel that a corner refiner localises with noise);
+//      stuck_cluster_px: the stuck pixels lie within this radius of one uniform point of the
+//      disc instead of spreading over it (0: spread, the model).
+//   δ3 window_shape: Both (the model), Dark (only b_lo rises, by the sum of both draws: a dim,
+//      under-exposed scene) or Bright (only b_hi falls, by the sum: glare).
 #pragma once
 
 #include <Eigen/Core>
@@ -62,11 +78,13 @@ struct FaultScenario {
   double severity = 0.0;
   // δ1
   double spin_rate_rad_s = 0.0;
+  Eigen::Vector3d spin_axis = Eigen::Vector3d::UnitZ();  // unit, body (= camera) frame
   // δ2
   Eigen::Vector2d lens_centre_px = Eigen::Vector2d::Zero();
   double lens_radius_px = 0.0;
   double spurious_rate = 0.0;
   Eigen::Matrix<double, Eigen::Dynamic, 2> stuck_pixels;
+  double stuck_jitter_px = 0.0;
   // δ3
   IlluminationWindow window;
 
@@ -77,11 +95,25 @@ struct FaultScenario {
   }
 };
 
+enum class WindowShape { Both = 0, Dark = 1, Bright = 2 };
+
+// How the truth's fault generator differs from the hypotheses' (see above); the default is none.
+struct FaultVariant {
+  double spin_axis_tilt_rad = 0.0;  // in [0, pi/2]
+  double stuck_jitter_px = 0.0;     // >= 0
+  double stuck_cluster_px = 0.0;    // >= 0; 0 spreads the stuck pixels over the disc
+  WindowShape window_shape = WindowShape::Both;
+
+  // Throws InvalidArgument naming the field that is out of range.
+  void validate() const;
+};
+
 // One draw of the kind's randomised scenario at the given severity (checked to lie in [0, 1]);
 // `healthy` is the window that δ3 narrows. FaultKind::None gives the healthy scenario (severity
 // 0, window `healthy`).
 FaultScenario sample_fault_scenario(FaultKind kind, double severity, const PinholeCamera& camera,
-                                    const IlluminationWindow& healthy, std::mt19937_64& rng);
+                                    const IlluminationWindow& healthy, std::mt19937_64& rng,
+                                    const FaultVariant& variant = {});
 
 // The disturbance torque (body frame) of δ1 for the body rate ω and the wheels' torque u; zero
 // unless the fault is δ1 of positive severity.

@@ -82,6 +82,8 @@ class PerceptionPipeline {
 
   const State& estimate() const { return ekf_.state(); }
   const Eigen::Matrix<double, 12, 12>& covariance() const { return ekf_.covariance(); }
+  // Poses the EKF's gate rejected in a row up to the last frame (the restart counter).
+  int consecutive_rejections() const { return consecutive_rejections_; }
   const LandmarkMap& map() const { return map_; }
   const PinholeCamera& camera() const { return camera_; }
   const ReliabilityRegistry& registry() const { return registry_; }

@@ -152,6 +152,14 @@ class FdiConfig:
         "and a proper density for a test constant over the draws.",
         gt=0.0,
     )
+    severity_prior: tuple[float, float] = setting(
+        (1.0, 1.0),
+        "The diagnoser's prior on a fault's severity: each counterfactual draw takes a severity"
+        " uniform between these ends (mild 0.35 to severe 1 by default); the diagnoser never"
+        " reads fault.severity. Equal ends fix it.",
+        ge=0.0,
+        le=1.0,
+    )
     weight_floor: float = setting(
         1e-6, "Smallest hypothesis weight, so a belief can recover.", gt=0.0, lt=0.25
     )
@@ -166,4 +174,48 @@ class FdiConfig:
     )
 
 
-__all__ = ["FAULT_NAMES", "FaultConfig", "FdiConfig", "PerceptionConfig", "ReliabilityConfig"]
+@config_section
+class MismatchConfig:
+    """How the truth's fault differs from the diagnoser's hypotheses (faults.h's FaultVariant):
+    the world a diagnoser is tested against need not be its own model. The defaults are no
+    difference."""
+
+    spin_axis_tilt_deg: float = setting(
+        0.0,
+        "dynamic_scene: the spin axis is tilted by this angle from the optical axis, towards a"
+        " random azimuth (the hypotheses spin about the optical axis).",
+        unit="deg",
+        ge=0.0,
+        le=90.0,
+    )
+    stuck_jitter_px: float = setting(
+        0.0,
+        "sensor_damage: each stuck pixel is detected N(0, jitter^2) per axis off its place, each"
+        " frame (the hypotheses' stuck pixels do not move).",
+        unit="px",
+        ge=0.0,
+        le=5.0,
+    )
+    stuck_cluster_px: float = setting(
+        0.0,
+        "sensor_damage: the stuck pixels lie within this radius of one point of the broken"
+        " region instead of spreading over it; 0 spreads them (the hypotheses' model).",
+        unit="px",
+        ge=0.0,
+    )
+    window_shape: Literal["both", "dark", "bright"] = setting(
+        "both",
+        "visually_deprived: which ends of the brightness window move: both (the hypotheses'"
+        " model), only the dark end (a dim scene) or only the bright end (glare).",
+        choices=("both", "dark", "bright"),
+    )
+
+
+__all__ = [
+    "FAULT_NAMES",
+    "FaultConfig",
+    "FdiConfig",
+    "MismatchConfig",
+    "PerceptionConfig",
+    "ReliabilityConfig",
+]

@@ -22,6 +22,7 @@ from typing import Any, Literal
 from cffdi.scenario.perception import (
     FaultConfig,
     FdiConfig,
+    MismatchConfig,
     PerceptionConfig,
     ReliabilityConfig,
 )
@@ -204,6 +205,9 @@ class Scenario:
     controller: ControllerConfig = section(ControllerConfig, "The attitude controller.")
     noise: NoiseConfig = section(NoiseConfig, "Process noise of the truth dynamics.")
     fault: FaultConfig = section(FaultConfig, "The fault injected into the truth simulation.")
+    mismatch: MismatchConfig = section(
+        MismatchConfig, "How the truth's fault differs from the diagnoser's hypotheses."
+    )
     perception: PerceptionConfig = section(PerceptionConfig, "The perception pipeline.")
     reliability: ReliabilityConfig = section(ReliabilityConfig, "The reliability tests.")
     fdi: FdiConfig = section(FdiConfig, "Fault detection and isolation.")
@@ -272,6 +276,19 @@ def _orbit_radius(radius_m: float, long_axis_m: float) -> str | None:
         f"{radius_m:g} m is inside the body: it must exceed half of "
         f"world.long_axis_m = {long_axis_m:g} m, i.e. {0.5 * long_axis_m:g} m"
     )
+
+
+@cross_check(
+    "fdi.severity_prior",
+    doc="severity_prior is [low, high] with low <= high and high > 0.",
+)
+def _severity_prior(prior: tuple[float, float]) -> str | None:
+    low, high = prior
+    if low > high:
+        return f"[{low:g}, {high:g}] is empty: the low end must not exceed the high end"
+    if high <= 0.0:
+        return "[0, 0] holds no fault: the high end must be > 0"
+    return None
 
 
 @cross_check(
