@@ -18,6 +18,7 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc features2d calib3d video)
 find_package(Ceres 2 REQUIRED)
+find_package(embree 3 REQUIRED)
 
 # Warnings and sanitizers apply to cffdi's own targets only, never to the dependencies.
 add_library(cffdi_options INTERFACE)

@@ -13,6 +13,7 @@ add_library(cffdi_core STATIC
   src/geometry.cpp
   src/image_frontend.cpp
   src/pipeline.cpp
+  src/raycast.cpp
   src/reliability.cpp
 )
 add_library(cffdi::core ALIAS cffdi_core)
@@ -20,9 +21,11 @@ set_target_properties(cffdi_core PROPERTIES EXPORT_NAME core OUTPUT_NAME cffdi)
 target_include_directories(cffdi_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Embree stays out of the public headers (raycast.h hides its types), so it links privately; a
+# static library still passes it on to the final link, which is why the package config finds it.
 target_link_libraries(cffdi_core
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Ceres::ceres
-  PRIVATE $<BUILD_INTERFACE:cffdi_options>)
+  PRIVATE embree $<BUILD_INTERFACE:cffdi_options>)
 target_compile_features(cffdi_core PUBLIC cxx_std_17)
 
 # The C++ package (find_package(cffdi) / cffdi::core) is for C++ users; a Python wheel carries

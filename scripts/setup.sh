@@ -9,7 +9,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="$ROOT/.venv"
 PY_BUILD_DIR="build/py"
 
-APT_PACKAGES=(build-essential pkg-config libeigen3-dev libopencv-dev libceres-dev libgtest-dev)
+APT_PACKAGES=(build-essential pkg-config libeigen3-dev libopencv-dev libceres-dev libgtest-dev libembree-dev)
 
 log() { printf '[cffdi setup] %s\n' "$*" >&2; }
 
