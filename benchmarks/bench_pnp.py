@@ -34,7 +34,6 @@ from cffdi._core import (
 from cffdi.scenario import load_scenario
 from cffdi.simulation import Simulation, build_simulation
 from cffdi.world.orbit import initial_state, sun_terminator_orbit
-from cffdi.world.render import landmark_visibility
 
 Array = NDArray[np.float64]
 REPO = Path(__file__).resolve().parents[1]
@@ -55,9 +54,8 @@ class Frame:
 def visible(sim: Simulation, position: Array, attitude: Array) -> NDArray[np.bool_]:
     """Landmarks the camera at (position, attitude) sees: facing, lit, unoccluded, in view."""
     lm = sim.landmarks
-    occluded, shadowed = landmark_visibility(
-        sim.renderer, lm.points, lm.normals, position, sim.sun_direction
-    )
+    mesh = sim.ray_caster.landmark_visibility(lm.points, lm.normals, position, sim.sun_direction)
+    occluded, shadowed = mesh.occluded, mesh.shadowed
     facing = np.einsum("ij,ij->i", lm.normals, position - lm.points) > 0.0
     lit = lm.normals @ sim.sun_direction > 0.0
     in_view = sim.camera.in_fov(PinholeCamera.to_camera_frame(lm.points, position, attitude))

@@ -15,6 +15,7 @@ pybind11_add_module(_core MODULE
   bind_geometry.cpp
   bind_image_frontend.cpp
   bind_pipeline.cpp
+  bind_raycast.cpp
   bind_reliability.cpp
 )
 target_link_libraries(_core PRIVATE cffdi::core cffdi_options)

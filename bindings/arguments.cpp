@@ -1,6 +1,7 @@
 #include "arguments.h"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace cffdi::bindings {
@@ -138,7 +139,33 @@ ImageArray image_arg(const py::handle& obj, const char* name) {
   return ImageArray::ensure(raw);
 }
 
-
+Eigen::Matrix<int, Eigen::Dynamic, 3> index_triples_arg(const py::handle& obj, const char* name) {
+  const std::string prefix = std::string("argument '") + name + "': ";
+  if (obj.is_none()) throw InvalidArgument(prefix + "expected an (N, 3) integer array, got None");
+  const py::array raw = py::array::ensure(obj);
+  if (!raw) {
+    throw InvalidArgument(prefix + "expected an (N, 3) integer array, got " +
+                          std::string(py::str(py::type::of(obj).attr("__name__"))));
+  }
+  const char kind = raw.dtype().kind();
+  if (kind != 'i' && kind != 'u') {
+    throw InvalidArgument(prefix + "expected an integer dtype, got " +
+                          std::string(py::str(raw.dtype())));
+  }
+  if (raw.ndim() != 2 || raw.shape(1) != 3) {
+    throw InvalidArgument(prefix + "expected shape (N, 3), got " + shape_string(raw));
+  }
+  const auto a = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(raw);
+  Eigen::Matrix<int, Eigen::Dynamic, 3> out(a.shape(0), 3);
+  const std::int64_t* data = a.data();
+  for (py::ssize_t i = 0; i < a.size(); ++i) {
+    if (data[i] < std::numeric_limits<int>::min() || data[i] > std::numeric_limits<int>::max()) {
+      throw InvalidArgument(prefix + "index " + std::to_string(data[i]) + " does not fit an int");
+    }
+    out(i / 3, i % 3) = static_cast<int>(data[i]);
+  }
+  return out;
+}
 
 py::array_t<std::int64_t> index_array(const std::vector<int>& v) {
   py::array_t<std::int64_t> out(static_cast<py::ssize_t>(v.size()));

@@ -72,6 +72,10 @@ using ImageArray = py::array_t<std::uint8_t, py::array::c_style>;
 // rather than cast: a float image in [0, 1] cast to uint8 would silently be all black.
 ImageArray image_arg(const py::handle& obj, const char* name);
 
+// An (N, 3) integer array of vertex indices, any N, e.g. a mesh's faces. Float arrays are
+// refused rather than truncated; whether the indices fit the vertices is the library's check.
+Eigen::Matrix<int, Eigen::Dynamic, 3> index_triples_arg(const py::handle& obj, const char* name);
+
 // Landmark indices (-1: none) as a 1-D int64 array.
 py::array_t<std::int64_t> index_array(const std::vector<int>& v);
 // Finite and > 0.

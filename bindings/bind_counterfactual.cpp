@@ -1,9 +1,11 @@
 // The counterfactual sampler of p(r | do(u), do(δ_j)) (counterfactual.h).
 #include <pybind11/stl.h>
 
+#include <memory>
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "arguments.h"
@@ -134,19 +136,29 @@ Abduction: the EKF belief N(x_hat, P) at frame k-1. Action: the torque u over th
 do(delta_j). Prediction: N draws of x_{k-1} from the belief, each with a fresh fault scenario
 (sample_fault_scenario), propagated to x_k under u (under dynamic_scene the scene's spin is
 added to the rate about +z_C and the disturbance holds it against the wheels), detected on the
-geometric model without the mesh, and scored by the registry's tests. See counterfactual.h.
+geometric model, and scored by the registry's tests. With a MeshRayCaster the detections see
+the mesh's occlusion and cast shadows, cast once per call at the belief's mean positions and
+shared by every draw; without it, facing the camera implies visible. See counterfactual.h.
 
 Landmarks that no draw can detect (facing away from every sampled position, or darker than the
 healthy window) are set aside first, which changes no number; the registry's tests see this
 candidate map in their context. The sampler reuses its buffers across calls: use one sampler
 per thread.
 )doc")
-      .def(py::init<cffdi::LandmarkMap, const cffdi::PinholeCamera&, const cffdi::Dynamics&,
-                    const cffdi::GeometricDetectionConfig&, cffdi::ReliabilityRegistry,
-                    const cffdi::IlluminationWindow&, const CounterfactualConfig&>(),
+      .def(py::init([](cffdi::LandmarkMap map, const cffdi::PinholeCamera& camera,
+                       const cffdi::Dynamics& dynamics,
+                       const cffdi::GeometricDetectionConfig& detection,
+                       cffdi::ReliabilityRegistry registry, const cffdi::IlluminationWindow& healthy,
+                       const CounterfactualConfig& config,
+                       std::shared_ptr<cffdi::MeshRayCaster> caster) {
+             return std::make_unique<CounterfactualSampler>(std::move(map), camera, dynamics,
+                                                            detection, std::move(registry),
+                                                            healthy, config, std::move(caster));
+           }),
            py::arg("map"), py::arg("camera"), py::arg("dynamics"), py::arg("detection"),
            py::arg("registry"), py::arg("healthy"),
            py::arg_v("config", CounterfactualConfig{}, "CounterfactualConfig()"),
+           py::arg("caster") = py::none(),
            R"doc(Parameters
 ----------
 map : LandmarkMap
@@ -158,6 +170,8 @@ registry : ReliabilityRegistry
 healthy : IlluminationWindow
     The healthy camera's window, which visually_deprived narrows.
 config : CounterfactualConfig
+caster : MeshRayCaster, optional
+    The shape model the detections see (shared, not copied); None for the fast approximation.
 )doc")
       .def(
           "sample",
@@ -226,13 +240,20 @@ list of (N, D) ndarray
       .def_property_readonly(
           "healthy_window", [](const CounterfactualSampler& s) { return s.healthy_window(); },
           "The healthy IlluminationWindow (a copy).")
+      .def_property_readonly(
+          "caster",
+          [](const CounterfactualSampler& s) {
+            return std::const_pointer_cast<cffdi::MeshRayCaster>(s.caster());
+          },
+          "The MeshRayCaster the detections see, or None.")
       .def_property_readonly("frame_dt", &CounterfactualSampler::frame_dt,
                              "Seconds from frame k-1 to frame k (steps_per_frame * dt).")
       .def("__repr__", [](const CounterfactualSampler& s) {
         std::ostringstream o;
         o << "CounterfactualSampler(landmarks=" << s.map().size()
           << ", tests=" << s.registry().size() << ", samples=" << s.config().samples
-          << ", severity=" << s.config().severity << ")";
+          << ", severity=" << s.config().severity
+          << ", caster=" << (s.caster() ? "yes" : "no") << ")";
         return o.str();
       });
 }

@@ -209,7 +209,7 @@ blur_scale_px : float
             return c;
           }));
 
-  py::class_<MeshVisibility>(m, "MeshVisibility", R"doc(The mesh's per-landmark answers, for the truth simulation.
+  py::class_<MeshVisibility>(m, "MeshVisibility", R"doc(The mesh's per-landmark answers (MeshRayCaster.landmark_visibility).
 
 Empty arrays mean "use the fast approximation" (facing implies visible, no cast shadows).
 )doc")

@@ -11,6 +11,7 @@ void bind_camera(py::module_& m);
 void bind_dynamics(py::module_& m);
 void bind_faults(py::module_& m);
 void bind_frontend(py::module_& m);
+void bind_raycast(py::module_& m);
 void bind_backend(py::module_& m);
 void bind_reliability(py::module_& m);
 void bind_image_frontend(py::module_& m);
@@ -43,6 +44,7 @@ PYBIND11_MODULE(_core, m) {
   bind_dynamics(m);
   bind_faults(m);
   bind_frontend(m);
+  bind_raycast(m);
   bind_backend(m);
   bind_reliability(m);
   bind_image_frontend(m);

@@ -42,14 +42,16 @@ CounterfactualSampler::CounterfactualSampler(LandmarkMap map, const PinholeCamer
                                              const GeometricDetectionConfig& detection,
                                              ReliabilityRegistry registry,
                                              const IlluminationWindow& healthy,
-                                             const CounterfactualConfig& config)
+                                             const CounterfactualConfig& config,
+                                             std::shared_ptr<const MeshRayCaster> caster)
     : map_(std::move(map)),
       camera_(camera),
       dynamics_(dynamics),
       detection_(detection),
       registry_(std::move(registry)),
       healthy_(healthy),
-      config_(config) {
+      config_(config),
+      caster_(std::move(caster)) {
   CFFDI_CHECK(config_.samples >= 1, "samples must be >= 1, got " << config_.samples);
   CFFDI_CHECK(config_.steps_per_frame >= 1,
               "steps_per_frame must be >= 1, got " << config_.steps_per_frame);
@@ -167,11 +169,29 @@ void CounterfactualSampler::draw_belief(const State& x_prev_estimate, const Cova
     healthy_next_[i] = propagate(belief_[i], torque, nullptr);
   }
   select_candidates(sun);
+  cast_visibility(mean.segment<3>(kPosition), sun);
   // Every hypothesis but δ1 detects at these very states: their geometry is computed once.
   for (std::size_t i = 0; i < belief_.size(); ++i) {
-    project_landmarks(candidate_, camera_, belief_[i], sun, detection_, projected_prev_[i]);
-    project_landmarks(candidate_, camera_, healthy_next_[i], sun, detection_, projected_next_[i]);
+    project_landmarks(candidate_, camera_, belief_[i], sun, detection_, projected_prev_[i],
+                      visibility_prev_);
+    project_landmarks(candidate_, camera_, healthy_next_[i], sun, detection_, projected_next_[i],
+                      visibility_next_);
   }
+}
+
+void CounterfactualSampler::cast_visibility(const Eigen::Vector3d& mean_position,
+                                            const Eigen::Vector3d& sun) {
+  if (!caster_) return;
+  // δ1's spin turns the camera, not its path, so these positions hold under every hypothesis.
+  Eigen::Vector3d next_position = Eigen::Vector3d::Zero();
+  for (const State& x : healthy_next_) next_position += x.segment<3>(kPosition);
+  next_position /= static_cast<double>(healthy_next_.size());
+  caster_->occluded_from(candidate_.points, candidate_.normals, mean_position,
+                         visibility_prev_.occluded);
+  caster_->occluded_from(candidate_.points, candidate_.normals, next_position,
+                         visibility_next_.occluded);
+  caster_->shadowed(candidate_.points, candidate_.normals, sun, visibility_prev_.shadowed);
+  visibility_next_.shadowed = visibility_prev_.shadowed;
 }
 
 void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torque,
@@ -225,11 +245,13 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
                   *e1, t1);
     } else {
       fill_record(records_[0],
-                  detect_geometric(candidate_, camera_, *x0, sun, detection_, fault, rng), *e0,
-                  0.0);
+                  detect_geometric(candidate_, camera_, *x0, sun, detection_, fault, rng,
+                                   visibility_prev_),
+                  *e0, 0.0);
       fill_record(records_[1],
-                  detect_geometric(candidate_, camera_, *x1, sun, detection_, fault, rng), *e1,
-                  t1);
+                  detect_geometric(candidate_, camera_, *x1, sun, detection_, fault, rng,
+                                   visibility_next_),
+                  *e1, t1);
     }
     out.row(i) = registry_.evaluate(window_, context).transpose();
   }

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'BandwidthRule', 'CounterfactualConfig', 'CounterfactualSampler', 'DEFAULT_REGULARIZATION', 'DensityModel', 'Detections', 'Dynamics', 'EffectDistribution', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FrameRecord', 'FrameResult', 'GATE_REJECTION_PROBABILITY', 'GaussianMixture', 'GaussianModel', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'InformationConfig', 'InformationMetrics', 'KernelDensity', 'LandmarkMap', 'MILD_SEVERITY', 'MeshVisibility', 'NadirPointingController', 'PassiveFdi', 'PassiveFdiConfig', 'PassiveFdiResult', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'PnpConfig', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'ThresholdBaselineConfig', 'UpdateStatus', 'apply_image_effects', 'associate', 'detect_corners', 'detect_geometric', 'detectability', 'detectable_landmarks', 'dynamic_scene_torque', 'ed_mixture', 'effect_distribution', 'effective_information', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'fit_gaussian', 'fit_kde', 'information_metrics', 'isolability', 'kl', 'kl_estimate', 'kl_gaussian', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'mixture_of', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'scott_factor', 'silverman_factor', 'skew', 'state_difference', 'state_plus', 'threshold_baseline', 'update_status_name', 'weighted_ei']
+__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'BandwidthRule', 'CounterfactualConfig', 'CounterfactualSampler', 'DEFAULT_REGULARIZATION', 'DensityModel', 'Detections', 'Dynamics', 'EffectDistribution', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FrameRecord', 'FrameResult', 'GATE_REJECTION_PROBABILITY', 'GaussianMixture', 'GaussianModel', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'InformationConfig', 'InformationMetrics', 'KernelDensity', 'LandmarkMap', 'MILD_SEVERITY', 'MeshRayCaster', 'MeshVisibility', 'NadirPointingController', 'PassiveFdi', 'PassiveFdiConfig', 'PassiveFdiResult', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'PnpConfig', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'ThresholdBaselineConfig', 'UpdateStatus', 'apply_image_effects', 'associate', 'detect_corners', 'detect_geometric', 'detectability', 'detectable_landmarks', 'dynamic_scene_torque', 'ed_mixture', 'effect_distribution', 'effective_information', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'fit_gaussian', 'fit_kde', 'information_metrics', 'isolability', 'kl', 'kl_estimate', 'kl_gaussian', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'mixture_of', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'scott_factor', 'silverman_factor', 'skew', 'state_difference', 'state_plus', 'threshold_baseline', 'update_status_name', 'weighted_ei']
 class PinholeCamera:
     """
     Pinhole camera without distortion.
@@ -700,7 +700,7 @@ class GeometricDetectionConfig:
         ...
 class MeshVisibility:
     """
-    The mesh's per-landmark answers, for the truth simulation.
+    The mesh's per-landmark answers (MeshRayCaster.landmark_visibility).
     
     Empty arrays mean "use the fast approximation" (facing implies visible, no cast shadows).
     """
@@ -776,6 +776,93 @@ class AssociationConfig:
     @gate_px.setter
     def gate_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class MeshRayCaster:
+    """
+    Ray casting on the shape model with Embree 3: occlusion and cast shadows of landmarks.
+    
+    The mesh is the body's triangle model in the asteroid frame (metres). Rays are traced in single
+    precision; landmark rays start surface_offset_m off the surface along the normal so that a
+    landmark's own facet does not hide it. Queries release the GIL and may run from several
+    threads at once. See raycast.h.
+    """
+    def __init__(self, vertices: numpy.typing.ArrayLike, faces: numpy.typing.ArrayLike, surface_offset_m: typing.SupportsFloat | typing.SupportsIndex | None = None) -> None:
+        """
+        Builds the Embree scene (releases the GIL).
+        
+        Parameters
+        ----------
+        vertices : (N, 3) array_like
+            Vertex positions, asteroid frame, m.
+        faces : (M, 3) array_like of int
+            Vertex indices of each triangle, in [0, N).
+        surface_offset_m : float, optional
+            How far landmark rays start off the surface along the normal (>= 0); by default 1e-4 of
+            the bounding radius, the renderer's shadow offset.
+        """
+    def __repr__(self) -> str:
+        ...
+    def landmark_visibility(self, points: numpy.typing.ArrayLike, normals: numpy.typing.ArrayLike, camera_position: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike) -> MeshVisibility:
+        """
+        The mesh's answers for landmarks: occluded from the camera, in a cast shadow.
+        
+        What the truth passes to detect_geometric; releases the GIL.
+        
+        Parameters
+        ----------
+        points : (N, 3) array_like
+            Landmark surface points, asteroid frame, m.
+        normals : (N, 3) array_like
+            Their outward unit normals.
+        camera_position : (3,) array_like
+            Asteroid frame, m.
+        sun_direction : (3,) array_like
+            Towards the sun, asteroid frame (any non-zero length).
+        
+        Returns
+        -------
+        MeshVisibility
+            Per landmark: line of sight to the camera blocked, ray to the sun blocked.
+        """
+    def occluded(self, origins: numpy.typing.ArrayLike, directions: numpy.typing.ArrayLike, tfar: numpy.typing.ArrayLike) -> typing.Annotated[numpy.typing.NDArray[numpy.bool], "[m, 1]"]:
+        """
+        Whether a triangle lies on each ray segment origin + t direction, t in [0, tfar].
+        
+        Releases the GIL.
+        
+        Parameters
+        ----------
+        origins : (N, 3) array_like
+            Ray origins, asteroid frame, m.
+        directions : (N, 3) array_like
+            Non-zero ray directions (need not be unit).
+        tfar : (N,) array_like
+            Segment ends in units of the direction's length, >= 0; inf for an unbounded ray.
+        
+        Returns
+        -------
+        (N,) ndarray of bool
+            True where the segment is blocked.
+        """
+    @property
+    def bounding_radius_m(self) -> float:
+        """
+        Largest vertex distance from the origin, m.
+        """
+    @property
+    def face_count(self) -> int:
+        """
+        Triangles M.
+        """
+    @property
+    def surface_offset_m(self) -> float:
+        """
+        Offset of landmark rays along the normal, m.
+        """
+    @property
+    def vertex_count(self) -> int:
+        """
+        Vertices N.
+        """
 class PoseStatus:
     """
     Outcome of a pose estimate (backend.h).
@@ -2066,14 +2153,16 @@ class CounterfactualSampler:
     do(delta_j). Prediction: N draws of x_{k-1} from the belief, each with a fresh fault scenario
     (sample_fault_scenario), propagated to x_k under u (under dynamic_scene the scene's spin is
     added to the rate about +z_C and the disturbance holds it against the wheels), detected on the
-    geometric model without the mesh, and scored by the registry's tests. See counterfactual.h.
+    geometric model, and scored by the registry's tests. With a MeshRayCaster the detections see
+    the mesh's occlusion and cast shadows, cast once per call at the belief's mean positions and
+    shared by every draw; without it, facing the camera implies visible. See counterfactual.h.
     
     Landmarks that no draw can detect (facing away from every sampled position, or darker than the
     healthy window) are set aside first, which changes no number; the registry's tests see this
     candidate map in their context. The sampler reuses its buffers across calls: use one sampler
     per thread.
     """
-    def __init__(self, map: LandmarkMap, camera: PinholeCamera, dynamics: Dynamics, detection: GeometricDetectionConfig, registry: ReliabilityRegistry, healthy: IlluminationWindow, config: CounterfactualConfig = ...) -> None:
+    def __init__(self, map: LandmarkMap, camera: PinholeCamera, dynamics: Dynamics, detection: GeometricDetectionConfig, registry: ReliabilityRegistry, healthy: IlluminationWindow, config: CounterfactualConfig = ..., caster: MeshRayCaster = None) -> None:
         """
         Parameters
         ----------
@@ -2086,6 +2175,8 @@ class CounterfactualSampler:
         healthy : IlluminationWindow
             The healthy camera's window, which visually_deprived narrows.
         config : CounterfactualConfig
+        caster : MeshRayCaster, optional
+            The shape model the detections see (shared, not copied); None for the fast approximation.
         """
     def __repr__(self) -> str:
         ...
@@ -2139,6 +2230,11 @@ class CounterfactualSampler:
         -------
         list of (N, D) ndarray
             One per hypothesis.
+        """
+    @property
+    def caster(self) -> MeshRayCaster:
+        """
+        The MeshRayCaster the detections see, or None.
         """
     @property
     def config(self) -> CounterfactualConfig:

@@ -5,9 +5,9 @@ the scene and the motion even under one fault.
 The draws come from the C++ counterfactual sampler (counterfactual.h) with a point belief at
 the given state and no control input: each draw takes a fresh randomised fault scenario
 (faults.h), forms the two frames of the window (the state and its one-frame propagation; under
-δ1 both carry the scene's spin about the optical axis), detects on both with the fast
-visibility approximation of frontend.h, and evaluates the registry's tests with the states as
-the estimates.
+δ1 both carry the scene's spin about the optical axis), detects on both with the shape model's
+occlusion and cast shadows (the simulation's ray caster), and evaluates the registry's tests
+with the states as the estimates.
 """
 
 from __future__ import annotations
@@ -32,8 +32,11 @@ FAULT_KINDS = (
 )
 
 
-def make_sampler(sim: Simulation, severity: float, samples: int) -> CounterfactualSampler:
-    """The scenario's counterfactual sampler: its map, camera, dynamics, detection and tests."""
+def make_sampler(
+    sim: Simulation, severity: float, samples: int, *, mesh: bool = True
+) -> CounterfactualSampler:
+    """The scenario's counterfactual sampler: its map, camera, dynamics, detection and tests,
+    and the shape model's ray caster (``mesh=False``: frontend.h's fast approximation)."""
     config = CounterfactualConfig(
         samples=samples,
         steps_per_frame=sim.steps_per_frame,
@@ -48,6 +51,7 @@ def make_sampler(sim: Simulation, severity: float, samples: int) -> Counterfactu
         sim.make_pipeline().registry,
         sim.healthy_window,
         config,
+        sim.ray_caster if mesh else None,
     )
 
 

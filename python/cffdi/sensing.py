@@ -24,15 +24,12 @@ from cffdi._core import (
 )
 from cffdi.simulation import Simulation
 from cffdi.world.exposure import render_exposure
-from cffdi.world.render import landmark_visibility
 
 
 def mesh_visibility(sim: Simulation, x: NDArray[np.float64]) -> MeshVisibility:
     """Occlusion and cast shadows of every landmark, by ray casting on the shape model."""
-    occluded, shadowed = landmark_visibility(
-        sim.renderer, sim.landmarks.points, sim.landmarks.normals, x[0:3], sim.sun_direction
-    )
-    return MeshVisibility(occluded=occluded, shadowed=shadowed)
+    lm = sim.landmarks
+    return sim.ray_caster.landmark_visibility(lm.points, lm.normals, x[0:3], sim.sun_direction)
 
 
 def camera_image(

@@ -22,6 +22,7 @@ from cffdi._core import (
     IlluminationWindow,
     ImageNoiseConfig,
     LandmarkMap,
+    MeshRayCaster,
     NadirPointingController,
     PerceptionPipeline,
     PinholeCamera,
@@ -44,7 +45,8 @@ Vector = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class Simulation:
-    """The built scenario. The renderer is made on first use (it costs a scene build)."""
+    """The built scenario. The renderer and the ray caster are made on first use (each costs a
+    scene build)."""
 
     scenario: Scenario
     shape: ShapeModel
@@ -66,6 +68,13 @@ class Simulation:
     def renderer(self) -> Renderer:
         """Ray-casting renderer of the body through the scenario's camera."""
         return Renderer(self.shape, self.albedo, self.camera)
+
+    @cached_property
+    def ray_caster(self) -> MeshRayCaster:
+        """The shape model's landmark occlusion and cast shadows, for the truth's geometric
+        detection and the counterfactual model alike (raycast.h)."""
+        mesh = self.shape.mesh
+        return MeshRayCaster(mesh.vertices, mesh.faces)
 
     def make_pipeline(self) -> PerceptionPipeline:
         """A fresh perception pipeline (EKF, reliability window) for one episode."""

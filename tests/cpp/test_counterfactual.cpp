@@ -4,12 +4,15 @@
 
 #include <cmath>
 #include <Eigen/Cholesky>
+#include <memory>
 #include <random>
 #include <tuple>
 #include <vector>
 
 #include "cffdi/counterfactual.h"
 #include "cffdi/error.h"
+#include "cffdi/raycast.h"
+#include "support.h"
 
 namespace {
 
@@ -67,10 +70,11 @@ Covariance belief_covariance() {
 
 class CounterfactualTests : public ::testing::Test {
  protected:
-  CounterfactualSampler make(const CounterfactualConfig& config = {}) const {
+  CounterfactualSampler make(const CounterfactualConfig& config = {},
+                             std::shared_ptr<const cffdi::MeshRayCaster> caster = nullptr) const {
     return CounterfactualSampler(map, camera, dynamics, cffdi::GeometricDetectionConfig{},
                                  cffdi::ReliabilityRegistry::paper(), cffdi::IlluminationWindow{},
-                                 config);
+                                 config, std::move(caster));
   }
 
   cffdi::LandmarkMap map = sphere_map(600);
@@ -311,6 +315,60 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
       EXPECT_EQ(rng, ref) << cffdi::fault_name(kind);
     }
   }
+}
+
+// The landmark sphere's body, a little inside it (the facets are chords), and optionally a
+// blocker between the body and the camera on +x.
+std::shared_ptr<const cffdi::MeshRayCaster> sphere_caster(bool blocker) {
+  cffdi::testing::Mesh mesh = cffdi::testing::uv_sphere(kRadius, 48, 96);
+  if (blocker) {
+    cffdi::testing::add_box(mesh, Eigen::Vector3d(500, -60, -60), Eigen::Vector3d(520, 60, 60));
+  }
+  return std::make_shared<const cffdi::MeshRayCaster>(mesh.vertices, mesh.faces);
+}
+
+// On a convex body the facing test already rejects every landmark the mesh hides, and a cast
+// shadow falls only where the sun does not shine: the mesh changes no number, whatever the
+// belief's spread.
+TEST_F(CounterfactualTests, ConvexBodyMeshChangesNoNumber) {
+  CounterfactualConfig config;
+  config.samples = 10;
+  auto plain = make(config);
+  auto meshed = make(config, sphere_caster(false));
+  EXPECT_NE(meshed.caster(), nullptr);
+  const std::vector<FaultKind> all = {FaultKind::None, FaultKind::DynamicScene,
+                                      FaultKind::SensorDamage, FaultKind::VisuallyDeprived};
+  for (const Covariance& p : {point, wide}) {
+    std::mt19937_64 a(4), b(4);
+    const auto expected = plain.sample_all(x, p, no_torque, all, sun, a);
+    const auto got = meshed.sample_all(x, p, no_torque, all, sun, b);
+    for (std::size_t h = 0; h < all.size(); ++h) {
+      EXPECT_EQ(got[h], expected[h]) << cffdi::fault_name(all[h]);
+    }
+    EXPECT_EQ(a, b);
+  }
+}
+
+// A blocker in front of the body hides landmarks from the prediction exactly as from a detection
+// that is given the mesh's answers at the same state.
+TEST_F(CounterfactualTests, BlockerHidesLandmarksFromThePrediction) {
+  const auto caster = sphere_caster(true);
+  CounterfactualConfig config;
+  config.samples = 5;
+  auto sampler = make(config, caster);
+  std::mt19937_64 rng(9);
+  const Eigen::MatrixXd r = sampler.sample(x, point, no_torque, FaultKind::None, sun, rng);
+  State next = x;
+  for (int k = 0; k < config.steps_per_frame; ++k) next = dynamics.step(next, no_torque, config.dt);
+  const auto fault = cffdi::sample_fault_scenario(FaultKind::None, 1.0, camera, {}, rng);
+  const cffdi::MeshVisibility seen = caster->landmark_visibility(
+      map.points, map.normals, next.segment<3>(cffdi::kPosition), sun);
+  const auto visible = cffdi::detectable_landmarks(map, camera, next, sun, {}, fault, seen);
+  const auto facing = cffdi::detectable_landmarks(map, camera, next, sun, {}, fault);
+  ASSERT_GT(facing.size(), visible.size() + 5);
+  const double c1 = cffdi::ReliabilityConfig{}.scales[0];
+  const double r1 = 1.0 - std::tanh(static_cast<double>(visible.size()) / c1);
+  for (Eigen::Index i = 0; i < r.rows(); ++i) EXPECT_NEAR(r(i, 0), r1, 1e-12) << "draw " << i;
 }
 
 TEST_F(CounterfactualTests, BadArgumentsThrow) {

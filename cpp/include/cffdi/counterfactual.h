@@ -10,8 +10,9 @@
 //                 rate about +z_C of x_{k-1};
 //                 x_k = steps_per_frame RK4 steps of dt under u (Dynamics::step) and, under δ1,
 //                 the fault's disturbance torque towards ω̂_z + ω_s;
-//                 detections at x_{k-1} and x_k on the geometric perception model with the fast
-//                 visibility approximation of frontend.h (no mesh);
+//                 detections at x_{k-1} and x_k on the geometric perception model, with the
+//                 mesh's occlusion and cast shadows when the sampler has a ray caster (see
+//                 "Visibility" below) and frontend.h's fast approximation otherwise;
 //                 FrameRecords with the sampled states as the estimates (under δ1 the lagging
 //                 estimates below) and the detections'
 //                 truth landmark ids as the association;
@@ -55,12 +56,24 @@
 // and only the faults' selection and random effects run per hypothesis, with the same numbers
 // as a full detection.
 //
+// Visibility. With a ray caster (raycast.h) the sampler casts the candidate landmarks' rays once
+// per call, after the candidates are chosen: occlusion from the belief's mean position for
+// frame k-1 and from the mean of the propagated positions for frame k, cast shadows once under
+// the sun; every draw of every hypothesis then detects with these answers. This is the one
+// approximation of the mesh: the belief spreads the camera over metres while the body and the
+// range are hundreds of metres, so a landmark's line of sight from a draw is the one from the
+// mean except within a few metres of a silhouette edge, and a cast shadow does not depend on
+// the camera at all. Without the caster, facing the camera implies visible and no landmark lies
+// in a cast shadow, which over-predicts the features of a non-convex body.
+//
 // Cost and threads. The sampler owns its buffers (belief draws, propagated states, projections,
-// frame records) and reuses them across calls, so `sample` and `sample_all` are not const: use one
-// sampler per thread. The planner calls them at every tree node.
+// frame records, the mesh's answers) and reuses them across calls, so `sample` and `sample_all`
+// are not const: use one sampler per thread. Samplers may share one ray caster, whose queries
+// are const and thread-safe. The planner calls them at every tree node.
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -68,6 +81,7 @@
 #include "cffdi/faults.h"
 #include "cffdi/frontend.h"
 #include "cffdi/geometry.h"
+#include "cffdi/raycast.h"
 #include "cffdi/reliability.h"
 
 namespace cffdi {
@@ -88,10 +102,12 @@ class CounterfactualSampler {
  public:
   // Throws InvalidArgument for samples < 1, steps_per_frame < 1, dt <= 0, a severity outside
   // [0, 1], a registry without tests or whose window is not 2 frames, an empty map or a healthy
-  // window with low >= high.
+  // window with low >= high. `caster`, if given, is the shape model the detections see (see
+  // "Visibility"); without it the fast approximation of frontend.h is used.
   CounterfactualSampler(LandmarkMap map, const PinholeCamera& camera, const Dynamics& dynamics,
                         const GeometricDetectionConfig& detection, ReliabilityRegistry registry,
-                        const IlluminationWindow& healthy, const CounterfactualConfig& config);
+                        const IlluminationWindow& healthy, const CounterfactualConfig& config,
+                        std::shared_ptr<const MeshRayCaster> caster = nullptr);
 
   // N x D draws of r under do(u), do(kind), D = registry().size(). Throws InvalidArgument for a
   // non-finite state or torque, a zero sun direction, or a covariance that is not finite,
@@ -116,6 +132,8 @@ class CounterfactualSampler {
   const ReliabilityRegistry& registry() const { return registry_; }
   const IlluminationWindow& healthy_window() const { return healthy_; }
   const CounterfactualConfig& config() const { return config_; }
+  // The shape model's ray caster, or null.
+  const std::shared_ptr<const MeshRayCaster>& caster() const { return caster_; }
   double frame_dt() const { return config_.steps_per_frame * config_.dt; }
 
  private:
@@ -129,6 +147,8 @@ class CounterfactualSampler {
                 std::mt19937_64& rng, Eigen::MatrixXd& out);
   // Fills candidate_ from map_ for the current belief_ / healthy_next_.
   void select_candidates(const Eigen::Vector3d& sun);
+  // Fills visibility_prev_ / visibility_next_ for candidate_ from the caster, if there is one.
+  void cast_visibility(const Eigen::Vector3d& mean_position, const Eigen::Vector3d& sun);
   State propagate(const State& x, const Eigen::Vector3d& wheel_torque,
                   const FaultScenario* spin) const;
   void fill_record(FrameRecord& record, Detections detections, const State& estimate,
@@ -141,6 +161,7 @@ class CounterfactualSampler {
   ReliabilityRegistry registry_;
   IlluminationWindow healthy_;
   CounterfactualConfig config_;
+  std::shared_ptr<const MeshRayCaster> caster_;
 
   // Reused buffers (see "Cost and threads").
   LandmarkMap candidate_;
@@ -149,6 +170,10 @@ class CounterfactualSampler {
   // The fault-independent half of the detection at belief_ and healthy_next_ (frontend.h).
   std::vector<ProjectedLandmarks> projected_prev_;
   std::vector<ProjectedLandmarks> projected_next_;
+  // The mesh's answers for candidate_ at frames k-1 and k, shared by every draw; empty without a
+  // caster.
+  MeshVisibility visibility_prev_;
+  MeshVisibility visibility_next_;
   FrameRecord records_[2];
   std::vector<const FrameRecord*> window_;
 };

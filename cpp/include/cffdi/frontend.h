@@ -5,13 +5,13 @@
 // Geometric mode. Landmark i is detected at state x when all of these hold:
 //   - in the field of view (PinholeCamera::in_fov of its camera-frame position);
 //   - facing the camera: n_i · (p - q_i) / |p - q_i| > cos(max_view_angle);
-//   - not occluded: in the truth simulation the caller passes the mesh's answer (a ray cast
-//     per landmark); the counterfactual model uses the fast approximation "facing the camera
-//     implies visible" (exact for a convex body, wrong only behind concavities);
+//   - not occluded: the caller passes the mesh's answer, a ray cast per landmark
+//     (raycast.h), the truth simulation at its state and the counterfactual model at the
+//     belief's mean (counterfactual.h); without it, the fast approximation "facing the camera
+//     implies visible" (exact for a convex body, wrong behind concavities);
 //   - selected by the illumination C(e): its brightness b_i = gain albedo_i max(0, n_i · s) / 255
-//     lies in the fault scenario's window [low, high]; in the truth simulation the mesh also
-//     says whether it lies in a cast shadow (the counterfactual approximation ignores cast
-//     shadows);
+//     lies in the fault scenario's window [low, high], and the mesh, when given, says it is not
+//     in a cast shadow (without the mesh no landmark is);
 //   - not lost to motion blur (δ1) or to the broken lens region (δ2), see faults.h.
 // A detected landmark's pixel is its projection plus N(0, pixel_noise_px^2) per axis. δ2 adds
 // spurious and stuck detections, which carry no landmark (truth id -1).
@@ -47,8 +47,8 @@ struct GeometricDetectionConfig {
   double blur_scale_px = 1.0;       // δ1: loss probability 1 - exp(-streak / blur_scale_px)
 };
 
-// Per-landmark answers of the mesh, for the truth simulation; empty vectors mean "use the fast
-// approximation" (see above).
+// Per-landmark answers of the mesh (raycast.h); empty vectors mean "use the fast approximation"
+// (see above).
 struct MeshVisibility {
   std::vector<bool> occluded;  // line of sight from the camera blocked
   std::vector<bool> shadowed;  // in a cast shadow

@@ -19,7 +19,6 @@ from cffdi.world.render import (
     CameraLike,
     RenderedFrame,
     Renderer,
-    landmark_visibility,
 )
 from cffdi.world.shape import (
     DEFAULT_BULK_DENSITY_KG_M3,
@@ -48,7 +47,6 @@ __all__ = [
     "fractal_noise",
     "generate_apophis_like",
     "initial_state",
-    "landmark_visibility",
     "load_shape",
     "orbit_plane_basis",
     "render_exposure",

@@ -270,36 +270,3 @@ class Renderer:
         if timings is not None:
             timings.update(primary=t1 - t0, shadow=t2 - t1, shading=time.perf_counter() - t2)
         return RenderedFrame(image, depth, points, window)
-
-
-def landmark_visibility(
-    renderer: Renderer,
-    points: NDArray[np.float64],
-    normals: NDArray[np.float64],
-    position: NDArray[np.float64],
-    sun_direction: NDArray[np.float64],
-) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
-    """The mesh's answer for each landmark: (occluded from `position`, in a cast shadow).
-
-    This is what the geometric truth simulation passes to the C++ detection (its
-    MeshVisibility); the counterfactual model approximates both away (see frontend.h). Rays
-    start a shadow offset off the surface along the normal, so a landmark does not hide itself.
-    """
-    s = np.asarray(sun_direction, dtype=np.float64)
-    s = s / np.linalg.norm(s)
-    lifted = points + renderer.shadow_offset_m * normals
-    to_camera = np.asarray(position, dtype=np.float64) - lifted
-    distance = np.linalg.norm(to_camera, axis=1)
-    scene = renderer._scene
-    occluded = scene.run(
-        lifted.astype(np.float32),
-        (to_camera / distance[:, None]).astype(np.float32),
-        query="OCCLUDED",
-        dists=distance.astype(np.float32),
-    )
-    shadowed = scene.run(
-        lifted.astype(np.float32),
-        np.broadcast_to(s.astype(np.float32), lifted.shape).copy(),
-        query="OCCLUDED",
-    )
-    return occluded != _NOT_OCCLUDED, shadowed != _NOT_OCCLUDED
