@@ -76,7 +76,7 @@ CounterfactualSampler::CounterfactualSampler(LandmarkMap map, const PinholeCamer
   healthy_next_.resize(n);
   projected_prev_.resize(n);
   projected_next_.resize(n);
-  window_ = {&records_[0], &records_[1]};
+  window_.resize(2);
 }
 
 State CounterfactualSampler::propagate(const State& x, const Eigen::Vector3d& wheel_torque,
@@ -199,6 +199,9 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
                                      Eigen::MatrixXd& out) {
   const int n = config_.samples;
   const ReliabilityContext context{&candidate_, &camera_};
+  // Set here rather than once, so that a copied sampler reads its own records.
+  window_[0] = &records_[0];
+  window_[1] = &records_[1];
   const double t1 = frame_dt();
   out.resize(n, registry_.size());
   for (int i = 0; i < n; ++i) {

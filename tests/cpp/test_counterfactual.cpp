@@ -371,6 +371,24 @@ TEST_F(CounterfactualTests, BlockerHidesLandmarksFromThePrediction) {
   for (Eigen::Index i = 0; i < r.rows(); ++i) EXPECT_NEAR(r(i, 0), r1, 1e-12) << "draw " << i;
 }
 
+TEST_F(CounterfactualTests, CopiesSampleOnTheirOwn) {
+  CounterfactualConfig config;
+  config.samples = 6;
+  std::mt19937_64 ref_rng(3);
+  const Eigen::MatrixXd expected =
+      make(config).sample(x, wide, no_torque, FaultKind::SensorDamage, sun, ref_rng);
+  std::vector<CounterfactualSampler> samplers;
+  {
+    const auto original = make(config);
+    samplers.push_back(original);
+    samplers.push_back(original);
+  }
+  for (auto& s : samplers) {
+    std::mt19937_64 rng(3);
+    EXPECT_EQ(s.sample(x, wide, no_torque, FaultKind::SensorDamage, sun, rng), expected);
+  }
+}
+
 TEST_F(CounterfactualTests, BadArgumentsThrow) {
   CounterfactualConfig bad;
   bad.samples = 0;
