@@ -68,10 +68,12 @@ def test_sample_shapes_and_determinism(
     assert sampler.config.samples == 30
 
 
-def test_faults_move_their_tests(
-    sampler: CounterfactualSampler, default_simulation: Simulation
-) -> None:
+def test_faults_move_their_tests(default_simulation: Simulation) -> None:
     sim = default_simulation
+    # 1000 draws: δ1's upper quartiles from 30 draws move by more than the margins below from
+    # one seed to the next (r6's fails on a third of the seeds), so the claims are about the
+    # model only with many draws.
+    sampler = make_sampler(sim, 1.0, 1000)
     draws = sampler.sample_all(
         sim.initial_state, ZERO_P, ZERO_U, list(FAULT_KINDS), sim.sun_direction, Rng(8)
     )
