@@ -57,14 +57,16 @@ CounterfactualSampler::CounterfactualSampler(LandmarkMap map, const PinholeCamer
                                              const PipelineConfig& pipeline,
                                              ReliabilityRegistry registry,
                                              const IlluminationWindow& healthy,
-                                             const CounterfactualConfig& config)
+                                             const CounterfactualConfig& config,
+                                             std::shared_ptr<const MeshRayCaster> caster)
     : map_(std::move(map)),
       camera_(camera),
       dynamics_(dynamics),
       pipeline_(pipeline),
       registry_(std::move(registry)),
       healthy_(healthy),
-      config_(config) {
+      config_(config),
+      caster_(std::move(caster)) {
   config_.validate();
   // The belief is of frame k-1 and the prediction gives frame k: the model is the paper's W = 2.
   CFFDI_CHECK(registry_.window() == 2,
@@ -90,7 +92,7 @@ CounterfactualSampler::CounterfactualSampler(LandmarkMap map, const PinholeCamer
   projected_prev_.resize(n);
   projected_next_.resize(n);
   pose_points_.resize(map_.size(), 3);
-  window_ = {&records_[0], &records_[1]};
+  window_.resize(2);
 }
 
 State CounterfactualSampler::propagate(const State& x, const Eigen::Vector3d& wheel_torque,
@@ -199,12 +201,30 @@ void CounterfactualSampler::draw_belief(const State& x_prev_estimate, const Cova
     healthy_next_[i] = propagate(belief_[i], torque, nullptr);
   }
   select_candidates(sun);
+  cast_visibility(mean.segment<3>(kPosition), sun);
   // Every hypothesis but δ1 detects at these very states: their geometry is computed once.
   const GeometricDetectionConfig& detection = pipeline_.detection;
   for (std::size_t i = 0; i < belief_.size(); ++i) {
-    project_landmarks(candidate_, camera_, belief_[i], sun, detection, projected_prev_[i]);
-    project_landmarks(candidate_, camera_, healthy_next_[i], sun, detection, projected_next_[i]);
+    project_landmarks(candidate_, camera_, belief_[i], sun, detection, projected_prev_[i],
+                      visibility_prev_);
+    project_landmarks(candidate_, camera_, healthy_next_[i], sun, detection, projected_next_[i],
+                      visibility_next_);
   }
+}
+
+void CounterfactualSampler::cast_visibility(const Eigen::Vector3d& mean_position,
+                                            const Eigen::Vector3d& sun) {
+  if (!caster_) return;
+  // δ1's spin turns the camera, not its path, so these positions hold under every hypothesis.
+  Eigen::Vector3d next_position = Eigen::Vector3d::Zero();
+  for (const State& x : healthy_next_) next_position += x.segment<3>(kPosition);
+  next_position /= static_cast<double>(healthy_next_.size());
+  caster_->occluded_from(candidate_.points, candidate_.normals, mean_position,
+                         visibility_prev_.occluded);
+  caster_->occluded_from(candidate_.points, candidate_.normals, next_position,
+                         visibility_next_.occluded);
+  caster_->shadowed(candidate_.points, candidate_.normals, sun, visibility_prev_.shadowed);
+  visibility_next_.shadowed = visibility_prev_.shadowed;
 }
 
 State CounterfactualSampler::estimate_next(const ProjectedLandmarks& truth,
@@ -258,6 +278,9 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
                                      Eigen::MatrixXd& out, Eigen::VectorXi& verdicts) {
   const int n = config_.samples;
   const ReliabilityContext context{&candidate_, &camera_};
+  // Set here rather than once, so that a copied sampler reads its own records.
+  window_[0] = &records_[0];
+  window_[1] = &records_[1];
   const GeometricDetectionConfig& detection = pipeline_.detection;
   const double t1 = frame_dt();
   std::uniform_real_distribution<double> severity_prior(config_.severity_low,
@@ -290,8 +313,9 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
         spun[kRate + 2] = believed + unit(rng) * (fault.spin_rate_rad_s - believed);
       }
       const State spun_next = propagate(spun, torque, &drive);
-      project_landmarks(candidate_, camera_, spun, sun, detection, spun_prev_);
-      project_landmarks(candidate_, camera_, spun_next, sun, detection, spun_next_);
+      project_landmarks(candidate_, camera_, spun, sun, detection, spun_prev_, visibility_prev_);
+      project_landmarks(candidate_, camera_, spun_next, sun, detection, spun_next_,
+                        visibility_next_);
       prev = &spun_prev_;
       next = &spun_next_;
       if (!config_.estimator) {

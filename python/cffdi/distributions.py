@@ -5,8 +5,9 @@ the scene and the motion even under one fault.
 The draws come from the C++ counterfactual sampler (counterfactual.h) with a point belief at
 the given state and no control input: each draw takes a fresh randomised fault scenario
 (faults.h), forms the two frames of the window (the state and its one-frame propagation; under
-δ1 both carry the scene's spin about the optical axis), detects on both, and evaluates the
-registry's tests on the pipeline's estimates (counterfactual.h).
+δ1 both carry the scene's spin about the optical axis), detects on both with the shape model's
+occlusion and cast shadows (the simulation's ray caster), and evaluates the registry's tests on
+the pipeline's estimates (counterfactual.h).
 """
 
 from __future__ import annotations
@@ -32,9 +33,10 @@ FAULT_KINDS = (
 
 
 def make_sampler(
-    sim: Simulation, severity: float | tuple[float, float], samples: int
+    sim: Simulation, severity: float | tuple[float, float], samples: int, *, mesh: bool = True
 ) -> CounterfactualSampler:
-    """The scenario's counterfactual sampler: its map, camera, dynamics, pipeline and tests.
+    """The scenario's counterfactual sampler: its map, camera, dynamics, pipeline and tests,
+    and the shape model's ray caster (``mesh=False``: frontend.h's fast approximation).
 
     `severity` is the hypotheses' severity, one value or a (low, high) uniform prior.
     """
@@ -54,6 +56,7 @@ def make_sampler(
         sim.make_pipeline().registry,
         sim.healthy_window,
         config,
+        sim.ray_caster if mesh else None,
     )
 
 

@@ -78,8 +78,10 @@ def test_sample_shapes_and_determinism(
 
 def test_faults_move_their_tests(default_simulation: Simulation) -> None:
     sim = default_simulation
-    # Enough draws that the quartiles below are the model's, not the Monte Carlo noise's.
-    sampler = make_sampler(sim, 1.0, 400)
+    # 1000 draws: δ1's upper quartiles from 30 draws move by more than the margins below from
+    # one seed to the next (r6's fails on a third of the seeds), so the claims are about the
+    # model only with many draws.
+    sampler = make_sampler(sim, 1.0, 1000)
     draws = sampler.sample_all(
         sim.initial_state, ZERO_P, ZERO_U, list(FAULT_KINDS), sim.sun_direction, Rng(8)
     )

@@ -21,7 +21,6 @@ from cffdi.world.render import (
     CameraLike,
     RenderedFrame,
     Renderer,
-    landmark_visibility,
 )
 from cffdi.world.shape import (
     DEFAULT_BULK_DENSITY_KG_M3,
@@ -53,7 +52,6 @@ __all__ = [
     "generate_contact_binary",
     "generate_pitted_body",
     "initial_state",
-    "landmark_visibility",
     "load_shape",
     "orbit_plane_basis",
     "render_exposure",
