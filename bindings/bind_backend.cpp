@@ -413,6 +413,91 @@ Returns
 PoseEstimate
 )doc");
 
+  m.def(
+      "pose_information",
+      [](const ArrayLike& camera_points, const ArrayLike& dcm, const cffdi::PinholeCamera& camera,
+         double sigma_px) {
+        const auto pc = rows_arg<3>(camera_points, "camera_points");
+        return cffdi::pose_information(pc, matrix_arg<3, 3>(dcm, "dcm"), camera,
+                                       positive_arg(sigma_px, "sigma_px"));
+      },
+      py::arg("camera_points"), py::arg("dcm"), py::arg("camera"), py::arg("sigma_px"),
+      R"doc(Fisher information of a pose's [dp, dtheta] from landmarks seen at camera-frame points.
+
+sum_i J_i^T J_i / sigma^2 with J_i = J_pi(p_C,i) [-T, [p_C,i]x]; estimate_pose's covariance is
+its inverse at the refined pose (with the refinement's Huber weights).
+
+Parameters
+----------
+camera_points : (N, 3) array_like
+    The landmarks in the camera frame, m.
+dcm : (3, 3) array_like
+    T, the asteroid-to-camera rotation.
+camera : PinholeCamera
+sigma_px : float
+    Pixel noise, > 0.
+
+Returns
+-------
+(6, 6) ndarray
+)doc");
+
+  m.def(
+      "pose_covariance",
+      [](const ArrayLike& information, const ArrayLike& camera_points) -> py::object {
+        Matrix6d covariance;
+        const auto pc = rows_arg<3>(camera_points, "camera_points");
+        if (!cffdi::pose_covariance(matrix_arg<6, 6>(information, "information"), pc, covariance)) {
+          return py::none();
+        }
+        return py::cast(covariance);
+      },
+      py::arg("information"), py::arg("camera_points"),
+      R"doc(The inverse of pose_information, or None when a direction of the pose is unobserved.
+
+Parameters
+----------
+information : (6, 6) array_like
+camera_points : (N, 3) array_like
+    The points it came from (their mean depth scales the conditioning test).
+
+Returns
+-------
+(6, 6) ndarray or None
+)doc");
+
+  py::class_<cffdi::PoseCorrection>(m, "PoseCorrection",
+                                    "The EKF's gate verdict and corrected state for one pose.")
+      .def_readonly("status", &cffdi::PoseCorrection::status, "UpdateStatus of the pose.")
+      .def_readonly("chi2", &cffdi::PoseCorrection::chi2,
+                    "Squared Mahalanobis distance of the innovation (NaN when skipped).")
+      .def_readonly("state", &cffdi::PoseCorrection::state,
+                    "The corrected state (13,), the prior unless accepted.");
+
+  m.def(
+      "correct_with_pose",
+      [](const ArrayLike& prior, const ArrayLike& covariance, const PoseEstimate& pose,
+         double gate_chi2) {
+        return cffdi::correct_with_pose(vector_arg<13>(prior, "prior"),
+                                        matrix_arg<12, 12>(covariance, "covariance"), pose,
+                                        positive_arg(gate_chi2, "gate_chi2"));
+      },
+      py::arg("prior"), py::arg("covariance"), py::arg("pose"), py::arg("gate_chi2"),
+      R"doc(The EKF's pose update of a prior without its covariance: the test and correction of Ekf.update_pose.
+
+Parameters
+----------
+prior : (13,) array_like
+covariance : (12, 12) array_like
+pose : PoseEstimate
+gate_chi2 : float
+    The chi-square gate (EkfConfig.gate_chi2).
+
+Returns
+-------
+PoseCorrection
+)doc");
+
   py::class_<Ekf>(m, "Ekf", R"doc(Extended Kalman filter on x = [p, v, q, omega] with a multiplicative attitude error.
 
 The error state is [dp, dv, dtheta, domega] (12), q = q_hat (x) exp(dtheta). predict() runs

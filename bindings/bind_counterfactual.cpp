@@ -68,20 +68,18 @@ torque : (3,) array_like
 }  // namespace
 
 void bind_counterfactual(py::module_& m) {
-  m.attr("GATE_REJECTION_PROBABILITY") = cffdi::kGateRejectionProbability;
   m.attr("SPIN_LEARNED_PROBABILITY") = cffdi::kSpinLearnedProbability;
   py::class_<CounterfactualConfig>(
       m, "CounterfactualConfig",
       "Draws, frame timing and the hypotheses' severity prior of the counterfactual sampler.")
       .def(py::init([](int samples, int steps_per_frame, double dt, double severity_low,
-                       double severity_high, bool estimator) {
+                       double severity_high) {
              CounterfactualConfig c;
              c.samples = samples;
              c.steps_per_frame = steps_per_frame;
              c.dt = dt;
              c.severity_low = severity_low;
              c.severity_high = severity_high;
-             c.estimator = estimator;
              c.validate();
              return c;
            }),
@@ -90,7 +88,6 @@ void bind_counterfactual(py::module_& m) {
            py::arg("dt") = CounterfactualConfig{}.dt,
            py::arg("severity_low") = CounterfactualConfig{}.severity_low,
            py::arg("severity_high") = CounterfactualConfig{}.severity_high,
-           py::arg("estimator") = CounterfactualConfig{}.estimator,
            R"doc(Parameters
 ----------
 samples : int
@@ -102,9 +99,6 @@ dt : float
 severity_low, severity_high : float
     The hypotheses' severity prior U(severity_low, severity_high), within [0, 1], not empty,
     severity_high > 0; by default from MILD_SEVERITY to 1. Equal ends fix the severity.
-estimator : bool
-    Predict the pipeline's estimates through the EKF's update and gate (counterfactual.h);
-    off, the draws' states stand in for them.
 )doc")
       .def_property(
           "samples", [](const CounterfactualConfig& c) { return c.samples; },
@@ -123,18 +117,13 @@ estimator : bool
           "severity_high", [](const CounterfactualConfig& c) { return c.severity_high; },
           validated_setter(&CounterfactualConfig::severity_high),
           "Upper end of the hypotheses' severity prior.")
-      .def_property(
-          "estimator", [](const CounterfactualConfig& c) { return c.estimator; },
-          validated_setter(&CounterfactualConfig::estimator),
-          "Whether the estimates come from the EKF's update (the estimator model).")
       .def("validate", &CounterfactualConfig::validate,
            "Raise CffdiError naming the field that is out of range.")
       .def("__repr__", [](const CounterfactualConfig& c) {
         std::ostringstream s;
         s << "CounterfactualConfig(samples=" << c.samples
           << ", steps_per_frame=" << c.steps_per_frame << ", dt=" << c.dt
-          << ", severity_low=" << c.severity_low << ", severity_high=" << c.severity_high
-          << ", estimator=" << (c.estimator ? "True" : "False") << ")";
+          << ", severity_low=" << c.severity_low << ", severity_high=" << c.severity_high << ")";
         return s.str();
       });
 

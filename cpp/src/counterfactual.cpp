@@ -294,51 +294,31 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
     const FaultScenario fault = sample_fault_scenario(kind, severity, camera_, healthy_, rng);
     const ProjectedLandmarks* prev = &projected_prev_[iu];
     const ProjectedLandmarks* next = &projected_next_[iu];
-    const bool spinning = fault.kind == FaultKind::DynamicScene && fault.severity > 0.0;
-    const State* e0 = &belief_[iu];
-    const State* e1 = &healthy_next_[iu];
-    State seen0, seen1;
-    if (spinning) {
+    if (fault.kind == FaultKind::DynamicScene && fault.severity > 0.0) {
       State spun = belief_[iu];
       const double believed = spun[kRate + 2];
       FaultScenario drive = fault;
-      if (!config_.estimator) {
-        // The spin has built up to h ω_s on top of the believed rate (see the header).
-        spun[kRate + 2] += unit(rng) * fault.spin_rate_rad_s;
-        drive.spin_rate_rad_s = believed + fault.spin_rate_rad_s;
-      } else if (unit(rng) < kSpinLearnedProbability) {
-        // The filter has learned the spin already: the disturbance holds the believed rate.
+      if (std::abs(believed) >= kSlowestSpinFraction * fault.severity * kSevereSpinRate &&
+          unit(rng) < kSpinLearnedProbability) {
+        // The filter has learned the spin already: the disturbance holds the believed rate, which
+        // must then be one the fault can drive.
         drive.spin_rate_rad_s = believed;
       } else {
         spun[kRate + 2] = believed + unit(rng) * (fault.spin_rate_rad_s - believed);
       }
-      const State spun_next = propagate(spun, torque, &drive);
       project_landmarks(candidate_, camera_, spun, sun, detection, spun_prev_, visibility_prev_);
-      project_landmarks(candidate_, camera_, spun_next, sun, detection, spun_next_,
-                        visibility_next_);
+      project_landmarks(candidate_, camera_, propagate(spun, torque, &drive), sun, detection,
+                        spun_next_, visibility_next_);
       prev = &spun_prev_;
       next = &spun_next_;
-      if (!config_.estimator) {
-        // The estimates lag the spin by a fraction g, 0 for a frame the gate rejected.
-        const bool rejected = unit(rng) < kGateRejectionProbability;
-        const double lag = rejected ? 0.0 : unit(rng);
-        seen0 = state_plus(belief_[iu], lag * state_difference(spun, belief_[iu]));
-        seen1 = state_plus(healthy_next_[iu], lag * state_difference(spun_next, healthy_next_[iu]));
-        e0 = &seen0;
-        e1 = &seen1;
-      }
     }
     Detections detected_prev = detect_projected(*prev, camera_, detection, fault, rng);
     Detections detected_next = detect_projected(*next, camera_, detection, fault, rng);
     UpdateStatus verdict = UpdateStatus::Skipped;
-    if (config_.estimator) {
-      seen1 = estimate_next(*next, detected_next, rng, verdict);
-      e0 = &estimate_prev_;
-      e1 = &seen1;
-    }
+    const State estimate = estimate_next(*next, detected_next, rng, verdict);
     verdicts[i] = static_cast<int>(verdict);
-    fill_record(records_[0], std::move(detected_prev), *e0, 0.0);
-    fill_record(records_[1], std::move(detected_next), *e1, t1);
+    fill_record(records_[0], std::move(detected_prev), estimate_prev_, 0.0);
+    fill_record(records_[1], std::move(detected_next), estimate, t1);
     out.row(i) = registry_.evaluate(window_, context).transpose();
   }
 }

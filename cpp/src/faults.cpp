@@ -46,7 +46,7 @@ Eigen::Vector2d uniform_in_disc(const Eigen::Vector2d& centre, double radius,
 }
 
 void sample_dynamic_scene(FaultScenario& f, const FaultVariant& variant, std::mt19937_64& rng) {
-  const double magnitude = uniform(rng, 0.25, 1.0) * f.severity * kSevereSpinRate;
+  const double magnitude = uniform(rng, kSlowestSpinFraction, 1.0) * f.severity * kSevereSpinRate;
   const bool positive = std::bernoulli_distribution(0.5)(rng);
   f.spin_rate_rad_s = positive ? magnitude : -magnitude;
   if (variant.spin_axis_tilt_rad > 0.0) {

@@ -8,7 +8,6 @@ the C++ headers in ``cpp/include/cffdi``.
 from cffdi._core import (
     DEFAULT_REGULARIZATION,
     FAULT_KIND_COUNT,
-    GATE_REJECTION_PROBABILITY,
     MILD_SEVERITY,
     SEVERE_SPIN_RATE,
     SEVERE_SPURIOUS_RATE,
@@ -124,7 +123,6 @@ __version__ = "0.1.0"
 __all__ = [
     "DEFAULT_REGULARIZATION",
     "FAULT_KIND_COUNT",
-    "GATE_REJECTION_PROBABILITY",
     "MILD_SEVERITY",
     "SEVERE_SPIN_RATE",
     "SEVERE_SPURIOUS_RATE",

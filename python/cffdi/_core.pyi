@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'BandwidthRule', 'CounterfactualConfig', 'CounterfactualSampler', 'DEFAULT_REGULARIZATION', 'DensityModel', 'Detections', 'Dynamics', 'EffectDistribution', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FaultVariant', 'FrameRecord', 'FrameResult', 'GATE_REJECTION_PROBABILITY', 'GaussianMixture', 'GaussianModel', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'InformationConfig', 'InformationMetrics', 'KernelDensity', 'LandmarkMap', 'MILD_SEVERITY', 'MeshRayCaster', 'MeshVisibility', 'NadirPointingController', 'PassiveFdi', 'PassiveFdiConfig', 'PassiveFdiResult', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'PnpConfig', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SPIN_LEARNED_PROBABILITY', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'ThresholdBaselineConfig', 'UpdateStatus', 'WindowShape', 'apply_image_effects', 'associate', 'detect_corners', 'detect_geometric', 'detectability', 'detectable_landmarks', 'dynamic_scene_torque', 'ed_mixture', 'effect_distribution', 'effective_information', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'fit_gaussian', 'fit_kde', 'information_metrics', 'isolability', 'kl', 'kl_estimate', 'kl_gaussian', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'mixture_of', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'scott_factor', 'silverman_factor', 'skew', 'state_difference', 'state_plus', 'threshold_baseline', 'update_status_name', 'weighted_ei']
+__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'BandwidthRule', 'CounterfactualConfig', 'CounterfactualSampler', 'DEFAULT_REGULARIZATION', 'DensityModel', 'Detections', 'Dynamics', 'EffectDistribution', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FaultVariant', 'FrameRecord', 'FrameResult', 'GaussianMixture', 'GaussianModel', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'InformationConfig', 'InformationMetrics', 'KernelDensity', 'LandmarkMap', 'MILD_SEVERITY', 'MeshRayCaster', 'MeshVisibility', 'NadirPointingController', 'PassiveFdi', 'PassiveFdiConfig', 'PassiveFdiResult', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'PnpConfig', 'PoseCorrection', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SPIN_LEARNED_PROBABILITY', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'ThresholdBaselineConfig', 'UpdateStatus', 'WindowShape', 'apply_image_effects', 'associate', 'correct_with_pose', 'detect_corners', 'detect_geometric', 'detectability', 'detectable_landmarks', 'dynamic_scene_torque', 'ed_mixture', 'effect_distribution', 'effective_information', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'fit_gaussian', 'fit_kde', 'information_metrics', 'isolability', 'kl', 'kl_estimate', 'kl_gaussian', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'mixture_of', 'pose_covariance', 'pose_information', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'scott_factor', 'silverman_factor', 'skew', 'state_difference', 'state_plus', 'threshold_baseline', 'update_status_name', 'weighted_ei']
 class PinholeCamera:
     """
     Pinhole camera without distortion.
@@ -1298,6 +1298,25 @@ class PoseEstimate:
         """
         PoseStatus.
         """
+class PoseCorrection:
+    """
+    The EKF's gate verdict and corrected state for one pose.
+    """
+    @property
+    def chi2(self) -> float:
+        """
+        Squared Mahalanobis distance of the innovation (NaN when skipped).
+        """
+    @property
+    def state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[13, 1]"]:
+        """
+        The corrected state (13,), the prior unless accepted.
+        """
+    @property
+    def status(self) -> UpdateStatus:
+        """
+        UpdateStatus of the pose.
+        """
 class Ekf:
     """
     Extended Kalman filter on x = [p, v, q, omega] with a multiplicative attitude error.
@@ -2226,7 +2245,7 @@ class CounterfactualConfig:
     """
     Draws, frame timing and the hypotheses' severity prior of the counterfactual sampler.
     """
-    def __init__(self, samples: typing.SupportsInt | typing.SupportsIndex = 30, steps_per_frame: typing.SupportsInt | typing.SupportsIndex = 5, dt: typing.SupportsFloat | typing.SupportsIndex = 0.02, severity_low: typing.SupportsFloat | typing.SupportsIndex = 0.35, severity_high: typing.SupportsFloat | typing.SupportsIndex = 1.0, estimator: bool = False) -> None:
+    def __init__(self, samples: typing.SupportsInt | typing.SupportsIndex = 30, steps_per_frame: typing.SupportsInt | typing.SupportsIndex = 5, dt: typing.SupportsFloat | typing.SupportsIndex = 0.02, severity_low: typing.SupportsFloat | typing.SupportsIndex = 0.35, severity_high: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
         """
         Parameters
         ----------
@@ -2239,9 +2258,6 @@ class CounterfactualConfig:
         severity_low, severity_high : float
             The hypotheses' severity prior U(severity_low, severity_high), within [0, 1], not empty,
             severity_high > 0; by default from MILD_SEVERITY to 1. Equal ends fix the severity.
-        estimator : bool
-            Predict the pipeline's estimates through the EKF's update and gate (counterfactual.h);
-            off, the draws' states stand in for them.
         """
     def __repr__(self) -> str:
         ...
@@ -2256,14 +2272,6 @@ class CounterfactualConfig:
         """
     @dt.setter
     def dt(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def estimator(self) -> bool:
-        """
-        Whether the estimates come from the EKF's update (the estimator model).
-        """
-    @estimator.setter
-    def estimator(self, arg1: bool) -> None:
         ...
     @property
     def samples(self) -> int:
@@ -2681,6 +2689,22 @@ def associate(pixels: numpy.typing.ArrayLike, map: LandmarkMap, camera: PinholeC
     (N,) ndarray of int64
         Per detection the landmark index, or -1.
     """
+def correct_with_pose(prior: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, pose: PoseEstimate, gate_chi2: typing.SupportsFloat | typing.SupportsIndex) -> PoseCorrection:
+    """
+    The EKF's pose update of a prior without its covariance: the test and correction of Ekf.update_pose.
+    
+    Parameters
+    ----------
+    prior : (13,) array_like
+    covariance : (12, 12) array_like
+    pose : PoseEstimate
+    gate_chi2 : float
+        The chi-square gate (EkfConfig.gate_chi2).
+    
+    Returns
+    -------
+    PoseCorrection
+    """
 def detect_corners(image: numpy.typing.ArrayLike, config: ImageDetectionConfig = ...) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
     """
     Shi-Tomasi corners of a grey image, refined to subpixel accuracy.
@@ -3042,6 +3066,41 @@ def mixture_of(components: collections.abc.Sequence[GaussianModel]) -> GaussianM
     """
     The equal-weight mixture of the components (the paper's Remark 1).
     """
+def pose_covariance(information: numpy.typing.ArrayLike, camera_points: numpy.typing.ArrayLike) -> typing.Any:
+    """
+    The inverse of pose_information, or None when a direction of the pose is unobserved.
+    
+    Parameters
+    ----------
+    information : (6, 6) array_like
+    camera_points : (N, 3) array_like
+        The points it came from (their mean depth scales the conditioning test).
+    
+    Returns
+    -------
+    (6, 6) ndarray or None
+    """
+def pose_information(camera_points: numpy.typing.ArrayLike, dcm: numpy.typing.ArrayLike, camera: PinholeCamera, sigma_px: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 6]"]:
+    """
+    Fisher information of a pose's [dp, dtheta] from landmarks seen at camera-frame points.
+    
+    sum_i J_i^T J_i / sigma^2 with J_i = J_pi(p_C,i) [-T, [p_C,i]x]; estimate_pose's covariance is
+    its inverse at the refined pose (with the refinement's Huber weights).
+    
+    Parameters
+    ----------
+    camera_points : (N, 3) array_like
+        The landmarks in the camera frame, m.
+    dcm : (3, 3) array_like
+        T, the asteroid-to-camera rotation.
+    camera : PinholeCamera
+    sigma_px : float
+        Pixel noise, > 0.
+    
+    Returns
+    -------
+    (6, 6) ndarray
+    """
 def pose_status_name(status: PoseStatus) -> str:
     """
     The name of a PoseStatus: 'ok', 'too_few_correspondences', 'ransac_failed', 'refinement_failed' or 'non_finite'.
@@ -3218,7 +3277,6 @@ def weighted_ei(ei: numpy.typing.ArrayLike, weights: numpy.typing.ArrayLike) -> 
     """
 DEFAULT_REGULARIZATION: float = 1e-06
 FAULT_KIND_COUNT: int = 4
-GATE_REJECTION_PROBABILITY: float = 0.5
 MILD_SEVERITY: float = 0.35
 SEVERE_SPIN_RATE: float = 0.5
 SEVERE_SPURIOUS_RATE: float = 25.0

@@ -52,8 +52,8 @@ def _diagonal_gaussian(samples: NDArray[np.float64]) -> GaussianModel:
     poorly, and a wrongly narrow direction makes the likelihood overconfident.
     """
     mean = samples.mean(axis=0)
-    variance = samples.var(axis=0, ddof=1) + 1.0
-    return GaussianModel(mean, np.diag(variance))
+    spread = samples.var(axis=0, ddof=1) if len(samples) > 1 else np.zeros_like(mean)
+    return GaussianModel(mean, np.diag(spread + 1.0))
 
 
 def verdict_log_likelihoods(
@@ -150,7 +150,7 @@ class Diagnoser:
             models = [_diagonal_gaussian(s) for s in scaled]
             log_likelihoods = np.array([float(m.log_density(observed)) for m in models])
             metrics = information_metrics(models, mixture_of([models[0]]), KL_DRAWS, self.rng)
-        if update_status is not None and self.sampler.config.estimator:
+        if update_status is not None:
             log_likelihoods = log_likelihoods + verdict_log_likelihoods(
                 self.sampler.last_update_statuses, update_status
             )

@@ -33,7 +33,11 @@ FAULT_KINDS = (
 
 
 def make_sampler(
-    sim: Simulation, severity: float | tuple[float, float], samples: int, *, mesh: bool = True
+    sim: Simulation,
+    severity: float | tuple[float, float],
+    samples: int,
+    *,
+    mesh: bool = True,
 ) -> CounterfactualSampler:
     """The scenario's counterfactual sampler: its map, camera, dynamics, pipeline and tests,
     and the shape model's ray caster (``mesh=False``: frontend.h's fast approximation).

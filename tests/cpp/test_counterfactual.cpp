@@ -70,10 +70,8 @@ Covariance belief_covariance() {
 
 class CounterfactualTests : public ::testing::Test {
  protected:
-  // The estimator model, which these tests describe.
-  CounterfactualSampler make(CounterfactualConfig config = {},
+  CounterfactualSampler make(const CounterfactualConfig& config = {},
                              std::shared_ptr<const cffdi::MeshRayCaster> caster = nullptr) const {
-    config.estimator = true;
     return CounterfactualSampler(map, camera, dynamics, pipeline,
                                  cffdi::ReliabilityRegistry::paper(), cffdi::IlluminationWindow{},
                                  config, std::move(caster));
@@ -290,7 +288,6 @@ TEST_F(CounterfactualTests, SemiDefiniteCovarianceIsAccepted) {
 TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
   CounterfactualConfig config;
   config.samples = 10;
-  config.estimator = true;
   auto sampler = make(config);
   const auto registry = cffdi::ReliabilityRegistry::paper();
   const cffdi::ReliabilityContext context{&map, &camera};
@@ -333,7 +330,9 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
           std::uniform_real_distribution<double> unit(0.0, 1.0);
           const double believed = a[cffdi::kRate + 2];
           auto drive = fault;
-          if (unit(ref) < cffdi::kSpinLearnedProbability) {
+          if (std::abs(believed) >=
+                  cffdi::kSlowestSpinFraction * fault.severity * cffdi::kSevereSpinRate &&
+              unit(ref) < cffdi::kSpinLearnedProbability) {
             drive.spin_rate_rad_s = believed;
           } else {
             a[cffdi::kRate + 2] = believed + unit(ref) * (fault.spin_rate_rad_s - believed);

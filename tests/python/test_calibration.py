@@ -158,7 +158,7 @@ def short_scenario_file(repo_root: Path, tmp_path_factory) -> Path:
 def test_prediction_sampler_is_the_diagnosers(default_simulation) -> None:
     ours = prediction_sampler(default_simulation).config
     theirs = Diagnoser(default_simulation, "passive", 0).sampler.config
-    for field in ("samples", "steps_per_frame", "dt", "severity_low", "severity_high", "estimator"):
+    for field in ("samples", "steps_per_frame", "dt", "severity_low", "severity_high"):
         assert getattr(ours, field) == getattr(theirs, field), field
 
 

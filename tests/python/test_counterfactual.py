@@ -8,21 +8,28 @@ import numpy as np
 import pytest
 
 from cffdi._core import (
-    GATE_REJECTION_PROBABILITY,
     MILD_SEVERITY,
     CounterfactualConfig,
     CounterfactualSampler,
+    Ekf,
     FaultKind,
     FaultScenario,
     FrameRecord,
+    PoseEstimate,
+    PoseStatus,
     ReliabilityRegistry,
     ReliabilityTest,
     Rng,
+    UpdateStatus,
+    correct_with_pose,
     detect_geometric,
     dynamic_scene_torque,
+    pose_covariance,
+    pose_information,
+    quat_exp,
+    quat_multiply,
+    quat_to_dcm,
     sample_fault_scenario,
-    state_difference,
-    state_plus,
 )
 from cffdi.distributions import FAULT_KINDS, fault_distributions, make_sampler, sample_reliability
 from cffdi.errors import CffdiError
@@ -40,7 +47,7 @@ def sampler(default_simulation: Simulation) -> CounterfactualSampler:
 def test_config_defaults_and_checks() -> None:
     c = CounterfactualConfig()
     assert (c.samples, c.steps_per_frame, c.dt) == (30, 5, 0.02)
-    assert (c.severity_low, c.severity_high, c.estimator) == (MILD_SEVERITY, 1.0, False)
+    assert (c.severity_low, c.severity_high) == (MILD_SEVERITY, 1.0)
     with pytest.raises(CffdiError, match="samples"):
         CounterfactualConfig(samples=0)
     with pytest.raises(CffdiError, match="dt"):
@@ -78,23 +85,38 @@ def test_sample_shapes_and_determinism(
 
 def test_faults_move_their_tests(default_simulation: Simulation) -> None:
     sim = default_simulation
-    # 1000 draws: δ1's upper quartiles from 30 draws move by more than the margins below from
-    # one seed to the next (r6's fails on a third of the seeds), so the claims are about the
-    # model only with many draws.
+    # 1000 draws, so that the shares and quartiles below are the model's, not the Monte Carlo
+    # noise's.
     sampler = make_sampler(sim, 1.0, 1000)
     draws = sampler.sample_all(
         sim.initial_state, ZERO_P, ZERO_U, list(FAULT_KINDS), sim.sun_direction, Rng(8)
     )
     h, d1, d2, d3 = (d.mean(axis=0) for d in draws)
     assert (h < 0.05).all()
-    # Half of δ1's draws model a frame whose pose the EKF's gate rejected, so their estimate
-    # shows no spin: the motion tests rise in the upper quartile, the feature count in all.
-    upper = np.quantile(draws[1], 0.75, axis=0)
-    assert upper[2] > h[2] + 0.5 and upper[4] > h[4] + 0.1 and upper[5] > h[5] + 0.3
+    # At a point belief the filter expects no spin: its gate rejects δ1's poses (the estimate
+    # stays the prediction and the motion tests healthy) and accepts δ0's; at the pipeline's
+    # second rejection in a row it restarts at the pose, and the inter-frame test shows the
+    # spin. The blur takes δ1's features either way.
+    verdicts = sampler.last_update_statuses
+    assert np.mean(np.asarray(verdicts[0]) == int(UpdateStatus.accepted)) > 0.95
+    assert np.mean(np.asarray(verdicts[1]) == int(UpdateStatus.rejected)) > 0.8
+    assert abs(d1[5] - h[5]) < 0.05
+    restarted = sampler.sample_all(
+        sim.initial_state,
+        ZERO_P,
+        ZERO_U,
+        list(FAULT_KINDS),
+        sim.sun_direction,
+        Rng(8),
+        consecutive_rejections=sim.pipeline_config.recovery.max_rejections - 1,
+    )
+    assert np.quantile(restarted[1], 0.75, axis=0)[5] > h[5] + 0.3
     assert d1[0] > h[0] + 0.05
     assert d2[1] > h[1] + 0.5
+    # δ3: fewer features, the motion tests left healthy (the estimate moves only with the
+    # pose's noise from fewer landmarks).
     assert d3[0] > h[0] + 0.05
-    assert d3[2] == pytest.approx(h[2], abs=1e-9)
+    assert d3[2] == pytest.approx(h[2], abs=0.01)
 
 
 def test_bad_arguments_name_themselves(
@@ -163,79 +185,94 @@ def test_python_test_in_the_registry_runs_with_the_gil_released(
     np.testing.assert_allclose(out[0][:, 6], np.tanh(0.5))
 
 
-def _old_python_loop(
+def _python_model(
     sim: Simulation, kind: FaultKind, severity: float, samples: int, seed: int
 ) -> np.ndarray:
-    """The numpy-orchestrated loop distributions.py used before the C++ sampler, with the δ1
-    model of counterfactual.h: the spin built up to a fraction h ~ U(0, 1) of ω_s at k-1 and
-    driven towards ω_s over the frame, the estimates a fraction g of the way from the
-    fault-free prediction to the spinning truth (g = 0 for a frame the EKF's gate rejected,
-    else U(0, 1))."""
+    """The counterfactual model of counterfactual.h written out in Python from the bound pieces,
+    at a point belief without torque: the fault scenario, under δ1 the spin built up a fraction
+    h ~ U(0, 1) of the way to ω_s (a healthy belief's rate is no spin the fault drives, so the
+    filter cannot have learned it), detections with the mesh's visibility, and the estimate at k
+    from the EKF's prediction corrected with a pose of the Cramér-Rao noise of the detected
+    landmarks through the filter's gate."""
     rng = Rng(seed)
-    built, lags, gate = np.random.default_rng(seed).uniform(0.0, 1.0, (3, samples))
-    lags[gate < GATE_REJECTION_PROBABILITY] = 0.0
+    normal = np.random.default_rng(seed)
     registry = sim.make_pipeline().registry
+    config = sim.pipeline_config
     inertia = sim.dynamics.spacecraft.inertia_kg_m2
-    no_noise = np.zeros(12)
+    x0 = np.array(sim.initial_state)
+    dt, steps = sim.dynamics_dt_s, sim.steps_per_frame
 
     def propagate(x: np.ndarray, fault: FaultScenario | None) -> np.ndarray:
-        for _ in range(sim.steps_per_frame):
+        for _ in range(steps):
             tau = (
                 np.zeros(3)
                 if fault is None
                 else dynamic_scene_torque(fault, x[10:13], ZERO_U, inertia)
             )
-            x = sim.dynamics.step(x, ZERO_U, sim.dynamics_dt_s, no_noise, tau)
+            x = sim.dynamics.step(x, ZERO_U, dt, np.zeros(12), tau)
         return x
 
+    ekf = Ekf(sim.dynamics, config.ekf)
+    ekf.initialize(x0, np.eye(12) * 1e-12)
+    for _ in range(steps):
+        ekf.predict(ZERO_U, dt)
+    prior, prior_p = np.array(ekf.state), np.array(ekf.covariance)
+    x1 = propagate(x0, None)
+    seen = [
+        sim.ray_caster.landmark_visibility(
+            sim.landmark_map.points, sim.landmark_map.normals, x[0:3], sim.sun_direction
+        )
+        for x in (x0, x1)
+    ]
     out = np.empty((samples, registry.size))
-    healthy = (np.array(sim.initial_state), propagate(np.array(sim.initial_state), None))
     for i in range(samples):
         fault = sample_fault_scenario(kind, severity, sim.camera, sim.healthy_window, rng)
-        truth, seen = healthy, healthy
+        truth = (x0, x1)
         if kind == FaultKind.dynamic_scene:
-            x0 = healthy[0].copy()
-            x0[12] += built[i] * fault.spin_rate_rad_s
-            drive = FaultScenario()
-            drive.kind, drive.severity = kind, fault.severity
-            drive.spin_rate_rad_s = healthy[0][12] + fault.spin_rate_rad_s
-            truth = (x0, propagate(x0, drive))
-            seen = tuple(
-                state_plus(h, lags[i] * state_difference(x, h))
-                for x, h in zip(truth, healthy, strict=True)
+            a = x0.copy()
+            a[12] += normal.uniform() * (fault.spin_rate_rad_s - a[12])
+            truth = (a, propagate(a, fault))
+        dets = [
+            detect_geometric(
+                sim.landmark_map, sim.camera, x, sim.sun_direction, config.detection, fault, rng, v
             )
-        frames = []
-        for t, x, e in zip((0.0, 0.1), truth, seen, strict=True):
-            det = detect_geometric(
-                sim.landmark_map,
-                sim.camera,
-                x,
-                sim.sun_direction,
-                sim.pipeline_config.detection,
-                fault,
-                rng,
+            for x, v in zip(truth, seen, strict=True)
+        ]
+        estimate = prior
+        b = truth[1]
+        ids = [j for j in dets[1].truth_landmark if j >= 0]
+        dcm = quat_to_dcm(b[6:10])
+        pc = (np.asarray(sim.landmark_map.points)[ids] - b[0:3]) @ dcm.T
+        covariance = None
+        if len(ids) >= config.pnp.min_inliers:
+            info = pose_information(pc, dcm, sim.camera, config.pnp.pixel_sigma_px)
+            covariance = pose_covariance(info, pc)
+        if covariance is not None:
+            ratio = config.detection.pixel_noise_px / config.pnp.pixel_sigma_px
+            e = ratio * np.linalg.cholesky(covariance) @ normal.standard_normal(6)
+            pose = PoseEstimate(
+                PoseStatus.ok, b[0:3] + e[:3], quat_multiply(b[6:10], quat_exp(e[3:])), covariance
             )
-            frames.append(
-                FrameRecord(time_s=t, estimate=e, pixels=det.pixels, landmarks=det.truth_landmark)
-            )
+            estimate = correct_with_pose(prior, prior_p, pose, config.ekf.gate_chi2).state
+        frames = [
+            FrameRecord(time_s=t, estimate=e, pixels=d.pixels, landmarks=d.truth_landmark)
+            for t, e, d in zip((0.0, 0.1), (x0, estimate), dets, strict=True)
+        ]
         out[i] = registry.evaluate(frames, sim.landmark_map, sim.camera)
     return out
 
 
 @pytest.mark.parametrize("kind", FAULT_KINDS)
-def test_distributions_use_the_sampler_with_the_old_shape(
+def test_distributions_follow_the_model_written_in_python(
     default_simulation: Simulation, kind: FaultKind
 ) -> None:
     sim = default_simulation
-    new = sample_reliability(sim, sim.initial_state, kind, MILD_SEVERITY, 40, 4)
-    old = _old_python_loop(sim, kind, MILD_SEVERITY, 40, 4)
-    assert new.shape == old.shape == (40, 6)
-    # The same model, other random numbers: the means agree to a few standard errors, and the
-    # tests that depend on the state alone agree exactly for the faults without a spin.
-    se = np.sqrt((new.var(axis=0) + old.var(axis=0)) / 40.0)
-    assert (np.abs(new.mean(axis=0) - old.mean(axis=0)) <= 5.0 * se + 0.02).all()
-    if kind != FaultKind.dynamic_scene:
-        np.testing.assert_allclose(new[:, [2, 5]], old[:, [2, 5]], atol=1e-12)
+    new = sample_reliability(sim, sim.initial_state, kind, MILD_SEVERITY, 60, 4)
+    reference = _python_model(sim, kind, MILD_SEVERITY, 60, 4)
+    assert new.shape == reference.shape == (60, 6)
+    # The same model, other random numbers: the means agree to a few standard errors.
+    se = np.sqrt((new.var(axis=0) + reference.var(axis=0)) / 60.0)
+    assert (np.abs(new.mean(axis=0) - reference.mean(axis=0)) <= 5.0 * se + 0.01).all()
 
 
 def test_fault_distributions_keys(default_simulation: Simulation) -> None:

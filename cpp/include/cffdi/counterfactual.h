@@ -19,11 +19,11 @@
 //                 blur following the streak of each state's motion under every hypothesis;
 //                 the pipeline's estimates (below): x̂_{k-1} itself at k-1, and at k the EKF's
 //                 update of its prediction with the pose that PnP would return from the
-//                 detections of x_k (with `estimator` off, the draws' states instead);
+//                 detections of x_k;
 //                 r = the registry's normalised tests of the window [k-1, k], the detections'
 //                 truth landmark ids standing in for the association.
 //
-// The estimator (CounterfactualConfig::estimator). The tests that read the pipeline's estimate (ego motion, sharpness, optical
+// The estimator. The tests that read the pipeline's estimate (ego motion, sharpness, optical
 // flow, inter-frame) see the filter, not the state: the estimate at k-1 is the belief's mean
 // (what the pipeline reported), and at k it is
 //   x̂⁻_k, P⁻_k  the EKF's prediction from (x̂_{k-1}, P) under u (Ekf::predict, once per call);
@@ -48,12 +48,11 @@
 //
 // δ1 and the disturbance torque. In the truth the disturbance drives the body rate about the
 // optical axis to the spin ω_s with the time constant of faults.h, from an onset the hypothesis
-// does not know. With the estimator model, a draw either has the filter already tracking the
-// spin (odds kSpinLearnedProbability: the disturbance holds the believed rate) or the rate at
+// does not know. A draw either has the filter already tracking the spin (odds
+// kSpinLearnedProbability, when the believed rate about z is one the fault can drive,
+// |ω̂_z| >= the slowest spin of the draw's severity: the disturbance holds it) or the rate at
 // x_{k-1} has gone a fraction h ~ U(0, 1) of the way from the belief's towards ω_s, and over the
-// frame the disturbance keeps driving it there; without it, the rate at x_{k-1} is the belief's
-// plus h ω_s and the disturbance drives it towards ω̂_z + ω_s. It
-// overpowers the wheels about z, so u_z does not move the spinning truth under δ1, as in the
+// frame the disturbance keeps driving it there. It overpowers the wheels about z, so u_z does not move the spinning truth under δ1, as in the
 // truth (where τ_d cancels u_z). Without the spin-up the hypothesis predicts the full blur and
 // motion from the first faulty frame, which the truth shows only a few frames later. The EKF,
 // which does not model the disturbance, sees the spin through the poses its gate lets in.
@@ -111,13 +110,10 @@
 
 namespace cffdi {
 
-// Without the estimator model: the share of δ1's frames whose pose the EKF's chi-square gate
-// rejects, measured in the closed loop (Case 1 severe, 10 seeds: 40 % of the frames of the
-// fault's first second, two thirds of its first three frames).
-inline constexpr double kGateRejectionProbability = 0.5;
-// With it: the prior odds that, under δ1, the filter has already learned the spin (the
-// disturbance holds the believed rate) rather than the spin still building up from an onset
-// the hypothesis does not know. Even odds: nothing in the belief says which.
+// Under δ1, the prior odds that the filter has already learned the spin (the disturbance holds
+// the believed rate) rather than the spin still building up from an onset the hypothesis does
+// not know, when the believed rate is a spin the fault can drive. Even odds: nothing in the
+// belief says which.
 inline constexpr double kSpinLearnedProbability = 0.5;
 
 struct CounterfactualConfig {
@@ -127,13 +123,6 @@ struct CounterfactualConfig {
   // The hypotheses' severity prior: each draw's severity ~ U(severity_low, severity_high).
   double severity_low = kMildSeverity;
   double severity_high = 1.0;
-  // The pipeline's estimates from the filter's update (the estimator model above). Off, the
-  // draws' true states stand in for the estimates, and under δ1 the estimates lag the spin by
-  // a fraction g ~ U(0, 1), g = 0 for a share kGateRejectionProbability of frames that the gate
-  // rejects: the earlier model, kept as the default while the estimator model's δ1 is
-  // confused with δ3 on a share of severe Case 3 flights (docs/counterfactual.md).
-  bool estimator = false;
-
   // Throws InvalidArgument naming the field that is out of range: samples < 1,
   // steps_per_frame < 1, dt <= 0, a severity prior outside [0, 1], empty (low > high) or
   // without any fault (high = 0).

@@ -10,7 +10,7 @@
 //   δ1 dynamic scene (node: the scene's relative motion). A disturbance about the optical axis
 //      overpowers the reaction wheels and drives the body rate about +z_C to the spin rate ω_s
 //      with time constant τ_s: τ_d = -u_z + J_zz (ω_s - ω_z) / τ_s.
-//      ω_s ~ U(0.25, 1.0) · s · kSevereSpinRate, sign ±1 with equal odds.
+//      ω_s ~ U(kSlowestSpinFraction, 1) · s · kSevereSpinRate, sign ±1 with equal odds.
 //      Geometric mode: a feature whose blur streak over the exposure is streak = |H_blur v_app|
 //      is lost with probability 1 - exp(-streak / blur_scale_px), so most features whose streak
 //      exceeds the blur scale are lost (only under δ1 of positive severity).
@@ -57,6 +57,7 @@ enum class FaultKind { None = 0, DynamicScene = 1, SensorDamage = 2, VisuallyDep
 inline constexpr int kFaultKindCount = 4;
 inline constexpr double kMildSeverity = 0.35;
 inline constexpr double kSevereSpinRate = 0.5;       // rad/s
+inline constexpr double kSlowestSpinFraction = 0.25;  // ω_s ~ U(this, 1) · s · kSevereSpinRate
 inline constexpr double kSpinTimeConstant = 0.3;     // s
 inline constexpr double kSevereSpuriousRate = 25.0;  // features per frame
 inline constexpr int kSevereStuckCount = 30;

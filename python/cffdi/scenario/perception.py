@@ -155,8 +155,9 @@ class FdiConfig:
     severity_prior: tuple[float, float] = setting(
         (1.0, 1.0),
         "The diagnoser's prior on a fault's severity: each counterfactual draw takes a severity"
-        " uniform between these ends (mild 0.35 to severe 1 by default); the diagnoser never"
-        " reads fault.severity. Equal ends fix it.",
+        " uniform between these ends; the diagnoser never reads fault.severity. [0.35, 1]"
+        " marginalises it from mild to severe; the default [1, 1] hypothesises the severe"
+        " faults (docs/counterfactual.md gives the measured difference).",
         ge=0.0,
         le=1.0,
     )
