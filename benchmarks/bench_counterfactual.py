@@ -1,34 +1,65 @@
-"""Cost of the counterfactual model for one control candidate, as the planner pays it at every
-tree node: sample_all over the four hypotheses δ0..δ3 with 30 draws each, alone and together
-with the EI against an ED of 5 admissible controls (the target is 1 ms for both together);
-against the same computation orchestrated from Python with numpy and scipy (one bound call per
-fault scenario, RK4 step, detection and registry evaluation; bench_information's numpy EI).
+"""Cost of the counterfactual model (counterfactual.h) as the active FDI pays it, on the default
+scenario at its initial state with a small belief covariance and torque. Medians over rounds.
 
-Measured on the default scenario at its initial state with a small belief covariance and
-torque. Prints the figures (medians over rounds) and the ratios; asserts nothing.
+- Per control candidate, at every tree node of the planner: sample_all over δ0..δ3 with 30
+  draws each (the mesh's visibility, the EKF's update of the predicted pose), alone and with
+  the EI against the ED (bench_information's helpers). Target: 1 ms.
+- Fixed per FDI step: the ED, a Gaussian mixture (Remark 1) of δ0's draws at 5 admissible
+  controls, and the mesh's visibility cast, measured as a sampler with the ray caster against
+  one without (make_sampler(..., mesh=False)). Target: 5 ms. The sampler casts once per call,
+  so the cast is paid by every candidate too, and shows in the per-candidate figure.
+- The same computation written in Python from the bound pieces (detect_geometric with the
+  mesh's answers, Ekf, pose_information / pose_covariance, correct_with_pose, the registry),
+  timed in the same run, and the ratio. The Python version is also the model's check: its
+  means of r per hypothesis at 200 draws are compared with the C++ sampler's, in standard
+  errors, at the benchmark's belief and at a belief that already spins about the optical axis
+  one rejected pose short of the pipeline's restart (the branches of the learned spin and of
+  the filter's restart).
 
-    python benchmarks/bench_counterfactual.py [--repeats N] [--rounds R] [--samples S]
+Asserts nothing.
+
+    taskset -c 0 python benchmarks/bench_counterfactual.py [--repeats N] [--rounds R]
+        [--samples S] [--check-samples M] [--scenario FILE]
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
+from scipy import stats
 
 import cffdi._core as core
 from bench_information import KL_DRAWS, numpy_ei, per_call_us
 from cffdi._core import (
+    SEVERE_SPIN_RATE,
+    SLOWEST_SPIN_FRACTION,
+    SPIN_LEARNED_PROBABILITY,
+    CounterfactualSampler,
+    Ekf,
     FaultKind,
     FaultScenario,
     FrameRecord,
+    PoseEstimate,
+    PoseStatus,
     ReliabilityRegistry,
     Rng,
+    UpdateStatus,
+    correct_with_pose,
     detect_geometric,
     dynamic_scene_torque,
+    make_state,
+    pose_covariance,
+    pose_information,
+    quat_exp,
+    quat_multiply,
+    quat_normalize,
+    quat_to_dcm,
     sample_fault_scenario,
-    state_difference,
     state_plus,
 )
 from cffdi.distributions import FAULT_KINDS, make_sampler
@@ -37,77 +68,226 @@ from cffdi.simulation import Simulation, build_simulation
 
 REPO = Path(__file__).resolve().parents[1]
 ADMISSIBLE = 5  # admissible controls in the ED (Remark 1), as in bench_information.py
+# Standard errors within which the Python and the C++ means count as one model; with 4 x 6
+# compared means, 4 keeps a false alarm rarer than one run in a hundred.
+AGREEMENT_SE = 4.0
+
+Array = NDArray[np.float64]
 
 
 def python_sample_all(
     sim: Simulation,
     registry: ReliabilityRegistry,
-    x: np.ndarray,
-    covariance: np.ndarray,
-    torque: np.ndarray,
+    x: Array,
+    covariance: Array,
+    torque: Array,
+    kinds: Sequence[FaultKind],
     samples: int,
+    severity_prior: tuple[float, float],
     rng: Rng,
     np_rng: np.random.Generator,
-) -> list[np.ndarray]:
-    """The same model in Python: belief draws shared by the hypotheses, then per draw a fault
-    scenario; under δ1 the spin built up to h ω_s, its disturbance, and estimates a fraction g
-    of the way from the fault-free prediction to the spinning truth (g = 0 for a frame the
-    EKF's gate rejected); two detections, the tests.
+    consecutive_rejections: int = 0,
+) -> tuple[list[Array], list[NDArray[np.int_]]]:
+    """counterfactual.h's model from the bound pieces: N belief draws shared by the hypotheses,
+    the filter's prediction once, the mesh's answers once at the mean positions; per draw a
+    severity from the prior, a fault scenario, under δ1 the learned or building spin, two
+    detections, the EKF's update with a Cramér-Rao pose and the tests. Returns r and the gate's
+    verdicts per hypothesis.
     """
-    root = np.linalg.cholesky(covariance)
+    config = sim.pipeline_config
     dt, steps = sim.dynamics_dt_s, sim.steps_per_frame
-    inertia = sim.dynamics.spacecraft.inertia_kg_m2
-    u = sim.dynamics.saturate(torque)
-    beliefs = [state_plus(x, root @ np_rng.standard_normal(12)) for _ in range(samples)]
-    healthy_next = [_propagate(sim, x0, u) for x0 in beliefs]
-    out = []
-    for kind in FAULT_KINDS:
+    lmap, camera, sun = sim.landmark_map, sim.camera, sim.sun_direction
+    mean = np.array(x, dtype=np.float64)
+    mean[6:10] = quat_normalize(mean[6:10])
+    sym = 0.5 * (covariance + covariance.T)
+    root = _covariance_root(sym)
+    ekf = Ekf(sim.dynamics, config.ekf)
+    # The filter refuses a semi-definite P; the floor is far below any real uncertainty.
+    ekf.initialize(mean, sym if _is_positive_definite(sym) else sym + 1e-12 * np.eye(12))
+    for _ in range(steps):
+        ekf.predict(torque, dt)
+    prior, prior_p = np.array(ekf.state), np.array(ekf.covariance)
+
+    beliefs = [state_plus(mean, root @ np_rng.standard_normal(12)) for _ in range(samples)]
+    healthy_next = [_propagate(sim, b, torque, None) for b in beliefs]
+    points, normals = np.asarray(lmap.points), np.asarray(lmap.normals)
+    # δ1 turns the camera, not its path: these positions hold under every hypothesis.
+    next_position = np.mean([s[0:3] for s in healthy_next], axis=0)
+    seen = [
+        sim.ray_caster.landmark_visibility(points, normals, p, sun)
+        for p in (mean[0:3], next_position)
+    ]
+    low, high = severity_prior
+    restart = consecutive_rejections + 1 >= config.recovery.max_rejections
+    t1 = dt * steps
+    out, verdicts = [], []
+    for kind in kinds:
         r = np.empty((samples, registry.size))
+        v = np.empty(samples, dtype=np.int_)
         for i in range(samples):
-            fault = sample_fault_scenario(kind, 1.0, sim.camera, sim.healthy_window, rng)
-            truth = estimates = (beliefs[i], healthy_next[i])
-            if kind == FaultKind.dynamic_scene:
-                built, gate, lag = np_rng.uniform(0.0, 1.0, 3)
-                lag = 0.0 if gate < core.GATE_REJECTION_PROBABILITY else lag
-                x0 = beliefs[i].copy()
-                x0[12] += built * fault.spin_rate_rad_s
-                drive = FaultScenario()
-                drive.kind, drive.severity = kind, fault.severity
-                drive.spin_rate_rad_s = beliefs[i][12] + fault.spin_rate_rad_s
-                x1 = x0
-                for _ in range(steps):
-                    tau = dynamic_scene_torque(drive, x1[10:13], u, inertia)
-                    x1 = sim.dynamics.step(x1, u, dt, np.zeros(12), tau)
-                truth = (x0, x1)
-                estimates = tuple(
-                    state_plus(free, lag * state_difference(spun, free))
-                    for spun, free in zip(truth, (beliefs[i], healthy_next[i]), strict=True)
-                )
-            frames = []
-            for t, state, estimate in zip((0.0, dt * steps), truth, estimates, strict=True):
-                det = detect_geometric(
-                    sim.landmark_map,
-                    sim.camera,
-                    state,
-                    sim.sun_direction,
-                    sim.pipeline_config.detection,
-                    fault,
-                    rng,
-                )
-                frames.append(
-                    FrameRecord(
-                        time_s=t, estimate=estimate, pixels=det.pixels, landmarks=det.truth_landmark
-                    )
-                )
-            r[i] = registry.evaluate(frames, sim.landmark_map, sim.camera)
+            severity = 0.0 if kind == FaultKind.none else np_rng.uniform(low, high)
+            fault = sample_fault_scenario(kind, severity, camera, sim.healthy_window, rng)
+            truth = (beliefs[i], healthy_next[i])
+            if fault.kind == FaultKind.dynamic_scene and fault.severity > 0.0:
+                spun = beliefs[i].copy()
+                believed = spun[12]
+                drive = copy.copy(fault)
+                slowest = SLOWEST_SPIN_FRACTION * fault.severity * SEVERE_SPIN_RATE
+                if abs(believed) >= slowest and np_rng.uniform() < SPIN_LEARNED_PROBABILITY:
+                    drive.spin_rate_rad_s = believed
+                else:
+                    spun[12] = believed + np_rng.uniform() * (fault.spin_rate_rad_s - believed)
+                truth = (spun, _propagate(sim, spun, torque, drive))
+            dets = [
+                detect_geometric(lmap, camera, s, sun, config.detection, fault, rng, vis)
+                for s, vis in zip(truth, seen, strict=True)
+            ]
+            estimate, verdict = prior, UpdateStatus.skipped
+            pose = _pnp_pose(sim, truth[1], dets[1].truth_landmark, points, np_rng)
+            if pose is not None:
+                update = correct_with_pose(prior, prior_p, pose, config.ekf.gate_chi2)
+                estimate, verdict = np.asarray(update.state), update.status
+                if verdict == UpdateStatus.rejected and restart:
+                    estimate = make_state(pose.position, prior[3:6], pose.attitude, prior[10:13])
+            v[i] = int(verdict)
+            frames = [
+                FrameRecord(time_s=t, estimate=e, pixels=d.pixels, landmarks=d.truth_landmark)
+                for t, e, d in zip((0.0, t1), (mean, estimate), dets, strict=True)
+            ]
+            r[i] = registry.evaluate(frames, lmap, camera)
         out.append(r)
-    return out
+        verdicts.append(v)
+    return out, verdicts
 
 
-def _propagate(sim: Simulation, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-    for _step in range(sim.steps_per_frame):
-        x = sim.dynamics.step(x, u, sim.dynamics_dt_s)
+def _pnp_pose(
+    sim: Simulation,
+    state: Array,
+    detected: Sequence[int],
+    points: Array,
+    np_rng: np.random.Generator,
+) -> PoseEstimate | None:
+    """The pose PnP would return from the detected landmarks: the true pose with the Cramér-Rao
+    error at the detector's noise, or None where PnP fails."""
+    pnp = sim.pipeline_config.pnp
+    ids = [j for j in detected if j >= 0]
+    if len(ids) < pnp.min_inliers:
+        return None
+    attitude = quat_normalize(state[6:10])
+    dcm = quat_to_dcm(attitude)
+    camera_points = (points[ids] - state[0:3]) @ dcm.T
+    info = pose_information(camera_points, dcm, sim.camera, pnp.pixel_sigma_px)
+    cov = pose_covariance(info, camera_points)
+    if cov is None or not _is_positive_definite(cov):
+        return None
+    ratio = sim.pipeline_config.detection.pixel_noise_px / pnp.pixel_sigma_px
+    e = ratio * np.linalg.cholesky(cov) @ np_rng.standard_normal(6)
+    return PoseEstimate(
+        PoseStatus.ok, state[0:3] + e[:3], quat_multiply(attitude, quat_exp(e[3:])), cov
+    )
+
+
+def _propagate(sim: Simulation, x: Array, torque: Array, spin: FaultScenario | None) -> Array:
+    dt = sim.dynamics_dt_s
+    if spin is None:
+        for _ in range(sim.steps_per_frame):
+            x = sim.dynamics.step(x, torque, dt)
+        return x
+    # The disturbance cancels what the wheels actually deliver, saturated.
+    u = sim.dynamics.saturate(torque)
+    inertia = sim.dynamics.spacecraft.inertia_kg_m2
+    for _ in range(sim.steps_per_frame):
+        tau = dynamic_scene_torque(spin, x[10:13], u, inertia)
+        x = sim.dynamics.step(x, u, dt, np.zeros(12), tau)
     return x
+
+
+def _is_positive_definite(p: Array) -> bool:
+    try:
+        np.linalg.cholesky(p)
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
+def _covariance_root(p: Array) -> Array:
+    """L with L L^T = P: Cholesky, or the eigen-decomposition for a semi-definite P."""
+    if _is_positive_definite(p):
+        return np.linalg.cholesky(p)
+    w, v = np.linalg.eigh(p)
+    return v * np.sqrt(np.clip(w, 0.0, None))
+
+
+def _facing_and_lit(sim: Simulation, position: Array) -> NDArray[np.bool_]:
+    """The landmarks within the view angle from `position` and brighter than the healthy
+    window's low end: roughly the candidate map the sampler casts for."""
+    lmap, detection = sim.landmark_map, sim.pipeline_config.detection
+    points, normals = np.asarray(lmap.points), np.asarray(lmap.normals)
+    to_camera = position - points
+    to_camera /= np.linalg.norm(to_camera, axis=1)[:, None]
+    facing = np.sum(normals * to_camera, axis=1) >= np.cos(detection.max_view_angle_rad)
+    sun = sim.sun_direction / np.linalg.norm(sim.sun_direction)
+    brightness = detection.gain / 255.0 * np.asarray(lmap.albedo) * np.clip(normals @ sun, 0, None)
+    return facing & (brightness >= sim.healthy_window.low)
+
+
+def numpy_ed(healthy: list[Array]) -> list[object]:
+    """The ED's components fitted with scipy, as numpy_ei fits them."""
+    reg = core.DEFAULT_REGULARIZATION * np.eye(healthy[0].shape[1])
+    return [
+        stats.multivariate_normal(h.mean(axis=0), np.cov(h, rowvar=False) + reg) for h in healthy
+    ]
+
+
+def agreement(
+    sampler: CounterfactualSampler,
+    sim: Simulation,
+    registry: ReliabilityRegistry,
+    x: Array,
+    covariance: Array,
+    torque: Array,
+    consecutive_rejections: int,
+    seed: int,
+) -> tuple[list[float], list[tuple[float, float]]]:
+    """Per hypothesis, the largest |mean difference| of r over the tests in standard errors,
+    and the share of accepted poses (C++, Python)."""
+    samples = sampler.config.samples
+    prior = (sampler.config.severity_low, sampler.config.severity_high)
+    kinds = list(FAULT_KINDS)
+    cpp = sampler.sample_all(
+        x, covariance, torque, kinds, sim.sun_direction, Rng(seed), consecutive_rejections
+    )
+    cpp_verdicts = [np.asarray(v) for v in sampler.last_update_statuses]
+    py, py_verdicts = python_sample_all(
+        sim,
+        registry,
+        x,
+        covariance,
+        torque,
+        kinds,
+        samples,
+        prior,
+        Rng(seed + 1),
+        np.random.default_rng(seed + 1),
+        consecutive_rejections,
+    )
+    z = []
+    for a, b in zip(cpp, py, strict=True):
+        se = np.sqrt((a.var(axis=0, ddof=1) + b.var(axis=0, ddof=1)) / samples)
+        diff = np.abs(a.mean(axis=0) - b.mean(axis=0))
+        # A test constant under both (se = 0) agrees when the constants do.
+        z.append(float(np.max(np.where(se > 0.0, diff / np.maximum(se, 1e-300), diff * 1e12))))
+    accepted = int(UpdateStatus.accepted)
+    shares = [
+        (float(np.mean(a == accepted)), float(np.mean(b == accepted)))
+        for a, b in zip(cpp_verdicts, py_verdicts, strict=True)
+    ]
+    return z, shares
+
+
+def timed(fn: Callable[[], object], repeats: int, rounds: int) -> float:
+    """Median ms per call."""
+    return per_call_us(fn, repeats, rounds) / 1e3
 
 
 def main() -> None:
@@ -115,75 +295,133 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=50, help="calls per round (C++)")
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--samples", type=int, default=30)
+    parser.add_argument("--check-samples", type=int, default=200)
     parser.add_argument("--scenario", type=Path, default=REPO / "scenarios" / "default.toml")
     args = parser.parse_args()
 
     sim = build_simulation(load_scenario(args.scenario))
-    sampler = make_sampler(sim, 1.0, args.samples)
+    # The library's own severity prior (CounterfactualConfig), so that every draw takes its
+    # severity from a range rather than one value.
+    default = core.CounterfactualConfig()
+    prior = (default.severity_low, default.severity_high)
+    sampler = make_sampler(sim, prior, args.samples)
+    flat = make_sampler(sim, prior, args.samples, mesh=False)
     registry = sim.make_pipeline().registry
     x = np.asarray(sim.initial_state)
-    sigma = np.repeat([1.0, 0.01, 0.01, 0.005], 3)
+    # The filter's own uncertainty and the controller's torque at the default episode's first
+    # FDI step, rounded: a wider belief (say 0.01 rad) saturates the flow tests under δ0.
+    sigma = np.repeat([0.25, 1e-3, 3e-4, 1.3e-3], 3)
     covariance = np.diag(sigma**2)
-    torque = np.array([0.002, 0.0, -0.001])
-    hypotheses = list(FAULT_KINDS)
+    torque = np.array([4e-4, 0.0, -2e-4])
+    kinds = list(FAULT_KINDS)
+    sun = sim.sun_direction
     rng = Rng(1)
     np_rng = np.random.default_rng(1)
+    py_repeats = max(1, args.repeats // 25)
+    ed_config = core.InformationConfig(kl_draws=KL_DRAWS)
+    controls = [torque * k for k in np.linspace(-1.0, 1.0, ADMISSIBLE)]
 
-    cpp_ms = (
-        per_call_us(
-            lambda: sampler.sample_all(x, covariance, torque, hypotheses, sim.sun_direction, rng),
+    def twin(kinds_: list[FaultKind], u: Array) -> list[Array]:
+        return python_sample_all(
+            sim, registry, x, covariance, u, kinds_, args.samples, prior, rng, np_rng
+        )[0]
+
+    # Fixed per FDI step: δ0's draws at each admissible control, fitted into the ED.
+    def cpp_ed(s: CounterfactualSampler) -> object:
+        healthy = [s.sample(x, covariance, u, FaultKind.none, sun, rng) for u in controls]
+        return core.effect_distribution(healthy, ed_config)
+
+    def py_ed() -> object:
+        return numpy_ed([twin([FaultKind.none], u)[0] for u in controls])
+
+    ed_ms = timed(lambda: cpp_ed(sampler), args.repeats, args.rounds)
+    ed_flat_ms = timed(lambda: cpp_ed(flat), args.repeats, args.rounds)
+    py_ed_ms = timed(py_ed, py_repeats, args.rounds)
+    points, normals = np.asarray(sim.landmark_map.points), np.asarray(sim.landmark_map.normals)
+    lit = _facing_and_lit(sim, x[0:3])
+    cast_ms = [
+        timed(
+            lambda m=m: sim.ray_caster.landmark_visibility(points[m], normals[m], x[0:3], sun),
             args.repeats,
             args.rounds,
         )
-        / 1e3
-    )
-    py_ms = (
-        per_call_us(
-            lambda: python_sample_all(
-                sim, registry, x, covariance, torque, args.samples, rng, np_rng
-            ),
-            max(1, args.repeats // 25),
-            args.rounds,
-        )
-        / 1e3
-    )
-    draws = len(hypotheses) * args.samples
-    print(
-        f"scenario {args.scenario.name}: {sim.landmark_map.size} landmarks, "
-        f"{len(hypotheses)} hypotheses x {args.samples} draws = {draws} windows"
-    )
-    print(
-        f"C++ sample_all            {cpp_ms:8.3f} ms per control candidate "
-        f"({cpp_ms / draws * 1e3:.1f} us per window; target with EI: 1 ms)"
-    )
-    print(f"Python + numpy loop       {py_ms:8.3f} ms per control candidate")
-    print(f"speed-up                  {py_ms / cpp_ms:8.1f} x")
-
-    # What the planner pays per candidate: the draws and their EI against an ED of the
-    # fault-free draws at ADMISSIBLE controls, fitted once per planning step.
-    controls = [torque * k for k in np.linspace(-1.0, 1.0, ADMISSIBLE)]
-    healthy = [
-        sampler.sample(x, covariance, u, FaultKind.none, sim.sun_direction, rng) for u in controls
+        for m in (np.ones(len(points), dtype=bool), lit)
     ]
-    config = core.InformationConfig(kl_draws=KL_DRAWS)
-    ed = core.effect_distribution(healthy, config)
+
+    # Per candidate: the draws, and the EI against the ED fitted above.
+    healthy = [sampler.sample(x, covariance, u, FaultKind.none, sun, rng) for u in controls]
+    ed = core.effect_distribution(healthy, ed_config)
+    py_healthy = [twin([FaultKind.none], u)[0] for u in controls]
 
     def cpp_candidate() -> object:
-        draws = sampler.sample_all(x, covariance, torque, hypotheses, sim.sun_direction, rng)
-        return core.effective_information(draws, ed, config, rng)
+        draws = sampler.sample_all(x, covariance, torque, kinds, sun, rng)
+        return core.effective_information(draws, ed, ed_config, rng)
 
-    def numpy_candidate() -> object:
-        draws = python_sample_all(sim, registry, x, covariance, torque, args.samples, rng, np_rng)
-        return numpy_ei(draws, healthy, np_rng)
+    def py_candidate() -> object:
+        return numpy_ei(twin(kinds, torque), py_healthy, np_rng)
 
-    cpp_total = per_call_us(cpp_candidate, args.repeats, args.rounds) / 1e3
-    py_total = per_call_us(numpy_candidate, max(1, args.repeats // 25), args.rounds) / 1e3
-    print(
-        f"C++ sample_all + EI       {cpp_total:8.3f} ms per control candidate "
-        f"(ED of {ADMISSIBLE} controls, {KL_DRAWS} KL draws; target 1 ms)"
+    all_ms = timed(
+        lambda: sampler.sample_all(x, covariance, torque, kinds, sun, rng),
+        args.repeats,
+        args.rounds,
     )
-    print(f"Python + numpy + scipy    {py_total:8.3f} ms per control candidate")
-    print(f"speed-up                  {py_total / cpp_total:8.1f} x")
+    all_flat_ms = timed(
+        lambda: flat.sample_all(x, covariance, torque, kinds, sun, rng), args.repeats, args.rounds
+    )
+    cand_ms = timed(cpp_candidate, args.repeats, args.rounds)
+    py_all_ms = timed(lambda: twin(kinds, torque), py_repeats, args.rounds)
+    py_cand_ms = timed(py_candidate, py_repeats, args.rounds)
+
+    windows = len(kinds) * args.samples
+    print(
+        f"scenario {args.scenario.name}: {sim.landmark_map.size} landmarks, "
+        f"{len(kinds)} hypotheses x {args.samples} draws = {windows} windows, severity prior "
+        f"U({prior[0]:.2f}, {prior[1]:.2f}); medians of {args.rounds} rounds"
+    )
+
+    def row(label: str, cpp: float, py: float | None = None, note: str = "") -> None:
+        twin_cells = f"{py:11.1f}  {py / cpp:5.0f} x" if py is not None else " " * 19
+        print(f"  {label:<38}{cpp:8.3f}  {twin_cells}  {note}".rstrip())
+
+    print(f"  {'':<38}{'C++ ms':>8}  {'Python ms':>11}  {'ratio':>7}")
+    print("per control candidate")
+    row(
+        "sample_all, mesh + estimator", all_ms, py_all_ms, f"{all_ms / windows * 1e3:.1f} us/window"
+    )
+    row("sample_all + EI (target 1 ms)", cand_ms, py_cand_ms, "Python refits the ED per call")
+    row("sample_all without the mesh", all_flat_ms)
+    print(f"fixed per FDI step: the ED of δ0 at {ADMISSIBLE} controls")
+    row("draws + mixture fit (target 5 ms)", ed_ms, py_ed_ms)
+    row("draws + mixture fit without the mesh", ed_flat_ms)
+    row(f"landmark_visibility, all {len(points)}", cast_ms[0], None, "Python: 2 per call")
+    row(f"landmark_visibility, {lit.sum()} facing + lit", cast_ms[1], None, "C++: ~1.5 per call")
+
+    check = make_sampler(sim, prior, args.check_samples)
+    spinning = x.copy()
+    spinning[12] = 0.6 * SEVERE_SPIN_RATE
+    # One rejection short of the pipeline's restart, so that the next one restarts the filter.
+    rejections = sim.pipeline_config.recovery.max_rejections - 1
+    cases = [
+        ("benchmark belief", x, 0),
+        (
+            f"spinning belief (ω_z {spinning[12]:.2f} rad/s), {rejections} rejection(s)",
+            spinning,
+            rejections,
+        ),
+    ]
+    print(
+        f"model check, C++ sampler vs Python version at {args.check_samples} draws: largest "
+        f"|Δ mean r| over the tests, in standard errors (agree if <= {AGREEMENT_SE:.0f}); "
+        "accepted poses C++/Python"
+    )
+    for label, state, count in cases:
+        z, shares = agreement(check, sim, registry, state, covariance, torque, count, 11)
+        verdict = "agree" if max(z) <= AGREEMENT_SE else "DISAGREE"
+        cells = "  ".join(
+            f"{core.fault_name(k)} {zk:4.1f} ({a:.2f}/{b:.2f})"
+            for k, zk, (a, b) in zip(kinds, z, shares, strict=True)
+        )
+        print(f"  {label}: {verdict}\n    {cells}")
 
 
 if __name__ == "__main__":

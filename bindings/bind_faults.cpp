@@ -93,6 +93,7 @@ FaultScenario scenario_from_state(const py::tuple& t) {
 void bind_faults(py::module_& m) {
   m.attr("MILD_SEVERITY") = cffdi::kMildSeverity;
   m.attr("SEVERE_SPIN_RATE") = cffdi::kSevereSpinRate;
+  m.attr("SLOWEST_SPIN_FRACTION") = cffdi::kSlowestSpinFraction;
   m.attr("SPIN_TIME_CONSTANT") = cffdi::kSpinTimeConstant;
   m.attr("SEVERE_SPURIOUS_RATE") = cffdi::kSevereSpuriousRate;
   m.attr("SEVERE_STUCK_COUNT") = cffdi::kSevereStuckCount;

@@ -1,6 +1,7 @@
 #include "cffdi/image_frontend.h"
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -42,10 +43,14 @@ PointFit solve_lines(const Eigen::Matrix2d& a, const Eigen::Vector2d& b, double 
   return fit;
 }
 
-// The refined position of the feature detected at `pixel`, or `pixel` if neither model fits.
-cv::Point2f refine_point(const cv::Mat& image, cv::Point2f pixel) {
+// The refined position of the feature detected at `pixel`, or nothing when neither model locates
+// a point there (an edge, such as the body's limb against the sky, or a window off the image):
+// the detector's integer pixel would come back unchanged frame after frame and read as a stuck
+// pixel, so such a feature is dropped rather than reported unrefined.
+std::optional<cv::Point2f> refine_point(const cv::Mat& image, cv::Point2f pixel) {
   constexpr int r = kRefineHalfWindow;
   Eigen::Vector2d estimate(pixel.x, pixel.y);
+  bool located = false;
   for (int pass = 0; pass < kRefinePasses; ++pass) {
     const int u0 = static_cast<int>(std::lround(estimate.x()));
     const int v0 = static_cast<int>(std::lround(estimate.y()));
@@ -87,8 +92,10 @@ cv::Point2f refine_point(const cv::Mat& image, cv::Point2f pixel) {
     const PointFit& best = corner.residual <= blob.residual ? corner : blob;
     if (!std::isfinite(best.residual) || best.offset.cwiseAbs().maxCoeff() > r) break;
     estimate = Eigen::Vector2d(u0, v0) + best.offset;
+    located = true;
     if (best.offset.cwiseAbs().maxCoeff() <= 0.5) break;  // the window was centred already
   }
+  if (!located) return std::nullopt;
   return cv::Point2f(static_cast<float>(estimate.x()), static_cast<float>(estimate.y()));
 }
 
@@ -225,7 +232,12 @@ Eigen::Matrix<double, Eigen::Dynamic, 2> detect_corners(const std::uint8_t* imag
                           config.min_distance_px, cv::noArray(), config.block_size);
   if (corners.empty()) return out;
   if (config.subpixel) {
-    for (auto& p : corners) p = refine_point(mat, p);
+    std::size_t kept = 0;
+    for (const cv::Point2f& p : corners) {
+      if (const auto refined = refine_point(mat, p)) corners[kept++] = *refined;
+    }
+    corners.resize(kept);
+    if (corners.empty()) return out;
   }
   out.resize(static_cast<Eigen::Index>(corners.size()), 2);
   for (std::size_t i = 0; i < corners.size(); ++i) {

@@ -11,6 +11,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from cffdi.errors import CffdiError
 
@@ -186,9 +187,25 @@ def _run(args: argparse.Namespace) -> int:
         f"{s['attitude_error_rms_deg']:.4f} deg, pointing error rms "
         f"{s['pointing_error_rms_deg']:.4f} deg"
     )
+    if s["method"] != "none":
+        print(f"  {_diagnosis_line(s)}")
     for path in files:
         print(f"  wrote {path}")
     return 0
+
+
+def _diagnosis_line(s: dict[str, Any]) -> str:
+    """What the FDI concluded, in one line: detection, isolation and the final weights."""
+    detected = s["detected_at_s"]
+    isolated = s["isolated_at_s"]
+    weights = ", ".join(f"{k} {v:.3f}" for k, v in s["final_weights"].items())
+    return (
+        f"{s['method']}: "
+        + ("no fault declared" if detected is None else f"fault declared at {detected:.1f} s")
+        + f", isolated {s['isolated_fault']}"
+        + ("" if isolated is None else f" (right from {isolated:.1f} s on)")
+        + f"; final weights {weights}"
+    )
 
 
 def _campaign_usage(args: argparse.Namespace, methods: Sequence[str]) -> list[str]:

@@ -100,21 +100,26 @@ def plot_episode(result: EpisodeResult, path: Path) -> Path:
 
 
 def _plot_diagnosis(ax: plt.Axes, result: EpisodeResult) -> None:
-    """The faults' weights from the declaration on, and the isolated fault on the right axis."""
+    """The faults' weights from the declaration on, and above them a band coloured by the
+    isolated fault (grey: none), so that the weights and the verdict are never read on one axis.
+    """
     t = result.column("t_s")
     declared = result.column("fdi_detected") > 0.5
     names = list(FAULT_COLOURS)
     for j, name in enumerate(names[1:], start=1):
         weight = np.where(declared, result.column(f"w{j}"), np.nan)
         ax.plot(t, weight, color=FAULT_COLOURS[name], label=f"w {name}")
-    ax.set_ylim(-0.05, 1.05)
+    isolated = result.column("isolated")
+    step = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    for k in np.flatnonzero(~np.isnan(isolated)):
+        name = names[int(isolated[k])]
+        colour = "0.8" if name == "none" else FAULT_COLOURS[name]
+        ax.axvspan(t[k], min(t[k] + step, t[-1]), ymin=0.9, ymax=1.0, color=colour, lw=0)
+    ax.text(0.005, 0.95, "isolated", transform=ax.transAxes, fontsize=7, va="center", ha="left")
+    ax.set_ylim(-0.05, 1.2)
+    ax.set_yticks([0.0, 0.25, 0.5, 0.75, 1.0])
     ax.set_ylabel("weight (declared)")
     ax.legend(loc="center right", fontsize=7)
-    isolated = ax.twinx()
-    isolated.step(t, result.column("isolated"), where="post", color="k", lw=1.0)
-    isolated.set_ylim(-0.2, len(names) - 0.8)
-    isolated.set_yticks(range(len(names)), names, fontsize=7)
-    isolated.set_ylabel("isolated", fontsize=8)
 
 
 DENSITY_CEILING = 15.0  # a near-constant test is a spike; keep the others readable

@@ -89,8 +89,11 @@ class PerceptionConfig:
         2e-4, "EKF process noise density of the attitude.", unit="rad/sqrt(s)", gt=0.0
     )
     ekf_rate_noise: float = setting(
-        5e-3,
-        "EKF process noise density of the body rate.",
+        7e-5,
+        "EKF process noise density of the body rate: the truth's, 1e-5 rad/s per 0.02 s step"
+        " (noise.process_rate_rad_s), which makes the filter consistent (fault-free NEES of the"
+        " rate block about 3 for its 3 dimensions; 5e-3 gave 0.5, and the counterfactual draws"
+        " of a rate that wide blurred and moved more than the pipeline's).",
         unit="rad/s/sqrt(s)",
         gt=0.0,
     )
