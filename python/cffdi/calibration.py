@@ -139,6 +139,26 @@ class Calibration:
     steps: dict[str, int]  # per segment
     references: dict[str, str]  # per segment, the hypothesis it is scored against first
     scores: list[Score]
+    # Per test, the spread of the observed r beyond the reference draws' own, on the fault-free
+    # steps: sqrt(max(0, var(r - mean of the draws) - mean variance of the draws)); what a test
+    # noise eps_r should stand for (unmodelled_noise).
+    unmodelled_noise: tuple[float, ...] = ()
+
+
+def unmodelled_noise(predictions: Sequence[SeedPredictions]) -> tuple[float, ...]:
+    """The measured noise the model leaves out, per test, from the fault-free steps against δ0
+    (NaN without such steps): the residuals' variance less the draws' mean variance."""
+    residuals, variances = [], []
+    for p in predictions:
+        steps = p.segment == 0
+        draws = p.draws[steps, 0]  # (steps, N, D) under δ0
+        residuals.append(p.observed[steps] - draws.mean(axis=1))
+        variances.append(draws.var(axis=1, ddof=1))
+    residual = np.concatenate(residuals)
+    if residual.shape[0] < 2:
+        return tuple(math.nan for _ in range(predictions[0].observed.shape[1]))
+    excess = residual.var(axis=0, ddof=1) - np.concatenate(variances).mean(axis=0)
+    return tuple(float(v) for v in np.sqrt(np.clip(excess, 0.0, None)))
 
 
 def calibrate(
@@ -185,7 +205,7 @@ def calibrate(
         for i, name in enumerate(SEGMENTS)
     }
     references = {"fault_free": HYPOTHESES[0], "after_onset": HYPOTHESES[truth]}
-    return Calibration(scenario, seeds, steps, references, scores)
+    return Calibration(scenario, seeds, steps, references, scores, unmodelled_noise(predictions))
 
 
 def _true_hypothesis(scenario: Scenario) -> int:

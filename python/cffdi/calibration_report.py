@@ -103,6 +103,7 @@ def _document(calibration: Calibration) -> dict[str, Any]:
         "seeds": list(calibration.seeds),
         "samples": scenario.fdi.samples,
         "test_noise": list(scenario.fdi.test_noise),
+        "unmodelled_noise": [_number(v) for v in calibration.unmodelled_noise],
         "nominal_coverage": NOMINAL_COVERAGE,
         "pit_bins": PIT_BINS,
         "kinds": KIND_LABELS,
@@ -157,6 +158,14 @@ def format_table(calibration: Calibration) -> str:
             f"{s.segment:<12}{s.test:<5}{s.kind:<11}{s.steps:>6}{_short(s.coverage, 7)}"
             f"{_short(s.ks, 7)}{_short(s.mean_pit, 7)}{_short(s.max_bin_deviation, 7)} |"
             f"{others} | {','.join(s.flags)}"
+        )
+    noise = ", ".join(
+        f"r{j + 1} {v:.2g}" for j, v in enumerate(calibration.unmodelled_noise) if not math.isnan(v)
+    )
+    if noise:
+        lines.append(
+            f"unmodelled noise (fault-free, beyond the delta0 draws): {noise}; "
+            f"fdi.test_noise is {', '.join(f'{v:g}' for v in scenario.fdi.test_noise)}"
         )
     return "\n".join(lines)
 

@@ -18,6 +18,7 @@ from cffdi.calibration import (
     calibrate,
     prediction_sampler,
     score,
+    unmodelled_noise,
 )
 from cffdi.calibration_report import CSV_COLUMNS
 from cffdi.cli import main
@@ -230,3 +231,22 @@ def test_a_scenario_without_fdi_steps_is_an_error(short_scenario_file) -> None:
     scenario = with_overrides(load_scenario(short_scenario_file), {"fdi.start_s": 5.0})
     with pytest.raises(CffdiError, match="no FDI step"):
         calibrate(scenario, [0])
+
+
+def test_unmodelled_noise_recovers_the_noise_the_draws_leave_out() -> None:
+    rng = np.random.default_rng(3)
+    steps, draws_per_step, tests = 4000, 30, 2
+    centre = rng.uniform(0.2, 0.8, (steps, 1, tests))
+    draws = centre + rng.normal(0.0, 0.02, (steps, draws_per_step, tests))
+    extra = np.array([0.0, 0.03])
+    observed = (
+        centre[:, 0]
+        + rng.normal(0.0, 0.02, (steps, tests))
+        + rng.normal(0.0, extra, (steps, tests))
+    )
+    hypotheses = np.stack([draws] * 4, axis=1)
+    segment = np.zeros(steps, dtype=np.int64)
+    p = SeedPredictions(0, np.arange(steps) * 0.1, segment, observed, hypotheses)
+    noise = unmodelled_noise([p])
+    assert noise[0] < 0.006
+    assert noise[1] == pytest.approx(0.03, rel=0.15)

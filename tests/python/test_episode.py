@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +14,7 @@ from cffdi.cli import main
 from cffdi.episode import COLUMNS, run_episode
 from cffdi.outputs import read_timeseries, write_outputs
 from cffdi.scenario import Scenario
+from cffdi.scenario.load import with_overrides
 from cffdi.simulation import Simulation, build_simulation
 
 SUMMARY_KEYS = {
@@ -147,3 +149,24 @@ def test_cli_distributions_draws_both_views(tmp_path: Path, capsys) -> None:
     for fault in ("none", "dynamic_scene", "sensor_damage", "visually_deprived"):
         assert text.count(f"{fault}: mean r") == 2
     assert main(["distributions", str(scenario), "--out", str(out), "--samples", "1"]) == 2
+
+
+def test_a_mismatched_truth_spins_about_a_tilted_axis(default_simulation: Simulation) -> None:
+    # The scenario's mismatch section reaches the truth only: the hypotheses keep the optical
+    # axis, the truth's disturbance turns the body about an axis 30 degrees off it.
+    scenario = with_overrides(
+        default_simulation.scenario,
+        {
+            "fault.kind": "dynamic_scene",
+            "fault.onset_s": 0.5,
+            "simulation.duration_s": 2.0,
+            "mismatch.spin_axis_tilt_deg": 30.0,
+        },
+    )
+    sim = replace(default_simulation, scenario=scenario)
+    assert sim.fault_variant.spin_axis_tilt_rad == pytest.approx(np.radians(30.0))
+    result = run_episode(sim, seed=1, progress=False)
+    rate = result.rows[-1, [result.columns.index(f"omega_{a}_rad_s") for a in "xyz"]]
+    tilt = np.degrees(np.arccos(abs(rate[2]) / np.linalg.norm(rate)))
+    assert np.linalg.norm(rate) > 0.1
+    assert 20.0 < tilt < 40.0

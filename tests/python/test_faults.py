@@ -14,9 +14,14 @@ from cffdi._core import (
     SPIN_TIME_CONSTANT,
     FaultKind,
     FaultScenario,
+    FaultVariant,
+    GeometricDetectionConfig,
     IlluminationWindow,
+    LandmarkMap,
     PinholeCamera,
     Rng,
+    WindowShape,
+    detect_geometric,
     dynamic_scene_torque,
     fault_from_name,
     fault_name,
@@ -174,3 +179,110 @@ def test_dynamic_scene_torque() -> None:
         dynamic_scene_torque(f, [0.0, 0.0], wheels, np.ones(3))
     f.kind = FaultKind.sensor_damage
     np.testing.assert_array_equal(dynamic_scene_torque(f, rate, wheels, np.ones(3)), np.zeros(3))
+
+
+def test_default_variant_draws_the_hypotheses_numbers() -> None:
+    for kind in (FaultKind.dynamic_scene, FaultKind.sensor_damage, FaultKind.visually_deprived):
+        a = sample_fault_scenario(kind, 0.7, CAMERA, HEALTHY, Rng(4))
+        b = sample_fault_scenario(kind, 0.7, CAMERA, HEALTHY, Rng(4), FaultVariant())
+        assert pickle.dumps(a) == pickle.dumps(b)
+
+
+def test_variants_change_the_truths_generator() -> None:
+    rng = Rng(9)
+    tilt = np.radians(30.0)
+    for _ in range(50):
+        spin = sample_fault_scenario(
+            FaultKind.dynamic_scene,
+            1.0,
+            CAMERA,
+            HEALTHY,
+            rng,
+            FaultVariant(spin_axis_tilt_rad=tilt),
+        )
+        assert np.linalg.norm(spin.spin_axis) == pytest.approx(1.0)
+        assert spin.spin_axis[2] == pytest.approx(np.cos(np.radians(30.0)))
+        damage = sample_fault_scenario(
+            FaultKind.sensor_damage,
+            1.0,
+            CAMERA,
+            HEALTHY,
+            rng,
+            FaultVariant(stuck_jitter_px=0.3, stuck_cluster_px=5.0),
+        )
+        assert damage.stuck_jitter_px == 0.3
+        stuck = damage.stuck_pixels
+        # Whole pixels within the cluster's radius (plus rounding) of their centroid.
+        assert np.linalg.norm(stuck - stuck.mean(axis=0), axis=1).max() <= 2 * (5.0 + 1.0)
+        dark = sample_fault_scenario(
+            FaultKind.visually_deprived,
+            1.0,
+            CAMERA,
+            HEALTHY,
+            rng,
+            FaultVariant(window_shape=WindowShape.dark),
+        )
+        assert dark.window.high == HEALTHY.high
+        assert HEALTHY.low + 0.5 - 1e-12 <= dark.window.low <= HEALTHY.low + 0.8 + 1e-12
+        bright = sample_fault_scenario(
+            FaultKind.visually_deprived,
+            1.0,
+            CAMERA,
+            HEALTHY,
+            rng,
+            FaultVariant(window_shape=WindowShape.bright),
+        )
+        assert bright.window.low == HEALTHY.low
+
+
+def test_a_tilted_spin_axis_drives_the_rate_along_it() -> None:
+    f = FaultScenario()
+    f.kind = FaultKind.dynamic_scene
+    f.severity = 1.0
+    f.spin_rate_rad_s = 0.2
+    axis = np.array([np.sin(0.5), 0.0, np.cos(0.5)])
+    f.spin_axis = axis
+    inertia = np.array([0.4, 0.5, 0.3])
+    tau = dynamic_scene_torque(f, np.zeros(3), np.zeros(3), inertia)
+    np.testing.assert_allclose(np.cross(tau, axis), 0.0, atol=1e-15)
+    assert tau @ axis == pytest.approx(axis @ (inertia * axis) * 0.2 / SPIN_TIME_CONSTANT)
+    with pytest.raises(CffdiError, match="spin_axis"):
+        f.spin_axis = [1.0, 1.0, 0.0]
+
+
+def test_jittered_stuck_pixels_move_and_still_ones_do_not() -> None:
+    damage = sample_fault_scenario(FaultKind.sensor_damage, 1.0, CAMERA, HEALTHY, Rng(3))
+    landmarks = LandmarkMap(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]), np.array([0.5]))
+    x = np.array([0.0, 0.0, -1000.0, 0, 0, 0, 1.0, 0, 0, 0, 0, 0, 0])
+    config = GeometricDetectionConfig(pixel_noise_px=0.0)
+    sun = np.array([0.0, 0.0, -1.0])
+    stuck = {tuple(p) for p in damage.stuck_pixels}
+
+    def stuck_detections(jitter: float, seed: int) -> np.ndarray:
+        damage.stuck_jitter_px = jitter
+        damage.spurious_rate = 0.0
+        d = detect_geometric(landmarks, CAMERA, x, sun, config, damage, Rng(seed))
+        return np.asarray(d.pixels)[-len(stuck) :]
+
+    still = [stuck_detections(0.0, s) for s in (1, 2)]
+    np.testing.assert_array_equal(still[0], still[1])
+    moved = [stuck_detections(0.5, s) for s in (1, 2)]
+    shift = np.linalg.norm(moved[0] - moved[1], axis=1)
+    assert (shift > 1e-3).all()
+    assert np.std(moved[0] - damage.stuck_pixels) == pytest.approx(0.5, rel=0.35)
+    with pytest.raises(CffdiError, match="stuck_jitter_px"):
+        damage.stuck_jitter_px = -1.0
+
+
+def test_variant_fields_are_checked() -> None:
+    for name, bad in (
+        ("spin_axis_tilt_rad", 2.0),
+        ("stuck_jitter_px", -0.1),
+        ("stuck_cluster_px", float("nan")),
+    ):
+        with pytest.raises(CffdiError, match=name):
+            FaultVariant(**{name: bad})
+        v = FaultVariant()
+        with pytest.raises(CffdiError, match=name):
+            setattr(v, name, bad)
+        assert getattr(v, name) == 0.0  # a refused value changes nothing

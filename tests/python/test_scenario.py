@@ -223,6 +223,13 @@ def test_frozen():
         ({"simulation": {"duration_s": 0.01}}, "simulation.duration_s: 0.01 s is shorter than"),
         ({"world": {"long_axis_m": 340}}, "world.long_axis_m: 340 m must exceed world.equiv"),
         ({"orbit": {"radius_m": 225}}, "orbit.radius_m: 225 m is inside the body"),
+        ({"fdi": {"severity_prior": [0.8, 0.5]}}, "fdi.severity_prior: [0.8, 0.5] is empty"),
+        ({"fdi": {"severity_prior": [0, 0]}}, "fdi.severity_prior: [0, 0] holds no fault"),
+        ({"fdi": {"severity_prior": [-0.1, 1]}}, "fdi.severity_prior[0]: must be in [0, 1]"),
+        ({"fdi": {"severity_prior": []}}, "fdi.severity_prior: expected an array of 2 numbers"),
+        ({"mismatch": {"spin_axis_tilt_deg": 95}}, "mismatch.spin_axis_tilt_deg: must be in"),
+        ({"mismatch": {"stuck_jitter_px": -1}}, "mismatch.stuck_jitter_px: must be in [0, 5]"),
+        ({"mismatch": {"window_shape": "dim"}}, 'mismatch.window_shape: must be one of "both"'),
         (
             {"spacecraft": {"inertia_kg_m2": [0.1, 0.1, 0.5]}},
             "spacecraft.inertia_kg_m2: principal moments [0.1, 0.1, 0.5] are not",
