@@ -4,7 +4,6 @@
 #include <ceres/rotation.h>
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
@@ -57,9 +56,10 @@ using Matrix6d = Eigen::Matrix<double, 6, 6>;
 // rather than wait for.
 constexpr int kRefinementIterations = 15;
 // The information matrix of [δp / depth, δθ] (both in radians of image motion) is declared singular
-// below this reciprocal condition number: collinear or coincident landmarks leave a direction of
-// the pose unobserved, and its eigenvalue is then round-off (~1e-16), while the narrowest healthy
-// views (a 30 degree field of view, rotation and translation strongly correlated) stay above 1e-8.
+// below this reciprocal condition number (Cholesky's 1-norm estimate): collinear or coincident
+// landmarks leave a direction of the pose unobserved, and its eigenvalue is then round-off
+// (~1e-16), while the narrowest healthy views (a 30 degree field of view, rotation and
+// translation strongly correlated) stay above 1e-8.
 constexpr double kMinReciprocalCondition = 1e-12;
 
 // Asteroid-to-camera transform p_C = r p_A + t, the parametrisation of OpenCV and the refinement.
@@ -322,14 +322,12 @@ bool pose_covariance(const Eigen::Matrix<double, 6, 6>& information,
   Eigen::Matrix<double, 6, 1> scale;
   scale << Eigen::Vector3d::Constant(depth), Eigen::Vector3d::Ones();
   const Matrix6d scaled = scale.asDiagonal() * information * scale.asDiagonal();
-  const Eigen::SelfAdjointEigenSolver<Matrix6d> eig(scaled);
-  if (eig.info() != Eigen::Success) return false;
-  const double lmax = eig.eigenvalues().maxCoeff();
-  const double lmin = eig.eigenvalues().minCoeff();
-  if (!(lmax > 0.0) || !(lmin > kMinReciprocalCondition * lmax)) return false;
-  const Matrix6d scaled_cov = eig.eigenvectors() *
-                              eig.eigenvalues().cwiseInverse().asDiagonal() *
-                              eig.eigenvectors().transpose();
+  // Cholesky's estimate of the reciprocal condition number (1-norm) stands in for the
+  // eigenvalue ratio: the same order of magnitude at a fraction of the cost, which matters to
+  // the counterfactual sampler's thousands of calls per second.
+  const Eigen::LLT<Matrix6d> llt(scaled);
+  if (llt.info() != Eigen::Success || !(llt.rcond() > kMinReciprocalCondition)) return false;
+  const Matrix6d scaled_cov = llt.solve(Matrix6d::Identity());
   Matrix6d c = scale.asDiagonal() * scaled_cov * scale.asDiagonal();
   c = 0.5 * (c + c.transpose()).eval();
   if (!c.allFinite()) return false;

@@ -59,7 +59,7 @@ KNOBS = (
     ),
     Knob(
         "stuck_cluster_px",
-        "stuck-pixel cluster radius [px]",
+        "stuck-pixel cluster radius [px] (0: spread)",
         "case2_sensor_damage_severe",
         (0.0, 20.0, 5.0, 2.0),
     ),

@@ -79,8 +79,8 @@ Eigen::Matrix<double, 6, 6> pose_information(
     const Eigen::Matrix3d& dcm, const PinholeCamera& camera, double sigma_px,
     const Eigen::VectorXd* weights = nullptr);
 // Its inverse into `covariance`, or false (covariance untouched) when a direction of the pose is
-// unobserved (reciprocal condition of the information, with the position scaled by the mean
-// depth of the points, below 1e-12) or the points are empty.
+// unobserved (Cholesky's estimate of the reciprocal condition number of the information, with
+// the position scaled by the mean depth of the points, below 1e-12) or the points are empty.
 bool pose_covariance(const Eigen::Matrix<double, 6, 6>& information,
                      const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3>>& camera_points,
                      Eigen::Matrix<double, 6, 6>& covariance);
