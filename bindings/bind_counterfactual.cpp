@@ -241,6 +241,36 @@ list of (N, D) ndarray
       .def_property_readonly(
           "config", [](const CounterfactualSampler& s) { return s.config(); },
           "The CounterfactualConfig (a copy).")
+      .def(
+          "predict_belief",
+          [](const CounterfactualSampler& s, const ArrayLike& x, const ArrayLike& covariance,
+             const ArrayLike& torques) {
+            const auto t = cffdi::bindings::rows_arg<3>(torques, "torques");
+            std::vector<Eigen::Vector3d> sequence;
+            for (Eigen::Index i = 0; i < t.rows(); ++i) sequence.emplace_back(t.row(i).transpose());
+            const auto x0 = vector_arg<13>(x, "x_estimate");
+            const auto p0 = matrix_arg<12, 12>(covariance, "covariance");
+            py::gil_scoped_release release;
+            return s.predict_belief(x0, p0, sequence);
+          },
+          py::arg("x_estimate"), py::arg("covariance"), py::arg("torques"),
+          R"doc(The belief the EKF predicts after holding each torque for one frame in turn.
+
+For predictions of a control sequence: sample_all at the returned belief under the sequence's
+next torque predicts the frame after it.
+
+Parameters
+----------
+x_estimate : (13,) array_like
+covariance : (12, 12) array_like
+torques : (K, 3) array_like
+    One torque per frame, body frame, N m (K may be 0).
+
+Returns
+-------
+tuple of (13,) ndarray and (12, 12) ndarray
+    The predicted state and covariance.
+)doc")
       .def_property_readonly(
           "last_update_statuses",
           [](const CounterfactualSampler& s) { return s.last_update_statuses(); },

@@ -4,6 +4,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 #include <utility>
 
 #include "cffdi/error.h"
@@ -182,17 +183,7 @@ void CounterfactualSampler::draw_belief(const State& x_prev_estimate, const Cova
   const Covariance root = covariance_root(covariance);
   estimate_prev_ = mean;
   consecutive_rejections_ = consecutive_rejections;
-  {
-    // The filter needs a positive-definite P; a semi-definite belief (a point belief, or one
-    // certain of a block) gets a floor far below any real uncertainty on its diagonal.
-    Covariance p = 0.5 * (covariance + covariance.transpose());
-    if (Eigen::LLT<Covariance>(p).info() != Eigen::Success) p.diagonal().array() += 1e-12;
-    Ekf filter(dynamics_, pipeline_.ekf);
-    filter.initialize(mean, p);
-    for (int s = 0; s < config_.steps_per_frame; ++s) filter.predict(torque, config_.dt);
-    prior_next_ = filter.state();
-    prior_covariance_ = filter.covariance();
-  }
+  std::tie(prior_next_, prior_covariance_) = predict_belief(mean, covariance, {torque});
   std::normal_distribution<double> normal(0.0, 1.0);
   StateTangent xi;
   for (std::size_t i = 0; i < belief_.size(); ++i) {
@@ -225,6 +216,23 @@ void CounterfactualSampler::cast_visibility(const Eigen::Vector3d& mean_position
                          visibility_next_.occluded);
   caster_->shadowed(candidate_.points, candidate_.normals, sun, visibility_prev_.shadowed);
   visibility_next_.shadowed = visibility_prev_.shadowed;
+}
+
+std::pair<State, Covariance> CounterfactualSampler::predict_belief(
+    const State& x_estimate, const Covariance& covariance,
+    const std::vector<Eigen::Vector3d>& torques) const {
+  CFFDI_CHECK(x_estimate.allFinite(), "x_estimate contains NaN or infinity");
+  for (const auto& u : torques) CFFDI_CHECK(u.allFinite(), "torques contain NaN or infinity");
+  // The filter needs a positive-definite P; a semi-definite belief (a point belief, or one
+  // certain of a block) gets a floor far below any real uncertainty on its diagonal.
+  Covariance p = 0.5 * (covariance + covariance.transpose());
+  if (Eigen::LLT<Covariance>(p).info() != Eigen::Success) p.diagonal().array() += 1e-12;
+  Ekf filter(dynamics_, pipeline_.ekf);
+  filter.initialize(x_estimate, p);
+  for (const auto& u : torques) {
+    for (int s = 0; s < config_.steps_per_frame; ++s) filter.predict(u, config_.dt);
+  }
+  return {filter.state(), filter.covariance()};
 }
 
 State CounterfactualSampler::estimate_next(const ProjectedLandmarks& truth,

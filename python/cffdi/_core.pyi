@@ -2344,6 +2344,25 @@ class CounterfactualSampler:
         """
     def __repr__(self) -> str:
         ...
+    def predict_belief(self, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torques: numpy.typing.ArrayLike) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[13, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 12]"]]:
+        """
+        The belief the EKF predicts after holding each torque for one frame in turn.
+        
+        For predictions of a control sequence: sample_all at the returned belief under the sequence's
+        next torque predicts the frame after it.
+        
+        Parameters
+        ----------
+        x_estimate : (13,) array_like
+        covariance : (12, 12) array_like
+        torques : (K, 3) array_like
+            One torque per frame, body frame, N m (K may be 0).
+        
+        Returns
+        -------
+        tuple of (13,) ndarray and (12, 12) ndarray
+            The predicted state and covariance.
+        """
     def sample(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, kind: FaultKind, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
         """
         Draws of the normalised tests r under do(u), do(kind); releases the GIL.

@@ -280,3 +280,25 @@ def test_fault_distributions_keys(default_simulation: Simulation) -> None:
     d = fault_distributions(sim, sim.initial_state, 1.0, 5, 0)
     assert list(d) == ["none", "dynamic_scene", "sensor_damage", "visually_deprived"]
     assert all(v.shape == (5, 6) for v in d.values())
+
+
+def test_predict_belief_is_the_filters_prediction_frame_by_frame(
+    sampler: CounterfactualSampler, default_simulation: Simulation
+) -> None:
+    sim = default_simulation
+    p0 = np.diag(np.repeat([0.25, 1e-3, 3e-4, 1.3e-3], 3) ** 2)
+    torques = np.array([[0.01, 0.0, 0.0], [0.0, 0.0, -0.005], [0.0, 0.0, 0.0]])
+    x, p = sampler.predict_belief(sim.initial_state, p0, torques)
+    ekf = Ekf(sim.dynamics, sim.pipeline_config.ekf)
+    ekf.initialize(sim.initial_state, p0)
+    for u in torques:
+        for _ in range(sim.steps_per_frame):
+            ekf.predict(u, sim.dynamics_dt_s)
+    np.testing.assert_allclose(x, ekf.state, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(p, ekf.covariance, rtol=1e-12, atol=1e-18)
+    # No torque, no frame: the belief itself.
+    x0, p_0 = sampler.predict_belief(sim.initial_state, p0, np.zeros((0, 3)))
+    np.testing.assert_allclose(x0, sim.initial_state, atol=1e-15)
+    np.testing.assert_allclose(p_0, p0, atol=1e-18)
+    with pytest.raises(CffdiError, match="torques"):
+        sampler.predict_belief(sim.initial_state, p0, np.zeros((2, 2)))

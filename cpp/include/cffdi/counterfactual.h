@@ -98,6 +98,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "cffdi/dynamics.h"
@@ -159,6 +160,14 @@ class CounterfactualSampler {
                                           const std::vector<FaultKind>& hypotheses,
                                           const Eigen::Vector3d& sun, std::mt19937_64& rng,
                                           int consecutive_rejections = 0);
+
+  // The belief the EKF predicts after holding each torque of `torques` (body frame, N m) for one
+  // frame in turn, from (x̂, P): the abduction of a frame further ahead, for predictions of a
+  // control sequence (sample_all at the result under the sequence's next torque). A
+  // semi-definite P gets the floor of the estimator's prediction (see the estimator).
+  std::pair<State, Eigen::Matrix<double, 12, 12>> predict_belief(
+      const State& x_estimate, const Eigen::Matrix<double, 12, 12>& covariance,
+      const std::vector<Eigen::Vector3d>& torques) const;
 
   // The EKF's verdict on each draw's pose at frame k (UpdateStatus as int), one vector per
   // hypothesis of the last sample / sample_all call: the back-end's own reliability signal,
