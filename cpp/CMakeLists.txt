@@ -6,6 +6,7 @@ add_library(cffdi_core STATIC
   src/control.cpp
   src/counterfactual.cpp
   src/density.cpp
+  src/diagnoser.cpp
   src/dynamics.cpp
   src/faults.cpp
   src/fdi.cpp

@@ -1,10 +1,14 @@
 // Shared fixtures of the C++ tests: small triangle meshes whose occlusion and shadows are known
-// by hand.
+// by hand, and a spherical body of landmarks with a camera pointing at it.
 #pragma once
 
 #include <Eigen/Core>
 
 #include <cmath>
+#include <random>
+
+#include "cffdi/frontend.h"
+#include "cffdi/geometry.h"
 
 namespace cffdi::testing {
 
@@ -76,6 +80,36 @@ inline void face_centres(const Mesh& mesh, Eigen::Matrix<double, Eigen::Dynamic,
     points.row(f) = ((a + b + c) / 3.0).transpose();
     normals.row(f) = (b - a).cross(c - a).normalized().transpose();
   }
+}
+
+// n evenly spread (Fibonacci) landmarks on a sphere of radius r, with albedo U(0.2, 0.9) from
+// a fixed seed.
+inline LandmarkMap fibonacci_sphere_map(int n, double r) {
+  Eigen::Matrix<double, Eigen::Dynamic, 3> p(n, 3), normals(n, 3);
+  Eigen::VectorXd albedo(n);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> a(0.2, 0.9);
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < n; ++i) {
+    const double z = 1.0 - 2.0 * (i + 0.5) / n;
+    const double rho = std::sqrt(1.0 - z * z);
+    const Eigen::Vector3d u(rho * std::cos(golden * i), rho * std::sin(golden * i), z);
+    normals.row(i) = u.transpose();
+    p.row(i) = r * u.transpose();
+    albedo[i] = a(rng);
+  }
+  return LandmarkMap(p, normals, albedo);
+}
+
+// At `range` on +x_A on a circular orbit along +y_A about a body of parameter gm, the camera
+// looking at the centre.
+inline State nadir_state_on_x(double range, double gm) {
+  Eigen::Matrix3d rot;  // columns: the camera axes in A
+  rot.col(2) = Eigen::Vector3d(-1, 0, 0);
+  rot.col(0) = Eigen::Vector3d(0, 1, 0);
+  rot.col(1) = rot.col(2).cross(rot.col(0));
+  const double v = std::sqrt(gm / range);
+  return make_state({range, 0, 0}, {0, v, 0}, rotation_to_quat(rot), {0, 0, 0});
 }
 
 }  // namespace cffdi::testing

@@ -1,0 +1,168 @@
+// The FDI step of passive fault detection and isolation (PF), as flight software runs it: the
+// paper's "Passive Fault Detection and Isolation", its Bayes weight update (eq. (weight)), the
+// effect distribution of eq. (ED) with Remark 1, and the weighted EI of eq. (EI_weighted) of
+// the applied control.
+//
+// One step, from the EKF belief N(x̂_{k-1}, P) at frame k-1, the torque u applied since (body
+// frame, N m) and the tests r' the pipeline observed at frame k:
+//   prediction  N draws of r per hypothesis δ_0..δ_M from the counterfactual sampler's
+//               sample_all (counterfactual.h), with common belief draws;
+//   densities   fitted in units of each test's noise eps_r (a draw r becomes r / eps_r), where
+//               the tests' own noise is the identity:
+//                 Gaussian  diagonal, mean and var(ddof = 1) + 1 per test (0 + 1 for N = 1);
+//                           the tests' correlations are left out on purpose: 30 draws in six
+//                           dimensions estimate them poorly, and a wrongly narrow direction
+//                           makes the likelihood overconfident;
+//                 Kde       kernels h² Σ + I, h Scott's factor for N draws (the regularization
+//                           1/h² that fit_kde adds to Σ before scaling by h², density.h);
+//               ℓ_j = log p(r' / eps_r | δ_j);
+//   the verdict the EKF's gate gave the frame's pose (accepted, rejected, skipped), when given
+//               and weigh_update_status is on, adds log((n_j + 1) / (N + 3)), n_j the draws of
+//               δ_j with that verdict (add-one smoothing over the three verdicts: a verdict no
+//               draw reached is unlikely, not impossible);
+//   outliers    every density is mixed with a uniform component over [0, 1]^D in units of r,
+//               ℓ_j <- logaddexp(log(1 - ε) + ℓ_j, log ε + Σ_d log eps_r,d), ε = outlier_weight,
+//               so that a frame no hypothesis explains (the one after a filter restart, whose
+//               belief is too wide for any model) carries little evidence between them;
+//   detection and isolation: PassiveFdi (fdi.h) on ℓ_0..ℓ_M. While no fault is declared its
+//               weights go back to uniform after the step: the paper's declaration triggers the
+//               isolation by weight updates, so the weights start from uniform at the first
+//               declared step instead of carrying the fault-free evidence gathered before it;
+//   EI          ED(r) = E_{u ~ U} p(r | do(u), do(δ_0)) over the admissible torques U
+//               (admissible_torques, K rows), Remark 1: the equal-weight mixture of the δ_0
+//               Gaussians at each admissible torque (Gaussian), or one KDE of their pooled
+//               draws with kernels h_KN² Σ + I (Kde, h_KN Scott's factor for K N draws, so the
+//               kernels carry the unit noise as the hypotheses' do). Every candidate torque is
+//               sampled from a copy of the caller's generator taken before sample_all, so every
+//               candidate sees the same belief draws as the hypotheses (common random numbers)
+//               and the caller's generator advances as without candidates. With no admissible
+//               torques the ED is δ_0 at the applied torque. The ED is fitted once per step;
+//               EI_w(u) = Σ_i w_i (D_detect^i + D_isolate^i) of the applied torque is measured
+//               against it with this step's weights (density.h's information_metrics).
+// Random draws, in order: sample_all, then the detection KLs' draws against a Gaussian ED of
+// more than one component (information_metrics); the candidates' draws come from copies.
+//
+// Cost. One sample_all over the M + 1 hypotheses, K further δ_0 calls of the sampler (each
+// redraws and propagates the belief and casts the mesh once), M + 1 small fits (a D-vector
+// and a D x D factor each) and the KLs: closed-form between Gaussians, kl_draws Monte Carlo
+// draws against a multi-component Gaussian ED, N² kernel evaluations per KDE pair. The sampler
+// dominates; benchmarks/bench_diagnoser.py measures a step. Buffers are owned and sized in the
+// constructor; the sampler's draw matrices and the fitted models' small matrices are what a step
+// allocates. Not const and not thread-safe: one Diagnoser per thread.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <random>
+#include <vector>
+
+#include "cffdi/backend.h"
+#include "cffdi/counterfactual.h"
+#include "cffdi/density.h"
+#include "cffdi/faults.h"
+#include "cffdi/fdi.h"
+#include "cffdi/geometry.h"
+
+namespace cffdi {
+
+// The measured noise of the paper's six tests r1..r6, one standard deviation each.
+inline Eigen::VectorXd default_test_noise() {
+  return (Eigen::VectorXd(6) << 0.01, 0.05, 0.1, 0.05, 0.05, 0.1).finished();
+}
+
+struct DiagnoserConfig {
+  // Likelihood-ratio threshold: a fault is declared when max_j p(r' | δ_j) / p(r' | δ_0) > tau.
+  double tau = 100.0;
+  // Smallest hypothesis weight, so a belief can recover (M · weight_floor < 1).
+  double weight_floor = 1e-6;
+  // ε, the weight of the uniform outlier component of every density.
+  double outlier_weight = 1e-9;
+  // eps_r, one per test (the registry's size).
+  Eigen::VectorXd test_noise = default_test_noise();
+  DensityModel density = DensityModel::Gaussian;
+  // Monte Carlo draws of a KL without a closed form.
+  int kl_draws = 200;
+  // Whether the EKF's verdict on the frame's pose weighs as evidence.
+  bool weigh_update_status = true;
+  // The admissible torques U of the ED (K x 3, body frame, N m); empty: the applied torque.
+  Eigen::Matrix<double, Eigen::Dynamic, 3> admissible_torques;
+
+  // Throws InvalidArgument naming the field that is out of range: tau not finite or <= 1,
+  // weight_floor or outlier_weight outside (0, 1), test_noise empty or not finite and > 0, an
+  // unknown density, kl_draws < 1, a torque that is not finite.
+  void validate() const;
+};
+
+// What one FDI step concluded.
+struct DiagnosisStep {
+  bool declared = false;  // a fault is declared (latched)
+  int isolated = 0;       // 0: none; else the index j in 1..M of the isolated hypothesis
+  Eigen::VectorXd weights;          // w_1..w_M after this step's update
+  Eigen::VectorXd log_likelihoods;  // ℓ_0..ℓ_M as weighed (verdict and outliers included)
+  double max_log_likelihood_ratio = 0.0;  // max_j ℓ_j - ℓ_0
+  double ei = 0.0;                        // EI_w of the applied torque
+};
+
+class Diagnoser {
+ public:
+  // `hypotheses` are δ_0..δ_M: FaultKind::None first, then at least one fault, no duplicates.
+  // Throws InvalidArgument for such a list, an invalid config, a test_noise whose size is not
+  // the sampler's number of tests, M · weight_floor >= 1, or a Kde density with fewer than 2
+  // draws per hypothesis.
+  Diagnoser(CounterfactualSampler sampler, std::vector<FaultKind> hypotheses,
+            const DiagnoserConfig& config = {});
+
+  // One FDI step: the belief at k-1 (estimate and covariance over the tangent space), the torque
+  // applied since, the observed tests r' at k (the registry's size, finite), the sun direction,
+  // the caller's generator, the pipeline's gate rejections in a row up to k-1, and its EKF's
+  // verdict on the pose at k (nullopt leaves it out of the evidence). The sampler's checks
+  // apply to the belief, torque and sun.
+  DiagnosisStep step(const State& belief, const Eigen::Matrix<double, 12, 12>& covariance,
+                     const Eigen::Vector3d& torque, const Eigen::VectorXd& observed,
+                     const Eigen::Vector3d& sun, std::mt19937_64& rng,
+                     int consecutive_rejections = 0,
+                     std::optional<UpdateStatus> observed_update = std::nullopt);
+
+  // Uniform weights, nothing declared (a new episode).
+  void reset() { passive_.reset(); }
+
+  const DiagnoserConfig& config() const { return config_; }
+  const std::vector<FaultKind>& hypotheses() const { return hypotheses_; }
+  int fault_count() const { return static_cast<int>(hypotheses_.size()) - 1; }
+  // Its last_update_statuses are the last sampler call's: the last candidate's when there are
+  // admissible torques.
+  const CounterfactualSampler& sampler() const { return sampler_; }
+  const PassiveFdi& passive() const { return passive_; }
+  // The last step's ED, in units of eps_r; empty before the first step.
+  const EffectDistribution& effect_distribution() const { return ed_; }
+
+ private:
+  void fit_densities(const Eigen::VectorXd& observed);
+  void fit_effect_distribution(const State& belief,
+                               const Eigen::Matrix<double, 12, 12>& covariance,
+                               const Eigen::Vector3d& sun, const std::mt19937_64& common,
+                               int consecutive_rejections);
+  void scale(Eigen::MatrixXd& samples) const;
+
+  CounterfactualSampler sampler_;
+  std::vector<FaultKind> hypotheses_;
+  DiagnoserConfig config_;
+  PassiveFdi passive_;
+  double log_inlier_ = 0.0;   // log(1 - ε)
+  double log_outlier_ = 0.0;  // log ε + Σ log eps_r
+  double bandwidth_ = 1.0;    // Scott's factor for N draws
+  InformationConfig kde_config_;
+  InformationConfig pooled_config_;  // the Kde ED of K N pooled draws
+
+  // Reused buffers.
+  Eigen::ArrayXd inverse_noise_;
+  HypothesisSamples samples_;                 // in units of eps_r
+  std::vector<GaussianModel> models_;         // Gaussian
+  std::vector<KernelDensity> kdes_;           // Kde
+  std::vector<Eigen::MatrixXd> candidates_;   // δ_0 draws per admissible torque
+  std::vector<GaussianModel> candidate_models_;
+  EffectDistribution ed_;
+  Eigen::VectorXd log_likelihoods_;
+};
+
+}  // namespace cffdi

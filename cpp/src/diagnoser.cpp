@@ -1,0 +1,265 @@
+#include "cffdi/diagnoser.h"
+
+#include <cmath>
+#include <utility>
+
+#include "cffdi/error.h"
+
+namespace cffdi {
+
+namespace {
+
+constexpr double kLn2 = 0.693147180559945309417232121458176568;
+
+// numpy's logaddexp, branch for branch, so the port gives its numbers.
+double log_add_exp(double x, double y) {
+  if (x == y) return x + kLn2;
+  const double d = x - y;
+  if (d > 0.0) return x + std::log1p(std::exp(-d));
+  if (d <= 0.0) return y + std::log1p(std::exp(d));
+  return d;  // NaN
+}
+
+// Per-test mean and var(ddof = 1) + 1 (0 + 1 for one draw), in units of the noise. The sums run
+// over the draws in order, so that the numbers do not depend on the build's vector width.
+GaussianModel diagonal_gaussian(const Eigen::MatrixXd& samples) {
+  const Eigen::Index n = samples.rows();
+  const Eigen::Index d = samples.cols();
+  Eigen::VectorXd mean(d);
+  Eigen::VectorXd spread = Eigen::VectorXd::Ones(d);
+  for (Eigen::Index c = 0; c < d; ++c) {
+    double sum = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) sum += samples(i, c);
+    mean[c] = sum / static_cast<double>(n);
+    if (n > 1) {
+      double squares = 0.0;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const double e = samples(i, c) - mean[c];
+        squares += e * e;
+      }
+      spread[c] += squares / static_cast<double>(n - 1);
+    }
+  }
+  return make_gaussian(mean, spread.asDiagonal());
+}
+
+void check_hypotheses(const std::vector<FaultKind>& hypotheses) {
+  CFFDI_CHECK(hypotheses.size() >= 2,
+              "hypotheses: needs delta_0 (FaultKind::None) first and at least one fault, got "
+                  << hypotheses.size() << " entries");
+  CFFDI_CHECK(hypotheses.front() == FaultKind::None,
+              "hypotheses: the first must be delta_0 (FaultKind::None), got "
+                  << fault_name(hypotheses.front()));
+  for (std::size_t j = 0; j < hypotheses.size(); ++j) {
+    const int kind = static_cast<int>(hypotheses[j]);
+    CFFDI_CHECK(kind >= 0 && kind < kFaultKindCount,
+                "hypotheses[" << j << "]: not a FaultKind (" << kind << ")");
+    for (std::size_t i = 0; i < j; ++i) {
+      CFFDI_CHECK(hypotheses[i] != hypotheses[j], "hypotheses[" << j << "]: "
+                                                                << fault_name(hypotheses[j])
+                                                                << " is already hypotheses["
+                                                                << i << "]");
+    }
+  }
+}
+
+std::vector<FaultKind> checked(std::vector<FaultKind> hypotheses) {
+  check_hypotheses(hypotheses);
+  return hypotheses;
+}
+
+DiagnoserConfig validated(const DiagnoserConfig& config) {
+  config.validate();
+  return config;
+}
+
+// The passive FDI of M faults, after the checks whose messages name the Diagnoser's fields.
+PassiveFdi make_passive(const DiagnoserConfig& config, int faults) {
+  CFFDI_CHECK(static_cast<double>(faults) * config.weight_floor < 1.0,
+              "weight_floor must be below 1 / " << faults << " (one per fault), got "
+                                                << config.weight_floor);
+  PassiveFdiConfig c;
+  c.log_tau = std::log(config.tau);
+  c.log_weight_floor = std::log(config.weight_floor);
+  return PassiveFdi(faults, c);
+}
+
+
+}  // namespace
+
+void DiagnoserConfig::validate() const {
+  CFFDI_CHECK(std::isfinite(tau) && tau > 1.0, "tau must be finite and > 1, got " << tau);
+  CFFDI_CHECK(std::isfinite(weight_floor) && weight_floor > 0.0 && weight_floor < 1.0,
+              "weight_floor must lie in (0, 1), got " << weight_floor);
+  CFFDI_CHECK(std::isfinite(outlier_weight) && outlier_weight > 0.0 && outlier_weight < 1.0,
+              "outlier_weight must lie in (0, 1), got " << outlier_weight);
+  CFFDI_CHECK(test_noise.size() >= 1, "test_noise must hold one value per test, got none");
+  for (Eigen::Index d = 0; d < test_noise.size(); ++d) {
+    CFFDI_CHECK(std::isfinite(test_noise[d]) && test_noise[d] > 0.0,
+                "test_noise[" << d << "] must be finite and > 0, got " << test_noise[d]);
+  }
+  CFFDI_CHECK(density == DensityModel::Gaussian || density == DensityModel::Kde,
+              "density must be Gaussian or Kde, got " << static_cast<int>(density));
+  CFFDI_CHECK(kl_draws >= 1, "kl_draws must be >= 1, got " << kl_draws);
+  for (Eigen::Index k = 0; k < admissible_torques.rows(); ++k) {
+    CFFDI_CHECK(admissible_torques.row(k).allFinite(),
+                "admissible_torques[" << k << "] must be finite");
+  }
+}
+
+Diagnoser::Diagnoser(CounterfactualSampler sampler, std::vector<FaultKind> hypotheses,
+                     const DiagnoserConfig& config)
+    : sampler_(std::move(sampler)),
+      hypotheses_(checked(std::move(hypotheses))),
+      config_(validated(config)),
+      passive_(make_passive(config_, static_cast<int>(hypotheses_.size()) - 1)) {
+  const int tests = sampler_.registry().size();
+  const int draws = sampler_.config().samples;
+  CFFDI_CHECK(config_.test_noise.size() == tests,
+              "test_noise has " << config_.test_noise.size() << " values, the sampler has "
+                                << tests << " tests");
+  CFFDI_CHECK(config_.density != DensityModel::Kde || draws >= 2,
+              "a Kde density needs at least 2 draws per hypothesis, the sampler has " << draws);
+
+  inverse_noise_ = config_.test_noise.array().inverse();
+  log_inlier_ = std::log1p(-config_.outlier_weight);
+  log_outlier_ = std::log(config_.outlier_weight);
+  // A sum in index order, as numpy sums a short vector.
+  double log_noise = 0.0;
+  for (Eigen::Index d = 0; d < config_.test_noise.size(); ++d) {
+    log_noise += std::log(config_.test_noise[d]);
+  }
+  log_outlier_ += log_noise;
+
+  bandwidth_ = scott_factor(draws, tests);
+  kde_config_.model = DensityModel::Kde;
+  kde_config_.kl_draws = config_.kl_draws;
+  kde_config_.regularization = 1.0 / (bandwidth_ * bandwidth_);
+  const auto controls = static_cast<int>(config_.admissible_torques.rows());
+  pooled_config_ = kde_config_;
+  if (controls > 0) {
+    const double pooled = scott_factor(controls * draws, tests);
+    pooled_config_.regularization = 1.0 / (pooled * pooled);
+  }
+
+  const std::size_t h = hypotheses_.size();
+  samples_.samples.reserve(h);
+  models_.reserve(h);
+  kdes_.reserve(h);
+  candidates_.resize(static_cast<std::size_t>(controls));
+  candidate_models_.reserve(static_cast<std::size_t>(controls));
+  log_likelihoods_.resize(static_cast<Eigen::Index>(h));
+}
+
+void Diagnoser::scale(Eigen::MatrixXd& samples) const {
+  samples.array().rowwise() *= inverse_noise_.transpose();
+}
+
+DiagnosisStep Diagnoser::step(const State& belief, const Eigen::Matrix<double, 12, 12>& covariance,
+                              const Eigen::Vector3d& torque, const Eigen::VectorXd& observed,
+                              const Eigen::Vector3d& sun, std::mt19937_64& rng,
+                              int consecutive_rejections,
+                              std::optional<UpdateStatus> observed_update) {
+  CFFDI_CHECK(observed.size() == config_.test_noise.size(),
+              "observed: expected " << config_.test_noise.size() << " tests, got "
+                                    << observed.size());
+  CFFDI_CHECK(observed.allFinite(), "observed: contains NaN or infinity");
+  if (observed_update.has_value()) {
+    const int v = static_cast<int>(*observed_update);
+    CFFDI_CHECK(v >= 0 && v <= 2, "observed_update: not an UpdateStatus (" << v << ")");
+  }
+
+  const std::mt19937_64 common = rng;
+  samples_.samples = sampler_.sample_all(belief, covariance, torque, hypotheses_, sun, rng,
+                                         consecutive_rejections);
+  for (auto& s : samples_.samples) scale(s);
+  const Eigen::VectorXd point = (observed.array() * inverse_noise_).matrix();
+  fit_densities(point);
+
+  if (observed_update.has_value() && config_.weigh_update_status) {
+    const int verdict = static_cast<int>(*observed_update);
+    const auto& statuses = sampler_.last_update_statuses();
+    for (std::size_t j = 0; j < statuses.size(); ++j) {
+      const auto hits = static_cast<double>((statuses[j].array() == verdict).count());
+      log_likelihoods_[static_cast<Eigen::Index>(j)] +=
+          std::log((hits + 1.0) / (static_cast<double>(statuses[j].size()) + 3.0));
+    }
+  }
+  for (Eigen::Index j = 0; j < log_likelihoods_.size(); ++j) {
+    log_likelihoods_[j] = log_add_exp(log_inlier_ + log_likelihoods_[j], log_outlier_);
+  }
+
+  // After the verdicts are read: the candidates' sampler calls replace them.
+  fit_effect_distribution(belief, covariance, sun, common, consecutive_rejections);
+
+  PassiveFdiResult result = passive_.step(log_likelihoods_);
+  if (!result.declared) passive_.reset();
+
+  const InformationMetrics metrics =
+      config_.density == DensityModel::Gaussian
+          ? information_metrics(models_, ed_.mixture, config_.kl_draws, rng)
+          : information_metrics(samples_, ed_, kde_config_, rng);
+
+  DiagnosisStep out;
+  out.declared = result.declared;
+  out.isolated = result.isolated;
+  out.max_log_likelihood_ratio = result.max_log_likelihood_ratio;
+  out.ei = weighted_ei(metrics.ei, result.weights);
+  out.weights = std::move(result.weights);
+  out.log_likelihoods = log_likelihoods_;
+  return out;
+}
+
+void Diagnoser::fit_densities(const Eigen::VectorXd& observed) {
+  const std::size_t h = samples_.samples.size();
+  if (config_.density == DensityModel::Gaussian) {
+    models_.clear();
+    for (std::size_t j = 0; j < h; ++j) {
+      models_.push_back(diagonal_gaussian(samples_.samples[j]));
+      log_likelihoods_[static_cast<Eigen::Index>(j)] = models_.back().log_density(observed);
+    }
+    return;
+  }
+  kdes_.clear();
+  const Eigen::MatrixXd point = observed.transpose();
+  for (std::size_t j = 0; j < h; ++j) {
+    kdes_.push_back(fit_kde(samples_.samples[j], bandwidth_, kde_config_.regularization));
+    log_likelihoods_[static_cast<Eigen::Index>(j)] = kdes_.back().log_density(point)(0);
+  }
+}
+
+void Diagnoser::fit_effect_distribution(const State& belief,
+                                        const Eigen::Matrix<double, 12, 12>& covariance,
+                                        const Eigen::Vector3d& sun,
+                                        const std::mt19937_64& common,
+                                        int consecutive_rejections) {
+  const Eigen::Index controls = config_.admissible_torques.rows();
+  const bool gaussian = config_.density == DensityModel::Gaussian;
+  if (controls == 0) {
+    if (gaussian) {
+      ed_.model = DensityModel::Gaussian;
+      ed_.mixture = mixture_of({models_.front()});
+    } else {
+      ed_ = cffdi::effect_distribution({samples_.samples.front()}, kde_config_);
+    }
+    return;
+  }
+  for (Eigen::Index k = 0; k < controls; ++k) {
+    std::mt19937_64 restart = common;
+    const Eigen::Vector3d u = config_.admissible_torques.row(k).transpose();
+    Eigen::MatrixXd& draws = candidates_[static_cast<std::size_t>(k)];
+    draws = sampler_.sample(belief, covariance, u, FaultKind::None, sun, restart,
+                            consecutive_rejections);
+    scale(draws);
+  }
+  if (gaussian) {
+    candidate_models_.clear();
+    for (const auto& draws : candidates_) candidate_models_.push_back(diagonal_gaussian(draws));
+    ed_.model = DensityModel::Gaussian;
+    ed_.mixture = mixture_of(candidate_models_);
+  } else {
+    ed_ = cffdi::effect_distribution(candidates_, pooled_config_);
+  }
+}
+
+}  // namespace cffdi

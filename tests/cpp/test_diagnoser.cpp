@@ -1,0 +1,347 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <optional>
+#include <random>
+#include <vector>
+
+#include "cffdi/diagnoser.h"
+#include "cffdi/error.h"
+#include "support.h"
+
+namespace {
+
+using cffdi::CounterfactualConfig;
+using cffdi::CounterfactualSampler;
+using cffdi::DensityModel;
+using cffdi::Diagnoser;
+using cffdi::DiagnoserConfig;
+using cffdi::DiagnosisStep;
+using cffdi::FaultKind;
+using cffdi::InvalidArgument;
+using cffdi::State;
+using cffdi::UpdateStatus;
+using Covariance = Eigen::Matrix<double, 12, 12>;
+
+constexpr double kRadius = 250.0;
+constexpr double kGm = 8.7;  // a 250 m body of density 2000 kg/m^3
+
+const std::vector<FaultKind> kAll = {FaultKind::None, FaultKind::DynamicScene,
+                                     FaultKind::SensorDamage, FaultKind::VisuallyDeprived};
+
+cffdi::Dynamics test_dynamics() {
+  cffdi::Environment env;
+  env.gm_m3_s2 = kGm;
+  env.sun_direction = Eigen::Vector3d(1.0, 0.5, 0.3).normalized();
+  return cffdi::Dynamics(cffdi::SpacecraftParams{}, env);
+}
+
+// A converged filter: decimetres, a milliradian, a tenth of a milliradian per second.
+Covariance belief_covariance() {
+  Eigen::Matrix<double, 12, 1> sigma;
+  sigma << Eigen::Vector3d::Constant(0.3), Eigen::Vector3d::Constant(0.003),
+      Eigen::Vector3d::Constant(1e-3), Eigen::Vector3d::Constant(1e-4);
+  return sigma.array().square().matrix().asDiagonal();
+}
+
+// Per-test mean and var(ddof = 1) + 1, written apart from the Diagnoser's.
+cffdi::GaussianModel reference_gaussian(const Eigen::MatrixXd& s) {
+  const Eigen::VectorXd mean = s.colwise().mean().transpose();
+  const Eigen::MatrixXd centred = s.rowwise() - mean.transpose();
+  const Eigen::VectorXd var =
+      centred.colwise().squaredNorm().transpose() / static_cast<double>(s.rows() - 1);
+  return cffdi::make_gaussian(mean, (var.array() + 1.0).matrix().asDiagonal());
+}
+
+class DiagnoserTests : public ::testing::Test {
+ protected:
+  CounterfactualSampler sampler(int samples = 30) const {
+    CounterfactualConfig config;
+    config.samples = samples;
+    config.severity_low = 1.0;
+    return CounterfactualSampler(map, camera, dynamics, pipeline,
+                                 cffdi::ReliabilityRegistry::paper(), cffdi::IlluminationWindow{},
+                                 config);
+  }
+
+  // One draw of the tests and the EKF's verdict at the belief under `kind`, from the model.
+  std::pair<Eigen::VectorXd, UpdateStatus> observe(FaultKind kind, std::mt19937_64& rng) const {
+    CounterfactualSampler truth = sampler(1);
+    const Eigen::MatrixXd r = truth.sample(x, covariance, torque, kind, sun, rng);
+    return {r.row(0).transpose(),
+            static_cast<UpdateStatus>(truth.last_update_statuses().front()[0])};
+  }
+
+  cffdi::LandmarkMap map = cffdi::testing::fibonacci_sphere_map(600, kRadius);
+  cffdi::PipelineConfig pipeline;
+  cffdi::PinholeCamera camera =
+      cffdi::PinholeCamera::from_fov(512, 512, 30.0 * M_PI / 180.0, 0.04);
+  cffdi::Dynamics dynamics = test_dynamics();
+  Eigen::Vector3d sun = dynamics.environment().sun_direction;
+  State x = cffdi::testing::nadir_state_on_x(1000.0, kGm);
+  Covariance covariance = belief_covariance();
+  Eigen::Vector3d torque = Eigen::Vector3d::Zero();
+};
+
+TEST(DiagnoserConfigTests, DefaultsAreValidAndBadFieldsAreNamed) {
+  const DiagnoserConfig defaults;
+  EXPECT_NO_THROW(defaults.validate());
+  EXPECT_EQ(defaults.test_noise.size(), 6);
+  EXPECT_EQ(defaults.admissible_torques.rows(), 0);
+  const auto expect_named = [](DiagnoserConfig c, const char* field) {
+    try {
+      c.validate();
+      ADD_FAILURE() << field << " was accepted";
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  };
+  DiagnoserConfig c;
+  c.tau = 1.0;
+  expect_named(c, "tau");
+  c = {};
+  c.tau = std::nan("");
+  expect_named(c, "tau");
+  c = {};
+  c.weight_floor = 0.0;
+  expect_named(c, "weight_floor");
+  c = {};
+  c.outlier_weight = 1.0;
+  expect_named(c, "outlier_weight");
+  c = {};
+  c.test_noise.resize(0);
+  expect_named(c, "test_noise");
+  c = {};
+  c.test_noise[3] = -0.1;
+  expect_named(c, "test_noise[3]");
+  c = {};
+  c.density = static_cast<DensityModel>(5);
+  expect_named(c, "density");
+  c = {};
+  c.kl_draws = 0;
+  expect_named(c, "kl_draws");
+  c = {};
+  c.admissible_torques = Eigen::Matrix<double, 2, 3>::Zero();
+  c.admissible_torques(1, 2) = INFINITY;
+  expect_named(c, "admissible_torques[1]");
+}
+
+TEST_F(DiagnoserTests, RefusesBadHypothesisSetsAndConfigs) {
+  using List = std::vector<FaultKind>;
+  EXPECT_THROW(Diagnoser(sampler(), List{}), InvalidArgument);
+  EXPECT_THROW(Diagnoser(sampler(), List{FaultKind::None}), InvalidArgument);
+  EXPECT_THROW(Diagnoser(sampler(), List{FaultKind::SensorDamage, FaultKind::None}),
+               InvalidArgument);
+  EXPECT_THROW(Diagnoser(sampler(), List{FaultKind::None, FaultKind::SensorDamage,
+                                         FaultKind::SensorDamage}),
+               InvalidArgument);
+  EXPECT_THROW(Diagnoser(sampler(), List{FaultKind::None, static_cast<FaultKind>(7)}),
+               InvalidArgument);
+  EXPECT_NO_THROW(Diagnoser(sampler(), List{FaultKind::None, FaultKind::VisuallyDeprived}));
+
+  DiagnoserConfig c;
+  c.test_noise = Eigen::VectorXd::Constant(5, 0.1);  // the registry has six tests
+  EXPECT_THROW(Diagnoser(sampler(), kAll, c), InvalidArgument);
+  c = {};
+  c.weight_floor = 0.34;  // three faults: 3 * 0.34 >= 1
+  EXPECT_THROW(Diagnoser(sampler(), kAll, c), InvalidArgument);
+  EXPECT_NO_THROW(Diagnoser(sampler(), {FaultKind::None, FaultKind::SensorDamage}, c));
+  c = {};
+  c.density = DensityModel::Kde;
+  EXPECT_THROW(Diagnoser(sampler(1), kAll, c), InvalidArgument);
+  c.tau = 0.5;
+  EXPECT_THROW(Diagnoser(sampler(), kAll, c), InvalidArgument);
+
+  Diagnoser d(sampler(), kAll);
+  std::mt19937_64 rng(1);
+  EXPECT_THROW(d.step(x, covariance, torque, Eigen::VectorXd::Zero(5), sun, rng),
+               InvalidArgument);
+  Eigen::VectorXd r = Eigen::VectorXd::Zero(6);
+  r[2] = std::nan("");
+  EXPECT_THROW(d.step(x, covariance, torque, r, sun, rng), InvalidArgument);
+  EXPECT_THROW(d.step(x, covariance, torque, Eigen::VectorXd::Zero(6), Eigen::Vector3d::Zero(),
+                      rng),
+               InvalidArgument);
+}
+
+TEST_F(DiagnoserTests, FaultFreeStepsDeclareNothing) {
+  for (const DensityModel density : {DensityModel::Gaussian, DensityModel::Kde}) {
+    DiagnoserConfig c;
+    c.density = density;
+    Diagnoser d(sampler(), kAll, c);
+    std::mt19937_64 rng(3), world(4);
+    for (int k = 0; k < 8; ++k) {
+      const auto [r, verdict] = observe(FaultKind::None, world);
+      const DiagnosisStep s = d.step(x, covariance, torque, r, sun, rng, 0, verdict);
+      EXPECT_FALSE(s.declared) << "step " << k;
+      EXPECT_EQ(s.isolated, 0);
+      ASSERT_EQ(s.weights.size(), 3);
+      ASSERT_EQ(s.log_likelihoods.size(), 4);
+      EXPECT_NEAR(s.weights.sum(), 1.0, 1e-12);
+      EXPECT_TRUE(std::isfinite(s.ei));
+      EXPECT_GT(s.ei, 0.0);
+      EXPECT_LT(s.max_log_likelihood_ratio, std::log(c.tau));
+    }
+    EXPECT_FALSE(d.passive().declared());
+  }
+}
+
+TEST_F(DiagnoserTests, StrongSensorDamageIsDeclaredAndIsolated) {
+  for (const DensityModel density : {DensityModel::Gaussian, DensityModel::Kde}) {
+    DiagnoserConfig c;
+    c.density = density;
+    Diagnoser d(sampler(), kAll, c);
+    std::mt19937_64 rng(5), world(6);
+    DiagnosisStep s;
+    for (int k = 0; k < 3; ++k) {
+      const auto [r, verdict] = observe(FaultKind::SensorDamage, world);
+      s = d.step(x, covariance, torque, r, sun, rng, 0, verdict);
+      EXPECT_TRUE(s.declared) << "step " << k;
+    }
+    EXPECT_EQ(s.isolated, 2);  // hypotheses[2] = SensorDamage
+    EXPECT_GT(s.weights[1], 0.99);
+    EXPECT_GT(s.max_log_likelihood_ratio, std::log(c.tau));
+    // The weights never reach zero (the floor), so the belief could still recover.
+    EXPECT_GE(s.weights.minCoeff(), 0.9 * c.weight_floor);
+  }
+}
+
+TEST_F(DiagnoserTests, TheSameSeedGivesTheSameSteps) {
+  for (const DensityModel density : {DensityModel::Gaussian, DensityModel::Kde}) {
+    DiagnoserConfig c;
+    c.density = density;
+    c.admissible_torques = Eigen::Matrix<double, 3, 3>::Identity() * 1e-3;
+    Diagnoser a(sampler(), kAll, c), b(sampler(), kAll, c);
+    std::mt19937_64 ra(9), rb(9), world(10);
+    for (int k = 0; k < 3; ++k) {
+      const auto [r, verdict] = observe(k == 0 ? FaultKind::None : FaultKind::VisuallyDeprived,
+                                        world);
+      const DiagnosisStep sa = a.step(x, covariance, torque, r, sun, ra, 0, verdict);
+      const DiagnosisStep sb = b.step(x, covariance, torque, r, sun, rb, 0, verdict);
+      EXPECT_EQ(sa.declared, sb.declared);
+      EXPECT_EQ(sa.isolated, sb.isolated);
+      EXPECT_EQ(sa.weights, sb.weights);
+      EXPECT_EQ(sa.log_likelihoods, sb.log_likelihoods);
+      EXPECT_EQ(sa.ei, sb.ei);
+    }
+    EXPECT_TRUE(ra == rb);
+  }
+}
+
+TEST_F(DiagnoserTests, LogLikelihoodsAreTheDensitiesVerdictAndOutlierMixture) {
+  const DiagnoserConfig c;
+  Diagnoser d(sampler(), kAll, c);
+  CounterfactualSampler reference = sampler();
+  std::mt19937_64 rng(21), world(22);
+  const auto [r, verdict] = observe(FaultKind::SensorDamage, world);
+  std::mt19937_64 copy = rng;
+  const DiagnosisStep s = d.step(x, covariance, torque, r, sun, rng, 0, verdict);
+  const auto draws = reference.sample_all(x, covariance, torque, kAll, sun, copy);
+  const Eigen::ArrayXd noise = c.test_noise.array();
+  const double log_outlier = std::log(c.outlier_weight) + noise.log().sum();
+  for (std::size_t j = 0; j < kAll.size(); ++j) {
+    const Eigen::MatrixXd scaled = draws[j].array().rowwise() / noise.transpose();
+    double l = reference_gaussian(scaled).log_density(Eigen::VectorXd(r.array() / noise));
+    const auto& v = reference.last_update_statuses()[j];
+    l += std::log(((v.array() == static_cast<int>(verdict)).count() + 1.0) / (v.size() + 3.0));
+    const double inlier = std::log(1.0 - c.outlier_weight) + l;
+    const double expected = std::max(inlier, log_outlier) +
+                            std::log1p(std::exp(-std::abs(inlier - log_outlier)));
+    EXPECT_NEAR(s.log_likelihoods[static_cast<Eigen::Index>(j)], expected, 1e-9) << j;
+  }
+  EXPECT_TRUE(copy == rng);  // a one-component ED: the EI draws nothing
+}
+
+TEST_F(DiagnoserTests, TheEffectDistributionIsTheMixtureOverTheAdmissibleTorques) {
+  Eigen::Matrix<double, 5, 3> torques;
+  torques << 0, 0, 0, 2e-3, 0, 0, -2e-3, 0, 0, 0, 0, 2e-3, 0, 0, -2e-3;
+  for (const DensityModel density : {DensityModel::Gaussian, DensityModel::Kde}) {
+    DiagnoserConfig c;
+    c.density = density;
+    c.admissible_torques = torques;
+    Diagnoser d(sampler(), kAll, c);
+    CounterfactualSampler reference = sampler();
+    std::mt19937_64 rng(31), world(32);
+    const auto [r, verdict] = observe(FaultKind::None, world);
+    const Eigen::Vector3d applied(1e-3, 0.0, -1e-3);
+    const std::mt19937_64 common = rng;
+    const DiagnosisStep s = d.step(x, covariance, applied, r, sun, rng, 0, verdict);
+
+    const Eigen::ArrayXd noise = c.test_noise.array();
+    std::vector<Eigen::MatrixXd> healthy;
+    std::vector<cffdi::GaussianModel> components;
+    for (Eigen::Index k = 0; k < torques.rows(); ++k) {
+      std::mt19937_64 restart = common;
+      const Eigen::MatrixXd draws = reference.sample(
+          x, covariance, torques.row(k).transpose(), FaultKind::None, sun, restart);
+      healthy.push_back(draws.array().rowwise() / noise.transpose());
+      components.push_back(reference_gaussian(healthy.back()));
+    }
+    const cffdi::EffectDistribution& ed = d.effect_distribution();
+    ASSERT_EQ(ed.model, density);
+    if (density == DensityModel::Gaussian) {
+      ASSERT_EQ(ed.mixture.components.size(), components.size());
+      for (std::size_t k = 0; k < components.size(); ++k) {
+        EXPECT_NEAR(ed.mixture.weights[static_cast<Eigen::Index>(k)], 0.2, 1e-15);
+        EXPECT_LT((ed.mixture.components[k].mean - components[k].mean).norm(), 1e-12) << k;
+        EXPECT_LT((ed.mixture.components[k].covariance - components[k].covariance).norm(), 1e-12);
+      }
+      // EI of the applied torque against that mixture, from the generator after sample_all.
+      std::mt19937_64 after = common;
+      const auto draws = reference.sample_all(x, covariance, applied, kAll, sun, after);
+      std::vector<cffdi::GaussianModel> models;
+      for (const auto& h : draws) {
+        models.push_back(reference_gaussian(h.array().rowwise() / noise.transpose()));
+      }
+      const auto metrics =
+          cffdi::information_metrics(models, cffdi::mixture_of(components), c.kl_draws, after);
+      EXPECT_NEAR(s.ei, cffdi::weighted_ei(metrics.ei, s.weights), 1e-9 * std::abs(s.ei));
+      EXPECT_TRUE(after == rng);
+    } else {
+      Eigen::MatrixXd pooled(30 * torques.rows(), 6);
+      for (Eigen::Index k = 0; k < torques.rows(); ++k) {
+        pooled.middleRows(30 * k, 30) = healthy[static_cast<std::size_t>(k)];
+      }
+      const double h = cffdi::scott_factor(static_cast<int>(pooled.rows()), 6);
+      const cffdi::KernelDensity kde = cffdi::fit_kde(pooled, h, 1.0 / (h * h));
+      EXPECT_LT((ed.kde.samples - kde.samples).norm(), 1e-12);
+      EXPECT_LT((ed.kde.covariance - kde.covariance).norm(), 1e-12);
+    }
+  }
+}
+
+TEST_F(DiagnoserTests, OneAdmissibleTorqueAtTheAppliedOneIsTheHealthyHypothesis) {
+  // Common random numbers: the candidate restarts from the generator sample_all started from,
+  // so at the applied torque it draws exactly δ0's samples.
+  DiagnoserConfig c;
+  c.admissible_torques = torque.transpose();
+  Diagnoser with(sampler(), kAll, c), without(sampler(), kAll);
+  std::mt19937_64 r1(41), r2(41), world(42);
+  const auto [r, verdict] = observe(FaultKind::None, world);
+  const DiagnosisStep a = with.step(x, covariance, torque, r, sun, r1, 0, verdict);
+  const DiagnosisStep b = without.step(x, covariance, torque, r, sun, r2, 0, verdict);
+  const auto& ea = with.effect_distribution().mixture.components;
+  const auto& eb = without.effect_distribution().mixture.components;
+  ASSERT_EQ(ea.size(), 1u);
+  ASSERT_EQ(eb.size(), 1u);
+  EXPECT_EQ(ea[0].mean, eb[0].mean);
+  EXPECT_EQ(ea[0].covariance, eb[0].covariance);
+  EXPECT_EQ(a.ei, b.ei);
+  EXPECT_EQ(a.log_likelihoods, b.log_likelihoods);
+  EXPECT_TRUE(r1 == r2);
+}
+
+TEST_F(DiagnoserTests, TheVerdictWeighsOnlyWhenGivenAndWeighed) {
+  DiagnoserConfig off;
+  off.weigh_update_status = false;
+  Diagnoser a(sampler(), kAll), b(sampler(), kAll, off), c(sampler(), kAll);
+  std::mt19937_64 ra(51), rb(51), rc(51), world(52);
+  const auto [r, verdict] = observe(FaultKind::None, world);
+  const DiagnosisStep without = a.step(x, covariance, torque, r, sun, ra, 0, std::nullopt);
+  const DiagnosisStep ignored = b.step(x, covariance, torque, r, sun, rb, 0, verdict);
+  const DiagnosisStep weighed = c.step(x, covariance, torque, r, sun, rc, 0, verdict);
+  EXPECT_EQ(without.log_likelihoods, ignored.log_likelihoods);
+  EXPECT_NE(without.log_likelihoods, weighed.log_likelihoods);
+}
+
+}  // namespace
