@@ -8,6 +8,7 @@ pybind11_add_module(_core MODULE
   bind_camera.cpp
   bind_counterfactual.cpp
   bind_density.cpp
+  bind_diagnoser.cpp
   bind_dynamics.cpp
   bind_faults.cpp
   bind_fdi.cpp

@@ -174,4 +174,22 @@ py::array_t<std::int64_t> index_array(const std::vector<int>& v) {
   return out;
 }
 
+std::vector<FaultKind> fault_kinds_arg(const py::handle& obj, const char* name) {
+  if (!py::isinstance<py::sequence>(obj) || py::isinstance<py::str>(obj)) {
+    throw InvalidArgument(std::string("argument '") + name + "': expected a sequence of FaultKind");
+  }
+  std::vector<FaultKind> out;
+  const auto seq = py::reinterpret_borrow<py::sequence>(obj);
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    const py::object item = seq[i];
+    if (!py::isinstance<FaultKind>(item)) {
+      throw InvalidArgument(std::string("argument '") + name + "': item " + std::to_string(i) +
+                            " is not a FaultKind");
+    }
+    out.push_back(item.cast<FaultKind>());
+  }
+  if (out.empty()) throw InvalidArgument(std::string("argument '") + name + "': must not be empty");
+  return out;
+}
+
 }  // namespace cffdi::bindings

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "cffdi/error.h"
+#include "cffdi/faults.h"
 
 namespace cffdi::bindings {
 
@@ -97,6 +98,21 @@ auto validated_setter(Value Config::*field) {
     self = std::move(copy);
   };
 }
+
+// The same for a field that is converted from the Python object first (an array, whose
+// conversion names the argument), e.g. validated_setter(&Config::noise, vector_converter("noise")).
+template <class Config, class Value, class Convert>
+auto validated_setter(Value Config::*field, Convert convert) {
+  return [field, convert](Config& self, const ArrayLike& value) {
+    Config copy = self;
+    copy.*field = convert(value);
+    copy.validate();
+    self = std::move(copy);
+  };
+}
+
+// A non-empty sequence of FaultKind (not a string).
+std::vector<FaultKind> fault_kinds_arg(const py::handle& obj, const char* name);
 
 }  // namespace cffdi::bindings
 

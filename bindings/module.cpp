@@ -19,6 +19,7 @@ void bind_pipeline(py::module_& m);
 void bind_density(py::module_& m);
 void bind_counterfactual(py::module_& m);
 void bind_fdi(py::module_& m);
+void bind_diagnoser(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "cffdi's C++ core (see the cffdi package and the headers in cpp/include/cffdi).";
@@ -52,4 +53,5 @@ PYBIND11_MODULE(_core, m) {
   bind_density(m);
   bind_counterfactual(m);
   bind_fdi(m);
+  bind_diagnoser(m);
 }

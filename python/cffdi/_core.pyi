@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'BandwidthRule', 'CounterfactualConfig', 'CounterfactualSampler', 'DEFAULT_REGULARIZATION', 'DensityModel', 'Detections', 'Dynamics', 'EffectDistribution', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FaultVariant', 'FrameRecord', 'FrameResult', 'GaussianMixture', 'GaussianModel', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'InformationConfig', 'InformationMetrics', 'KernelDensity', 'LandmarkMap', 'MILD_SEVERITY', 'MeshRayCaster', 'MeshVisibility', 'NadirPointingController', 'PassiveFdi', 'PassiveFdiConfig', 'PassiveFdiResult', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'PnpConfig', 'PoseCorrection', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SPIN_LEARNED_PROBABILITY', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'ThresholdBaselineConfig', 'UpdateStatus', 'WindowShape', 'apply_image_effects', 'associate', 'correct_with_pose', 'detect_corners', 'detect_geometric', 'detectability', 'detectable_landmarks', 'dynamic_scene_torque', 'ed_mixture', 'effect_distribution', 'effective_information', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'fit_gaussian', 'fit_kde', 'information_metrics', 'isolability', 'kl', 'kl_estimate', 'kl_gaussian', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'mixture_of', 'pose_covariance', 'pose_information', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'scott_factor', 'silverman_factor', 'skew', 'state_difference', 'state_plus', 'threshold_baseline', 'update_status_name', 'weighted_ei']
+__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'BandwidthRule', 'CounterfactualConfig', 'CounterfactualSampler', 'DEFAULT_REGULARIZATION', 'DensityModel', 'Detections', 'Diagnoser', 'DiagnoserConfig', 'DiagnosisStep', 'Dynamics', 'EffectDistribution', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FaultVariant', 'FrameRecord', 'FrameResult', 'GaussianMixture', 'GaussianModel', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'InformationConfig', 'InformationMetrics', 'KernelDensity', 'LandmarkMap', 'MILD_SEVERITY', 'MeshRayCaster', 'MeshVisibility', 'NadirPointingController', 'PassiveFdi', 'PassiveFdiConfig', 'PassiveFdiResult', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'PnpConfig', 'PoseCorrection', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SPIN_LEARNED_PROBABILITY', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'ThresholdBaselineConfig', 'UpdateStatus', 'WindowShape', 'apply_image_effects', 'associate', 'correct_with_pose', 'detect_corners', 'detect_geometric', 'detectability', 'detectable_landmarks', 'dynamic_scene_torque', 'ed_mixture', 'effect_distribution', 'effective_information', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'fit_gaussian', 'fit_kde', 'information_metrics', 'isolability', 'kl', 'kl_estimate', 'kl_gaussian', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'mixture_of', 'pose_covariance', 'pose_information', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'scott_factor', 'silverman_factor', 'skew', 'state_difference', 'state_plus', 'threshold_baseline', 'update_status_name', 'weighted_ei']
 class PinholeCamera:
     """
     Pinhole camera without distortion.
@@ -2625,6 +2625,247 @@ class ThresholdBaselineConfig:
     def r6(self) -> float:
         """
         dynamic_scene threshold on r6.
+        """
+class DiagnoserConfig:
+    """
+    Settings of the FDI step (diagnoser.h).
+    
+    Its defaults are the library's: the scenario layer reads them from here. Every setter and the
+    unpickling run validate(), so a refused value changes nothing.
+    """
+    def __getstate__(self) -> tuple:
+        ...
+    def __init__(self, *, tau: typing.SupportsFloat | typing.SupportsIndex = 100.0, weight_floor: typing.SupportsFloat | typing.SupportsIndex = 1e-06, outlier_weight: typing.SupportsFloat | typing.SupportsIndex = 1e-09, test_noise: typing.Any = None, density: DensityModel = ..., kl_draws: typing.SupportsInt | typing.SupportsIndex = 200, weigh_update_status: bool = True, admissible_torques: typing.Any = None) -> None:
+        """
+        Parameters
+        ----------
+        tau : float
+            Likelihood-ratio threshold (> 1): a fault is declared when max_j p_j / p_0 > tau.
+        weight_floor : float
+            Smallest hypothesis weight, in (0, 1); M * weight_floor < 1 is checked by the Diagnoser.
+        outlier_weight : float
+            Weight of the uniform outlier component of every density, in (0, 1).
+        test_noise : (D,) array_like, optional
+            The tests' noise eps_r, each > 0; None keeps the measured noise of the paper's six tests.
+        density : DensityModel
+            Diagonal Gaussians or kernel densities of r under each hypothesis.
+        kl_draws : int
+            Monte Carlo draws of a KL without a closed form (>= 1).
+        weigh_update_status : bool
+            Whether the EKF's verdict on the frame's pose weighs as evidence.
+        admissible_torques : (K, 3) array_like, optional
+            The admissible torques of the ED (body frame, N m); None or K = 0: the applied torque.
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
+    @property
+    def admissible_torques(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
+        """
+        The admissible torques of the ED, (K, 3), N m; K = 0: the applied torque.
+        """
+    @admissible_torques.setter
+    def admissible_torques(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+    @property
+    def density(self) -> DensityModel:
+        """
+        The DensityModel of r.
+        """
+    @density.setter
+    def density(self, arg1: DensityModel) -> None:
+        ...
+    @property
+    def kl_draws(self) -> int:
+        """
+        Monte Carlo draws of a KL.
+        """
+    @kl_draws.setter
+    def kl_draws(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def outlier_weight(self) -> float:
+        """
+        Weight of the uniform outlier component.
+        """
+    @outlier_weight.setter
+    def outlier_weight(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tau(self) -> float:
+        """
+        Likelihood-ratio threshold (> 1).
+        """
+    @tau.setter
+    def tau(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def test_noise(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        The tests' noise eps_r, (D,).
+        """
+    @test_noise.setter
+    def test_noise(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+    @property
+    def weigh_update_status(self) -> bool:
+        """
+        Whether the EKF's verdict weighs as evidence.
+        """
+    @weigh_update_status.setter
+    def weigh_update_status(self, arg1: bool) -> None:
+        ...
+    @property
+    def weight_floor(self) -> float:
+        """
+        Smallest hypothesis weight.
+        """
+    @weight_floor.setter
+    def weight_floor(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class DiagnosisStep:
+    """
+    What one FDI step concluded.
+    """
+    def __init__(self, *, declared: bool = False, isolated: typing.SupportsInt | typing.SupportsIndex = 0, weights: typing.Any = None, log_likelihoods: typing.Any = None, max_log_likelihood_ratio: typing.SupportsFloat | typing.SupportsIndex = 0.0, ei: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        A step's conclusion from given values (for methods other than the Diagnoser's).
+        
+        Parameters
+        ----------
+        declared : bool
+        isolated : int
+            0 for none, else the index 1..M of the isolated hypothesis.
+        weights : (M,) array_like, optional
+        log_likelihoods : (M + 1,) array_like, optional
+        max_log_likelihood_ratio : float
+        ei : float
+        """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def declared(self) -> bool:
+        """
+        A fault is declared (latched).
+        """
+    @property
+    def ei(self) -> float:
+        """
+        EI_w of the applied torque.
+        """
+    @property
+    def isolated(self) -> int:
+        """
+        0: none; else the index 1..M of the isolated hypothesis.
+        """
+    @property
+    def log_likelihoods(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        log p(r' | delta_j) for j = 0..M as weighed (verdict and outliers), (M + 1,).
+        """
+    @property
+    def max_log_likelihood_ratio(self) -> float:
+        """
+        max_j log(p_j / p_0).
+        """
+    @property
+    def weights(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        w_1..w_M after the update, (M,).
+        """
+class Diagnoser:
+    """
+    Passive FDI (PF), one step per camera frame (diagnoser.h).
+    
+    The counterfactual sampler predicts r under every hypothesis delta_0..delta_M from the EKF
+    belief and the applied torque; the densities fitted to the draws weigh the observed r' and
+    the EKF's verdict into likelihood ratios against delta_0 (detection) and Bayes weights over the
+    faults (isolation); the weighted EI of the applied torque is measured against the effect
+    distribution over the admissible torques. Not thread-safe: one Diagnoser per thread.
+    """
+    def __init__(self, sampler: CounterfactualSampler, hypotheses: typing.Any, config: DiagnoserConfig = ...) -> None:
+        """
+        Parameters
+        ----------
+        sampler : CounterfactualSampler
+            Copied: the Diagnoser owns its sampler and its buffers.
+        hypotheses : sequence of FaultKind
+            delta_0 (FaultKind.none) first, then at least one fault, no duplicates
+            (cffdi.scm.fault_hypotheses gives the model's).
+        config : DiagnoserConfig
+            Its test_noise needs one value per test of the sampler.
+        """
+    def __repr__(self) -> str:
+        ...
+    def reset(self) -> None:
+        """
+        Uniform weights, nothing declared (a new episode).
+        """
+    def step(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, r: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, update_status: typing.Any = None) -> DiagnosisStep:
+        """
+        One FDI step; releases the GIL.
+        
+        Samples every hypothesis at the belief, fits their densities in units of the tests' noise,
+        weighs the observed tests and the EKF's verdict, updates the passive FDI and measures the
+        weighted EI of the applied torque against this step's ED (diagnoser.h).
+        
+        Parameters
+        ----------
+        x_prev_estimate : (13,) array_like
+            The EKF's estimate at frame k-1, [p, v, q, omega].
+        covariance : (12, 12) array_like
+            Its covariance over the tangent space [dp, dv, dtheta, domega].
+        torque : (3,) array_like
+            The torque applied over the frame, body frame, N m.
+        r : (D,) array_like
+            The tests r' the pipeline observed at frame k (finite).
+        sun_direction : (3,) array_like
+            Towards the sun, asteroid frame (any non-zero length).
+        rng : Rng
+            Advanced by the hypotheses' draws and the KL draws.
+        consecutive_rejections : int
+            Poses the pipeline's EKF gate rejected in a row up to frame k-1.
+        update_status : UpdateStatus or int, optional
+            The EKF's verdict on the pose at frame k; None leaves it out of the evidence.
+        
+        Returns
+        -------
+        DiagnosisStep
+        """
+    @property
+    def config(self) -> DiagnoserConfig:
+        """
+        The DiagnoserConfig (a copy).
+        """
+    @property
+    def effect_distribution(self) -> EffectDistribution:
+        """
+        The last step's EffectDistribution, in units of test_noise (a copy).
+        """
+    @property
+    def fault_count(self) -> int:
+        """
+        M, the faults.
+        """
+    @property
+    def hypotheses(self) -> list[FaultKind]:
+        """
+        delta_0..delta_M, a list of FaultKind.
+        """
+    @property
+    def passive(self) -> PassiveFdi:
+        """
+        The PassiveFdi with its weights (a copy).
+        """
+    @property
+    def sampler(self) -> CounterfactualSampler:
+        """
+        The CounterfactualSampler (a copy).
         """
 def _benchmark_reliability(map: LandmarkMap, camera: PinholeCamera, x_previous: numpy.typing.ArrayLike, x: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, config: GeometricDetectionConfig, registry: ReliabilityRegistry, repeats: typing.SupportsInt | typing.SupportsIndex) -> dict:
     """
