@@ -22,14 +22,11 @@ from cffdi._core import (
     Rng,
     fault_name,
 )
+from cffdi.scm import fault_hypotheses
 from cffdi.simulation import Simulation
 
-FAULT_KINDS = (
-    FaultKind.none,
-    FaultKind.dynamic_scene,
-    FaultKind.sensor_damage,
-    FaultKind.visually_deprived,
-)
+# The hypotheses δ_0..δ_M of the SCM's do(δ_j) (scm.py), δ_0 first.
+FAULT_KINDS = tuple(fault_hypotheses())
 
 
 def make_sampler(

@@ -14,6 +14,11 @@ acts on the tests only through the fault mode.
 values; :meth:`CausalModel.query` then evaluates the counterfactual by the C++ sampler: abduction
 is the belief at k-1, action sets u and δ_j, prediction samples x_k and the randomised fault
 scenario and evaluates r on the geometric perception model.
+
+The hypothesis set H of the diagnosis is the model's do(δ = δ_j), one per fault mode the δ node
+can take (:attr:`CausalModel.fault_modes`, δ_0 first): :meth:`CausalModel.hypotheses` gives the
+intervened models and :func:`fault_hypotheses` their fault modes, the list the C++ Diagnoser
+takes. A fault mode is a FaultKind, because the sampler must know how to draw it (faults.h).
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from cffdi._core import FaultKind
 from cffdi.errors import CffdiError
 
 
@@ -61,6 +67,14 @@ EDGES = (
     ("eps_r", "r"),
 )
 
+# The values of the δ node: δ_0 (no fault) first, then the paper's δ_1..δ_3.
+FAULT_MODES = (
+    FaultKind.none,
+    FaultKind.dynamic_scene,
+    FaultKind.sensor_damage,
+    FaultKind.visually_deprived,
+)
+
 
 @dataclass(frozen=True)
 class Query:
@@ -83,12 +97,22 @@ class CausalModel:
     edges: frozenset[tuple[str, str]] = field(default_factory=lambda: frozenset(EDGES))
     interventions: Mapping[str, Any] = field(default_factory=dict)
     removed: frozenset[tuple[str, str]] = frozenset()
+    fault_modes: tuple[FaultKind, ...] = FAULT_MODES
 
     def __post_init__(self) -> None:
         names = {n.name for n in self.nodes}
         for parent, child in self.edges | self.removed:
             if parent not in names or child not in names:
                 raise CffdiError(f"edge {parent} -> {child} names an unknown node")
+        modes = self.fault_modes
+        if any(not isinstance(m, FaultKind) for m in modes):
+            raise CffdiError(f"fault_modes must be FaultKind values, got {modes}")
+        if len(modes) < 2 or modes[0] != FaultKind.none:
+            raise CffdiError(
+                f"fault_modes must start with FaultKind.none (δ_0) and hold a fault, got {modes}"
+            )
+        if len(set(modes)) != len(modes):
+            raise CffdiError(f"fault_modes must not repeat a mode, got {modes}")
 
     @property
     def names(self) -> list[str]:
@@ -129,6 +153,10 @@ class CausalModel:
             interventions={**self.interventions, **assignments},
             removed=self.removed | cut,
         )
+
+    def hypotheses(self) -> list[CausalModel]:
+        """The hypothesis set H: the model under do(delta = δ_j) for each fault mode, δ_0 first."""
+        return [self.do(delta=mode) for mode in self.fault_modes]
 
     def query(
         self,
@@ -233,6 +261,15 @@ LAYOUT = {
     "eps_r": (4.2, 2.3),
     "r": (4.0, 0.2),
 }
+
+
+def fault_hypotheses(model: CausalModel | None = None) -> list[FaultKind]:
+    """The fault mode of each hypothesis' do(δ_j), δ_0 first: the C++ Diagnoser's hypotheses.
+
+    `model` defaults to the paper's, whose fault modes are :data:`FAULT_MODES`.
+    """
+    model = CausalModel() if model is None else model
+    return [h.interventions["delta"] for h in model.hypotheses()]
 
 
 def ancestors(model: CausalModel, name: str) -> set[str]:

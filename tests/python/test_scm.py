@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cffdi import CffdiError
-from cffdi.scm import CausalModel, ancestors
+from cffdi import CffdiError, Diagnoser, FaultKind, Rng
+from cffdi.distributions import FAULT_KINDS, diagnosis_sampler
+from cffdi.scm import FAULT_MODES, CausalModel, ancestors, fault_hypotheses
 
 
 def test_graph_is_the_papers() -> None:
@@ -71,3 +72,32 @@ def test_query_samples_and_fits() -> None:
 def test_draw_writes_a_picture(tmp_path: Path) -> None:
     path = CausalModel().do(u=[0, 0, 0], delta="none").draw(tmp_path / "scm.png")
     assert path.stat().st_size > 1000
+
+
+def test_the_hypotheses_are_the_do_of_each_fault_mode() -> None:
+    m = CausalModel()
+    hypotheses = m.hypotheses()
+    assert [h.interventions["delta"] for h in hypotheses] == list(FAULT_MODES)
+    assert all(h.parents("delta") == [] for h in hypotheses)
+    assert fault_hypotheses() == list(FAULT_MODES) == list(FAULT_KINDS)
+    assert fault_hypotheses(m)[0] == FaultKind.none
+
+
+def test_a_hypothesis_set_is_refused_without_delta_0_or_with_a_repeat() -> None:
+    with pytest.raises(CffdiError, match=r"start with FaultKind\.none"):
+        CausalModel(fault_modes=(FaultKind.sensor_damage, FaultKind.none))
+    with pytest.raises(CffdiError, match=r"start with FaultKind\.none"):
+        CausalModel(fault_modes=(FaultKind.none,))
+    with pytest.raises(CffdiError, match="repeat"):
+        CausalModel(fault_modes=(FaultKind.none, FaultKind.sensor_damage, FaultKind.sensor_damage))
+    with pytest.raises(CffdiError, match="FaultKind values"):
+        CausalModel(fault_modes=(FaultKind.none, "sensor_damage"))  # type: ignore[arg-type]
+
+
+def test_the_diagnoser_takes_the_models_hypotheses(default_simulation) -> None:
+    model = CausalModel(fault_modes=(FaultKind.none, FaultKind.visually_deprived))
+    d = Diagnoser(diagnosis_sampler(default_simulation), fault_hypotheses(model))
+    assert d.hypotheses == [FaultKind.none, FaultKind.visually_deprived]
+    x = default_simulation.initial_state
+    step = d.step(x, np.zeros((12, 12)), np.zeros(3), np.full(6, 0.1), np.ones(3), Rng(0))
+    assert step.weights.shape == (1,)
