@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from tqdm import tqdm
 
 from cffdi._core import (
+    DiagnosisStep,
     FaultKind,
     FaultScenario,
     FrameResult,
@@ -29,7 +30,7 @@ from cffdi._core import (
     state_difference,
     state_plus,
 )
-from cffdi.diagnosis import Diagnoser, DiagnosisStep
+from cffdi.diagnosis import EpisodeDiagnoser
 from cffdi.distributions import FAULT_KINDS
 from cffdi.errors import CffdiError
 from cffdi.sensing import perceive
@@ -157,7 +158,7 @@ def run_episode(
     rng = np.random.default_rng(streams[0])
     sensor_rng = Rng(int(streams[1]))
     fault_rng = Rng(int(streams[2]))
-    diagnoser = None if method == "none" else Diagnoser(sim, method, int(streams[3]))
+    diagnoser = None if method == "none" else EpisodeDiagnoser(sim, method, int(streams[3]))
     healthy = sample_fault_scenario(FaultKind.none, 0.0, sim.camera, sim.healthy_window, fault_rng)
     fault: FaultScenario | None = None
 
@@ -212,7 +213,7 @@ def run_episode(
                     belief[2],
                 )
             )
-        rows[k] = _row(sim, t, x, result, torque, active, diagnosis)
+        rows[k] = _row(sim, t, x, result, torque, active, diagnoser, diagnosis)
         belief = (
             np.asarray(result.estimate),
             np.asarray(result.covariance),
@@ -285,15 +286,16 @@ def _row(
     result: FrameResult,
     torque: NDArray[np.float64],
     active: bool,
+    diagnoser: EpisodeDiagnoser | None,
     diagnosis: DiagnosisStep | None,
 ) -> NDArray[np.float64]:
     est = np.asarray(result.estimate)
     fdi = (
         [np.nan] * 7
-        if diagnosis is None
+        if diagnoser is None or diagnosis is None
         else [
-            float(diagnosis.detected),
-            diagnosis.isolated,
+            float(diagnosis.declared),
+            int(diagnoser.isolated_kind(diagnosis)),
             *diagnosis.weights[:3],
             diagnosis.max_log_likelihood_ratio,
             diagnosis.ei,

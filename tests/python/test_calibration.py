@@ -21,7 +21,7 @@ from cffdi.calibration import (
 )
 from cffdi.calibration_report import CSV_COLUMNS
 from cffdi.cli import main
-from cffdi.diagnosis import Diagnoser
+from cffdi.diagnosis import make_diagnoser
 from cffdi.episode import run_episode
 from cffdi.errors import CffdiError
 from cffdi.pit import coverage, draws_pit, predictive_pit, uniformity
@@ -157,7 +157,7 @@ def short_scenario_file(repo_root: Path, tmp_path_factory) -> Path:
 
 def test_prediction_sampler_is_the_diagnosers(default_simulation) -> None:
     ours = prediction_sampler(default_simulation).config
-    theirs = Diagnoser(default_simulation, "passive", 0).sampler.config
+    theirs = make_diagnoser(default_simulation).sampler.config
     for field in ("samples", "steps_per_frame", "dt", "severity_low", "severity_high"):
         assert getattr(ours, field) == getattr(theirs, field), field
 

@@ -1,13 +1,18 @@
-"""Scenario sections of the perception system: the fault to inject, the pipeline's settings and
-the reliability tests' constants. The C++ headers they feed (faults.h, frontend.h, backend.h,
-reliability.h, image_frontend.h) document the models behind each key.
+"""Scenario sections of the perception system: the fault to inject, the pipeline's settings,
+the reliability tests' constants and the diagnosis. The C++ headers they feed (faults.h,
+frontend.h, backend.h, reliability.h, image_frontend.h, diagnoser.h) document the models behind
+each key.
 """
 
 from __future__ import annotations
 
 from typing import Literal
 
+from cffdi._core import DiagnoserConfig
 from cffdi.scenario.schema import config_section, setting
+
+# The FDI step's defaults are the C++ library's (diagnoser.h); the scenario reads them there.
+_DIAGNOSER = DiagnoserConfig()
 
 FAULT_NAMES = ("none", "dynamic_scene", "sensor_damage", "visually_deprived")
 Vec6 = tuple[float, float, float, float, float, float]
@@ -135,18 +140,18 @@ class FdiConfig:
         30, "Counterfactual draws N per hypothesis and FDI step (the paper's 30).", ge=2
     )
     density: Literal["gaussian", "kde"] = setting(
-        "gaussian",
+        _DIAGNOSER.density.name.lower(),
         "Density model of r under each hypothesis: per-test Gaussians, or a kernel density"
         " (Scott's bandwidth) whose kernels carry the tests' noise.",
         choices=("gaussian", "kde"),
     )
     tau: float = setting(
-        100.0,
+        _DIAGNOSER.tau,
         "Likelihood-ratio threshold: a fault is declared when max_j p(r|δ_j)/p(r|δ_0) > tau.",
         gt=1.0,
     )
     test_noise: Vec6 = setting(
-        (0.01, 0.05, 0.1, 0.05, 0.05, 0.1),
+        tuple(float(v) for v in _DIAGNOSER.test_noise),
         "Standard deviation of each test's own noise eps_r, added to every hypothesis' "
         "covariance: what the geometric model leaves out (the estimate's noise in r3 and r6), "
         "and a proper density for a test constant over the draws.",
@@ -162,16 +167,28 @@ class FdiConfig:
         le=1.0,
     )
     weight_floor: float = setting(
-        1e-6, "Smallest hypothesis weight, so a belief can recover.", gt=0.0, lt=0.25
+        _DIAGNOSER.weight_floor,
+        "Smallest hypothesis weight, so a belief can recover.",
+        gt=0.0,
+        lt=0.25,
     )
     outlier_weight: float = setting(
-        1e-9,
+        _DIAGNOSER.outlier_weight,
         "Weight of the uniform component over [0, 1]^6 mixed into every hypothesis' density of"
         " r: a frame that no hypothesis explains (the one after a filter restart, whose belief"
         " is too wide for any model) then moves the weights by little instead of by the tails"
         " of 30 draws.",
         gt=0.0,
         lt=1.0,
+    )
+    admissible_torque_nm: float = setting(
+        0.0,
+        "Magnitude u of the admissible torques of the effect distribution the EI is measured"
+        " against (the paper's Remark 1): the fault-free predictions at 0 and at ±u about the"
+        " camera's x and z axes, the axes its active FDI perturbs, mixed with equal weights; 0"
+        " takes the fault-free prediction at the applied torque alone.",
+        unit="N m",
+        ge=0.0,
     )
 
 

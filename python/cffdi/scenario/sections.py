@@ -292,6 +292,21 @@ def _severity_prior(prior: tuple[float, float]) -> str | None:
 
 
 @cross_check(
+    "fdi.admissible_torque_nm",
+    "spacecraft.max_torque_nm",
+    doc="admissible_torque_nm is within the wheels' limit about the camera's x and z axes.",
+)
+def _admissible_torque(torque_nm: float, limit_nm: Vec3) -> str | None:
+    reach = min(limit_nm[0], limit_nm[2])
+    if torque_nm <= reach:
+        return None
+    return (
+        f"{torque_nm:g} N m exceeds the wheels' limit about x or z, spacecraft.max_torque_nm ="
+        f" {list(limit_nm)}: the candidates would saturate to the same torque"
+    )
+
+
+@cross_check(
     "perception.illumination_low",
     "perception.illumination_high",
     doc="illumination_low is below illumination_high.",
