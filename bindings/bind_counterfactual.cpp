@@ -24,24 +24,6 @@ using cffdi::bindings::vector_arg;
 
 namespace {
 
-std::vector<FaultKind> hypotheses_arg(const py::handle& obj) {
-  if (!py::isinstance<py::sequence>(obj) || py::isinstance<py::str>(obj)) {
-    throw InvalidArgument("argument 'hypotheses': expected a sequence of FaultKind");
-  }
-  std::vector<FaultKind> out;
-  const auto seq = py::reinterpret_borrow<py::sequence>(obj);
-  for (std::size_t i = 0; i < seq.size(); ++i) {
-    const py::object item = seq[i];
-    if (!py::isinstance<FaultKind>(item)) {
-      throw InvalidArgument("argument 'hypotheses': item " + std::to_string(i) +
-                            " is not a FaultKind");
-    }
-    out.push_back(item.cast<FaultKind>());
-  }
-  if (out.empty()) throw InvalidArgument("argument 'hypotheses': must not be empty");
-  return out;
-}
-
 // The arguments shared by sample and sample_all, converted with the GIL held.
 struct BeliefArgs {
   cffdi::State x;
@@ -210,7 +192,7 @@ Returns
              const ArrayLike& torque, const py::object& hypotheses, const ArrayLike& sun,
              std::mt19937_64& rng, int consecutive_rejections) {
             const BeliefArgs a = belief_args(x, covariance, torque, sun);
-            const std::vector<FaultKind> h = hypotheses_arg(hypotheses);
+            const std::vector<FaultKind> h = cffdi::bindings::fault_kinds_arg(hypotheses, "hypotheses");
             py::gil_scoped_release release;
             return s.sample_all(a.x, a.covariance, a.torque, h, a.sun, rng,
                                 consecutive_rejections);

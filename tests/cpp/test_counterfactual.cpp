@@ -26,34 +26,6 @@ using Points = Eigen::Matrix<double, Eigen::Dynamic, 3>;
 constexpr double kRadius = 250.0;
 constexpr double kGm = 8.7;  // a 250 m body of density 2000 kg/m^3
 
-// A sphere of evenly spread (Fibonacci) landmarks with random albedo.
-cffdi::LandmarkMap sphere_map(int n) {
-  Points p(n, 3), normals(n, 3);
-  Eigen::VectorXd albedo(n);
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> a(0.2, 0.9);
-  const double golden = M_PI * (3.0 - std::sqrt(5.0));
-  for (int i = 0; i < n; ++i) {
-    const double z = 1.0 - 2.0 * (i + 0.5) / n;
-    const double r = std::sqrt(1.0 - z * z);
-    const Eigen::Vector3d u(r * std::cos(golden * i), r * std::sin(golden * i), z);
-    normals.row(i) = u.transpose();
-    p.row(i) = kRadius * u.transpose();
-    albedo[i] = a(rng);
-  }
-  return cffdi::LandmarkMap(p, normals, albedo);
-}
-
-// At 1 km on +x_A on a circular orbit along +y_A, the camera looking at the centre.
-State nadir_state() {
-  Eigen::Matrix3d r;  // columns: the camera axes in A
-  r.col(2) = Eigen::Vector3d(-1, 0, 0);
-  r.col(0) = Eigen::Vector3d(0, 1, 0);
-  r.col(1) = r.col(2).cross(r.col(0));
-  const double v = std::sqrt(kGm / 1000.0);
-  return cffdi::make_state({1000, 0, 0}, {0, v, 0}, cffdi::rotation_to_quat(r), {0, 0, 0});
-}
-
 cffdi::Dynamics test_dynamics() {
   cffdi::Environment env;
   env.gm_m3_s2 = kGm;
@@ -77,12 +49,12 @@ class CounterfactualTests : public ::testing::Test {
                                  config, std::move(caster));
   }
 
-  cffdi::LandmarkMap map = sphere_map(600);
+  cffdi::LandmarkMap map = cffdi::testing::fibonacci_sphere_map(600, kRadius);
   cffdi::PipelineConfig pipeline;
   cffdi::PinholeCamera camera = cffdi::PinholeCamera::from_fov(512, 512, 30.0 * M_PI / 180.0, 0.04);
   cffdi::Dynamics dynamics = test_dynamics();
   Eigen::Vector3d sun = dynamics.environment().sun_direction;
-  State x = nadir_state();
+  State x = cffdi::testing::nadir_state_on_x(1000.0, kGm);
   Covariance point = Covariance::Zero();
   Covariance wide = belief_covariance();
   Eigen::Vector3d no_torque = Eigen::Vector3d::Zero();
