@@ -52,10 +52,11 @@
 // kSpinLearnedProbability, when the believed rate about z is one the fault can drive,
 // |ω̂_z| >= the slowest spin of the draw's severity: the disturbance holds it) or the rate at
 // x_{k-1} has gone a fraction h ~ U(0, 1) of the way from the belief's towards ω_s, and over the
-// frame the disturbance keeps driving it there. It overpowers the wheels about z, so u_z does not move the spinning truth under δ1, as in the
-// truth (where τ_d cancels u_z). Without the spin-up the hypothesis predicts the full blur and
-// motion from the first faulty frame, which the truth shows only a few frames later. The EKF,
-// which does not model the disturbance, sees the spin through the poses its gate lets in.
+// frame the disturbance keeps driving it there. It overpowers the wheels about z, so u_z does
+// not move the spinning truth under δ1, as in the truth (where τ_d cancels u_z). Without the
+// spin-up the hypothesis predicts the full blur and motion from the first faulty frame, which
+// the truth shows only a few frames later. The EKF, which does not model the disturbance, sees
+// the spin through the poses its gate lets in.
 // The prediction carries no process noise: the belief's P, not Q, is the uncertainty that
 // matters over one frame.
 //
