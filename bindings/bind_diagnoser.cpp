@@ -232,6 +232,9 @@ ei : float
       .def_readonly("max_log_likelihood_ratio", &DiagnosisStep::max_log_likelihood_ratio,
                     "max_j log(p_j / p_0).")
       .def_readonly("ei", &DiagnosisStep::ei, "EI_w of the applied torque.")
+      .def_readonly("fault_ei", &DiagnosisStep::fault_ei,
+                    "EI(u | delta_j) of the applied torque for j = 1..M, before weighting, (M,); "
+                    "empty for a step built from given values.")
       .def("__repr__", [](const DiagnosisStep& s) {
         std::ostringstream o;
         o << "DiagnosisStep(declared=" << (s.declared ? "True" : "False")

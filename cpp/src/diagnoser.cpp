@@ -205,6 +205,7 @@ DiagnosisStep Diagnoser::step(const State& belief, const Eigen::Matrix<double, 1
   out.isolated = result.isolated;
   out.max_log_likelihood_ratio = result.max_log_likelihood_ratio;
   out.ei = weighted_ei(metrics.ei, result.weights);
+  out.fault_ei = metrics.ei;
   out.weights = std::move(result.weights);
   out.log_likelihoods = log_likelihoods_;
   return out;

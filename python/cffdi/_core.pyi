@@ -2778,6 +2778,11 @@ class DiagnosisStep:
         EI_w of the applied torque.
         """
     @property
+    def fault_ei(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        EI(u | delta_j) of the applied torque for j = 1..M, before weighting, (M,); empty for a step built from given values.
+        """
+    @property
     def isolated(self) -> int:
         """
         0: none; else the index 1..M of the isolated hypothesis.

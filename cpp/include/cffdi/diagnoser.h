@@ -101,6 +101,7 @@ struct DiagnosisStep {
   Eigen::VectorXd log_likelihoods;  // ℓ_0..ℓ_M as weighed (verdict and outliers included)
   double max_log_likelihood_ratio = 0.0;  // max_j ℓ_j - ℓ_0
   double ei = 0.0;                        // EI_w of the applied torque
+  Eigen::VectorXd fault_ei;  // EI(u | δ_j) of the applied torque, j = 1..M (before weighting)
 };
 
 class Diagnoser {
