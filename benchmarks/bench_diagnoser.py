@@ -78,7 +78,8 @@ def main() -> None:
             def step(diagnoser: Diagnoser = diagnoser) -> object:
                 s, v = next_step()
                 return diagnoser.step(
-                    s.belief, s.covariance, s.torque, s.r, sun, rng, s.consecutive_rejections, v
+                    s.belief, s.covariance, s.torque, s.r, sun, rng, s.consecutive_rejections,
+                    update_status=v,
                 )
 
             ms = per_call_us(step, len(steps), args.rounds) / 1e3

@@ -159,13 +159,15 @@ caster : MeshRayCaster, optional
           "sample",
           [](CounterfactualSampler& s, const ArrayLike& x, const ArrayLike& covariance,
              const ArrayLike& torque, FaultKind kind, const ArrayLike& sun, std::mt19937_64& rng,
-             int consecutive_rejections) {
+             int consecutive_rejections, double clutter_density_per_px2) {
             const BeliefArgs a = belief_args(x, covariance, torque, sun);
+            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2};
             py::gil_scoped_release release;
-            return s.sample(a.x, a.covariance, a.torque, kind, a.sun, rng, consecutive_rejections);
+            return s.sample(a.x, a.covariance, a.torque, kind, a.sun, rng, history);
           },
           py::arg("x_prev_estimate"), py::arg("covariance"), py::arg("torque"), py::arg("kind"),
           py::arg("sun_direction"), py::arg("rng"), py::arg("consecutive_rejections") = 0,
+          py::arg("clutter_density_per_px2") = 0.0,
           (std::string(R"doc(Draws of the normalised tests r under do(u), do(kind); releases the GIL.
 
 Parameters
@@ -179,6 +181,9 @@ rng : Rng
 consecutive_rejections : int
     Poses the pipeline's EKF gate rejected in a row up to frame k-1
     (PerceptionPipeline.consecutive_rejections): a further rejection restarts the filter.
+clutter_density_per_px2 : float
+    Detections the association left unmatched at frame k-1, per square pixel
+    (PerceptionPipeline.clutter_density_per_px2): the association clutter of the draws.
 
 Returns
 -------
@@ -190,16 +195,16 @@ Returns
           "sample_all",
           [](CounterfactualSampler& s, const ArrayLike& x, const ArrayLike& covariance,
              const ArrayLike& torque, const py::object& hypotheses, const ArrayLike& sun,
-             std::mt19937_64& rng, int consecutive_rejections) {
+             std::mt19937_64& rng, int consecutive_rejections, double clutter_density_per_px2) {
             const BeliefArgs a = belief_args(x, covariance, torque, sun);
             const std::vector<FaultKind> h = cffdi::bindings::fault_kinds_arg(hypotheses, "hypotheses");
+            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2};
             py::gil_scoped_release release;
-            return s.sample_all(a.x, a.covariance, a.torque, h, a.sun, rng,
-                                consecutive_rejections);
+            return s.sample_all(a.x, a.covariance, a.torque, h, a.sun, rng, history);
           },
           py::arg("x_prev_estimate"), py::arg("covariance"), py::arg("torque"),
           py::arg("hypotheses"), py::arg("sun_direction"), py::arg("rng"),
-          py::arg("consecutive_rejections") = 0,
+          py::arg("consecutive_rejections") = 0, py::arg("clutter_density_per_px2") = 0.0,
           (std::string(R"doc(Draws under each hypothesis, with common belief draws; releases the GIL.
 
 The N belief samples are drawn once and shared by every hypothesis, so the differences
@@ -212,6 +217,8 @@ hypotheses : sequence of FaultKind
 sun_direction : (3,) array_like
 rng : Rng
 consecutive_rejections : int
+clutter_density_per_px2 : float
+    As in sample.
 
 Returns
 -------

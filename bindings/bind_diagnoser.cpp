@@ -92,6 +92,8 @@ rng : Rng
     Advanced by the hypotheses' draws and the KL draws.
 consecutive_rejections : int
     Poses the pipeline's EKF gate rejected in a row up to frame k-1.
+clutter_density_per_px2 : float
+    Detections the association left unmatched at frame k-1, per square pixel.
 update_status : UpdateStatus or int, optional
     The EKF's verdict on the pose at frame k; None leaves it out of the evidence.
 
@@ -272,18 +274,21 @@ config : DiagnoserConfig
           "step",
           [](Diagnoser& d, const ArrayLike& x, const ArrayLike& covariance, const ArrayLike& torque,
              const ArrayLike& r, const ArrayLike& sun, std::mt19937_64& rng,
-             int consecutive_rejections, const py::object& update_status) {
+             int consecutive_rejections, double clutter_density_per_px2,
+             const py::object& update_status) {
             const cffdi::State belief = vector_arg<13>(x, "x_prev_estimate");
             const Eigen::Matrix<double, 12, 12> p = matrix_arg<12, 12>(covariance, "covariance");
             const Eigen::Vector3d u = vector_arg<3>(torque, "torque");
             const Eigen::VectorXd observed = dynamic_vector_arg(r, "r");
             const Eigen::Vector3d s = vector_arg<3>(sun, "sun_direction");
             const std::optional<UpdateStatus> verdict = update_status_arg(update_status);
+            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2};
             py::gil_scoped_release release;
-            return d.step(belief, p, u, observed, s, rng, consecutive_rejections, verdict);
+            return d.step(belief, p, u, observed, s, rng, history, verdict);
           },
           py::arg("x_prev_estimate"), py::arg("covariance"), py::arg("torque"), py::arg("r"),
           py::arg("sun_direction"), py::arg("rng"), py::arg("consecutive_rejections") = 0,
+          py::arg("clutter_density_per_px2") = 0.0,
           py::arg("update_status") = py::none(), kStepDoc)
       .def("reset", &Diagnoser::reset, "Uniform weights, nothing declared (a new episode).")
       .def_property_readonly(

@@ -137,6 +137,11 @@ FrameResult
       .def_property_readonly("estimate", &PerceptionPipeline::estimate, "EKF state (13,).")
       .def_property_readonly("consecutive_rejections", &PerceptionPipeline::consecutive_rejections,
                              "Poses the EKF's gate rejected in a row up to the last frame.")
+      .def_property_readonly(
+          "clutter_density_per_px2",
+          [](const PerceptionPipeline& p) { return p.history().clutter_density_per_px2; },
+          "The last frame's detections that the association left unmatched, per square pixel "
+          "(the counterfactual model's association clutter).")
       .def_property_readonly("covariance", &PerceptionPipeline::covariance, "EKF covariance (12, 12).")
       .def_property_readonly("registry", &PerceptionPipeline::registry, "The ReliabilityRegistry.")
       .def_property_readonly("camera", &PerceptionPipeline::camera, "The PinholeCamera.");

@@ -274,7 +274,7 @@ int main(int argc, char** argv) {
 
     cffdi::State belief = pipeline.estimate();
     Eigen::Matrix<double, 12, 12> belief_covariance = pipeline.covariance();
-    int rejections = 0;
+    cffdi::PipelineHistory history;
     Eigen::Vector3d mean_torque = Eigen::Vector3d::Zero();
     double detected_at = -1.0, isolated_at = -1.0;
     cffdi::DiagnosisStep last;
@@ -298,7 +298,7 @@ int main(int argc, char** argv) {
       if (t >= kFdiStart - 1e-9 && frame.reliability.size() > 0) {
         const auto t0 = std::chrono::steady_clock::now();
         last = diagnoser.step(belief, belief_covariance, mean_torque, frame.reliability, sun,
-                              fdi_rng, rejections, frame.update);
+                              fdi_rng, history, frame.update);
         fdi_ms.push_back(
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
         if (last.declared && detected_at < 0.0) detected_at = t;
@@ -317,7 +317,7 @@ int main(int argc, char** argv) {
       }
       belief = frame.estimate;
       belief_covariance = frame.covariance;
-      rejections = pipeline.consecutive_rejections();
+      history = pipeline.history();
 
       mean_torque.setZero();
       for (int s = 0; s < kStepsPerFrame; ++s) {

@@ -123,6 +123,48 @@ void CounterfactualSampler::fill_record(FrameRecord& record, Detections detectio
   record.pose_status = PoseStatus::Ok;
 }
 
+void CounterfactualSampler::add_clutter(const ProjectedLandmarks& projected,
+                                        Detections& detections, std::mt19937_64& rng) const {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::uniform_real_distribution<double> symmetric(-1.0, 1.0);
+  const double gate = pipeline_.association.gate_px;
+  std::vector<Eigen::Vector2d> pixels;
+  std::vector<int> ids;
+  const auto try_match = [&](const Eigen::Vector2d& projection, int id) {
+    if (unit(rng) >= clutter_probability_) return;
+    Eigen::Vector2d offset;
+    do {
+      offset = {symmetric(rng), symmetric(rng)};
+    } while (offset.squaredNorm() > 1.0);
+    pixels.push_back(projection + gate * offset);
+    ids.push_back(id);
+  };
+  // Detections of landmarks come first, in increasing id (frontend.h): one walk finds the
+  // predicted landmarks without a detection.
+  std::size_t next_detected = 0;
+  const std::vector<int>& detected = detections.truth_landmark;
+  for (std::size_t k = 0; k < projected.ids.size(); ++k) {
+    const int id = projected.ids[k];
+    while (next_detected < detected.size() && detected[next_detected] >= 0 &&
+           detected[next_detected] < id) {
+      ++next_detected;
+    }
+    if (next_detected < detected.size() && detected[next_detected] == id) continue;
+    try_match(projected.pixels.row(static_cast<Eigen::Index>(k)).transpose(), id);
+  }
+  for (std::size_t k = 0; k < projected.hidden_ids.size(); ++k) {
+    try_match(projected.hidden_pixels.row(static_cast<Eigen::Index>(k)).transpose(),
+              projected.hidden_ids[k]);
+  }
+  if (ids.empty()) return;
+  const Eigen::Index n = detections.pixels.rows();
+  detections.pixels.conservativeResize(n + static_cast<Eigen::Index>(ids.size()), 2);
+  for (std::size_t j = 0; j < ids.size(); ++j) {
+    detections.pixels.row(n + static_cast<Eigen::Index>(j)) = pixels[j].transpose();
+    detections.truth_landmark.push_back(ids[j]);
+  }
+}
+
 void CounterfactualSampler::select_candidates(const Eigen::Vector3d& sun) {
   // The bounding ball of every camera position the draws use.
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
@@ -146,7 +188,7 @@ void CounterfactualSampler::select_candidates(const Eigen::Vector3d& sun) {
   for (Eigen::Index i = 0; i < map_.size(); ++i) {
     const Eigen::Vector3d normal = map_.normals.row(i).transpose();
     const double b = brightness_scale * map_.albedo[i] * std::max(0.0, normal.dot(sun_unit));
-    if (b < healthy_.low - kMargin) continue;
+    if (clutter_probability_ == 0.0 && b < healthy_.low - kMargin) continue;
     // For |p - c| <= R, the unit vector from q_i to p moves by at most 2 R / |c - q_i|, so
     // n · (p - q) / |p - q| stays below cos_max for every such p when this bound does.
     const Eigen::Vector3d to_centre = centre - map_.points.row(i).transpose();
@@ -171,18 +213,19 @@ void CounterfactualSampler::select_candidates(const Eigen::Vector3d& sun) {
 
 void CounterfactualSampler::draw_belief(const State& x_prev_estimate, const Covariance& covariance,
                                         const Eigen::Vector3d& torque,
-                                        const Eigen::Vector3d& sun, int consecutive_rejections,
-                                        std::mt19937_64& rng) {
+                                        const Eigen::Vector3d& sun,
+                                        const PipelineHistory& history, std::mt19937_64& rng) {
   CFFDI_CHECK(x_prev_estimate.allFinite(), "x_prev_estimate contains NaN or infinity");
   CFFDI_CHECK(torque.allFinite(), "torque contains NaN or infinity");
   CFFDI_CHECK(sun.allFinite() && sun.norm() > 0.0, "sun direction must be finite and non-zero");
-  CFFDI_CHECK(consecutive_rejections >= 0,
-              "consecutive_rejections must be >= 0, got " << consecutive_rejections);
+  history.validate();
   State mean = x_prev_estimate;
   mean.segment<4>(kAttitude) = quat_normalize(mean.segment<4>(kAttitude));
   const Covariance root = covariance_root(covariance);
   estimate_prev_ = mean;
-  consecutive_rejections_ = consecutive_rejections;
+  consecutive_rejections_ = history.consecutive_rejections;
+  const double gate = pipeline_.association.gate_px;
+  clutter_probability_ = -std::expm1(-history.clutter_density_per_px2 * M_PI * gate * gate);
   std::tie(prior_next_, prior_covariance_) = predict_belief(mean, covariance, {torque});
   std::normal_distribution<double> normal(0.0, 1.0);
   StateTangent xi;
@@ -291,14 +334,22 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
   window_[1] = &records_[1];
   const GeometricDetectionConfig& detection = pipeline_.detection;
   const double t1 = frame_dt();
-  std::uniform_real_distribution<double> severity_prior(config_.severity_low,
-                                                        config_.severity_high);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double severity_span = config_.severity_high - config_.severity_low;
+  // The spins δ1 can drive over the whole severity prior: a believed rate in this range is one
+  // the fault holds at some severity, whatever severity a draw takes (the severity is a
+  // nuisance; the filter's rate says which spin it would be).
+  const double slowest_spin = kSlowestSpinFraction * config_.severity_low * kSevereSpinRate;
+  const double fastest_spin = config_.severity_high * kSevereSpinRate;
   out.resize(n, registry_.size());
   verdicts.resize(n);
   for (int i = 0; i < n; ++i) {
     const auto iu = static_cast<std::size_t>(i);
-    const double severity = kind == FaultKind::None ? 0.0 : severity_prior(rng);
+    const double severity =
+        kind == FaultKind::None
+            ? 0.0
+            : config_.severity_low + severity_span * (static_cast<double>(i) + unit(rng)) /
+                                         static_cast<double>(n);
     const FaultScenario fault = sample_fault_scenario(kind, severity, camera_, healthy_, rng);
     const ProjectedLandmarks* prev = &projected_prev_[iu];
     const ProjectedLandmarks* next = &projected_next_[iu];
@@ -306,7 +357,7 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
       State spun = belief_[iu];
       const double believed = spun[kRate + 2];
       FaultScenario drive = fault;
-      if (std::abs(believed) >= kSlowestSpinFraction * fault.severity * kSevereSpinRate &&
+      if (std::abs(believed) >= slowest_spin && std::abs(believed) <= fastest_spin &&
           unit(rng) < kSpinLearnedProbability) {
         // The filter has learned the spin already: the disturbance holds the believed rate, which
         // must then be one the fault can drive.
@@ -325,6 +376,10 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
     UpdateStatus verdict = UpdateStatus::Skipped;
     const State estimate = estimate_next(*next, detected_next, rng, verdict);
     verdicts[i] = static_cast<int>(verdict);
+    if (clutter_probability_ > 0.0) {
+      add_clutter(*prev, detected_prev, rng);
+      add_clutter(*next, detected_next, rng);
+    }
     fill_record(records_[0], std::move(detected_prev), estimate_prev_, 0.0);
     fill_record(records_[1], std::move(detected_next), estimate, t1);
     out.row(i) = registry_.evaluate(window_, context).transpose();
@@ -335,8 +390,8 @@ Eigen::MatrixXd CounterfactualSampler::sample(const State& x_prev_estimate,
                                               const Covariance& covariance,
                                               const Eigen::Vector3d& torque, FaultKind kind,
                                               const Eigen::Vector3d& sun, std::mt19937_64& rng,
-                                              int consecutive_rejections) {
-  draw_belief(x_prev_estimate, covariance, torque, sun, consecutive_rejections, rng);
+                                              const PipelineHistory& history) {
+  draw_belief(x_prev_estimate, covariance, torque, sun, history, rng);
   Eigen::MatrixXd out;
   verdicts_.resize(1);
   evaluate(kind, torque, sun, rng, out, verdicts_[0]);
@@ -346,9 +401,9 @@ Eigen::MatrixXd CounterfactualSampler::sample(const State& x_prev_estimate,
 std::vector<Eigen::MatrixXd> CounterfactualSampler::sample_all(
     const State& x_prev_estimate, const Covariance& covariance, const Eigen::Vector3d& torque,
     const std::vector<FaultKind>& hypotheses, const Eigen::Vector3d& sun, std::mt19937_64& rng,
-    int consecutive_rejections) {
+    const PipelineHistory& history) {
   CFFDI_CHECK(!hypotheses.empty(), "hypotheses is empty");
-  draw_belief(x_prev_estimate, covariance, torque, sun, consecutive_rejections, rng);
+  draw_belief(x_prev_estimate, covariance, torque, sun, history, rng);
   std::vector<Eigen::MatrixXd> out(hypotheses.size());
   verdicts_.resize(hypotheses.size());
   for (std::size_t h = 0; h < hypotheses.size(); ++h) {

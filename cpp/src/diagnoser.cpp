@@ -43,6 +43,29 @@ GaussianModel diagonal_gaussian(const Eigen::MatrixXd& samples) {
   return make_gaussian(mean, spread.asDiagonal());
 }
 
+// log p(x | draws) of the posterior predictive of a per-test Gaussian whose mean and variance
+// are unknown and estimated from the N draws, with the tests' unit noise added: per test a
+// Student t with N - 1 degrees of freedom and scale^2 = (1 + 1/N) var + 1, var the draws'
+// ddof = 1 variance. A Gaussian with the sample moments plugged in treats 30 draws as the
+// exact distribution and scores an observation past the draws' extremes as if the tails were
+// known, which makes one frame's likelihood ratio swing by tens of nats.
+double predictive_log_density(const GaussianModel& fitted, int draws,
+                              const Eigen::VectorXd& x) {
+  if (draws < 2) return fitted.log_density(x);
+  const double nu = static_cast<double>(draws - 1);
+  const double n = static_cast<double>(draws);
+  const double constant = std::lgamma(0.5 * (nu + 1.0)) - std::lgamma(0.5 * nu) -
+                          0.5 * std::log(nu * M_PI);
+  double sum = 0.0;
+  for (Eigen::Index d = 0; d < x.size(); ++d) {
+    const double variance = fitted.covariance(d, d) - 1.0;
+    const double scale2 = (1.0 + 1.0 / n) * variance + 1.0;
+    const double z2 = (x[d] - fitted.mean[d]) * (x[d] - fitted.mean[d]) / scale2;
+    sum += constant - 0.5 * std::log(scale2) - 0.5 * (nu + 1.0) * std::log1p(z2 / nu);
+  }
+  return sum;
+}
+
 void check_hypotheses(const std::vector<FaultKind>& hypotheses) {
   CFFDI_CHECK(hypotheses.size() >= 2,
               "hypotheses: needs delta_0 (FaultKind::None) first and at least one fault, got "
@@ -158,7 +181,7 @@ void Diagnoser::scale(Eigen::MatrixXd& samples) const {
 DiagnosisStep Diagnoser::step(const State& belief, const Eigen::Matrix<double, 12, 12>& covariance,
                               const Eigen::Vector3d& torque, const Eigen::VectorXd& observed,
                               const Eigen::Vector3d& sun, std::mt19937_64& rng,
-                              int consecutive_rejections,
+                              const PipelineHistory& history,
                               std::optional<UpdateStatus> observed_update) {
   CFFDI_CHECK(observed.size() == config_.test_noise.size(),
               "observed: expected " << config_.test_noise.size() << " tests, got "
@@ -171,7 +194,7 @@ DiagnosisStep Diagnoser::step(const State& belief, const Eigen::Matrix<double, 1
 
   const std::mt19937_64 common = rng;
   samples_.samples = sampler_.sample_all(belief, covariance, torque, hypotheses_, sun, rng,
-                                         consecutive_rejections);
+                                         history);
   for (auto& s : samples_.samples) scale(s);
   const Eigen::VectorXd point = (observed.array() * inverse_noise_).matrix();
   fit_densities(point);
@@ -190,7 +213,7 @@ DiagnosisStep Diagnoser::step(const State& belief, const Eigen::Matrix<double, 1
   }
 
   // After the verdicts are read: the candidates' sampler calls replace them.
-  fit_effect_distribution(belief, covariance, sun, common, consecutive_rejections);
+  fit_effect_distribution(belief, covariance, sun, common, history);
 
   PassiveFdiResult result = passive_.step(log_likelihoods_);
   if (!result.declared) passive_.reset();
@@ -217,7 +240,8 @@ void Diagnoser::fit_densities(const Eigen::VectorXd& observed) {
     models_.clear();
     for (std::size_t j = 0; j < h; ++j) {
       models_.push_back(diagonal_gaussian(samples_.samples[j]));
-      log_likelihoods_[static_cast<Eigen::Index>(j)] = models_.back().log_density(observed);
+      log_likelihoods_[static_cast<Eigen::Index>(j)] = predictive_log_density(
+          models_.back(), static_cast<int>(samples_.samples[j].rows()), observed);
     }
     return;
   }
@@ -233,7 +257,7 @@ void Diagnoser::fit_effect_distribution(const State& belief,
                                         const Eigen::Matrix<double, 12, 12>& covariance,
                                         const Eigen::Vector3d& sun,
                                         const std::mt19937_64& common,
-                                        int consecutive_rejections) {
+                                        const PipelineHistory& history) {
   const Eigen::Index controls = config_.admissible_torques.rows();
   const bool gaussian = config_.density == DensityModel::Gaussian;
   if (controls == 0) {
@@ -250,7 +274,7 @@ void Diagnoser::fit_effect_distribution(const State& belief,
     const Eigen::Vector3d u = config_.admissible_torques.row(k).transpose();
     Eigen::MatrixXd& draws = candidates_[static_cast<std::size_t>(k)];
     draws = sampler_.sample(belief, covariance, u, FaultKind::None, sun, restart,
-                            consecutive_rejections);
+                            history);
     scale(draws);
   }
   if (gaussian) {

@@ -1,5 +1,6 @@
 #include "cffdi/pipeline.h"
 
+#include <cmath>
 #include <utility>
 
 #include "cffdi/error.h"
@@ -19,10 +20,18 @@ PerceptionPipeline::PerceptionPipeline(LandmarkMap map, const PinholeCamera& cam
   matched_.resize(map_.size(), 2);
 }
 
+void PipelineHistory::validate() const {
+  CFFDI_CHECK(consecutive_rejections >= 0,
+              "consecutive_rejections must be >= 0, got " << consecutive_rejections);
+  CFFDI_CHECK(std::isfinite(clutter_density_per_px2) && clutter_density_per_px2 >= 0.0,
+              "clutter_density_per_px2 must be finite and >= 0, got " << clutter_density_per_px2);
+}
+
 void PerceptionPipeline::initialize(const State& x0, const Eigen::Matrix<double, 12, 12>& p0) {
   ekf_.initialize(x0, p0);
   window_.clear();
   consecutive_rejections_ = 0;
+  clutter_density_ = 0.0;
 }
 
 void PerceptionPipeline::predict(const Eigen::Vector3d& torque, double dt) {
@@ -83,6 +92,8 @@ FrameResult PerceptionPipeline::process(const Eigen::Matrix<double, Eigen::Dynam
       out.recovery_gate = true;
     }
   }
+  clutter_density_ = static_cast<double>(out.detections - out.associated) /
+                     (static_cast<double>(camera_.width()) * camera_.height());
   out.update = ekf_.update_pose(out.pose);
   if (out.update == UpdateStatus::Rejected) {
     if (++consecutive_rejections_ >= config_.recovery.max_rejections) {

@@ -1884,6 +1884,11 @@ class PerceptionPipeline:
         The PinholeCamera.
         """
     @property
+    def clutter_density_per_px2(self) -> float:
+        """
+        The last frame's detections that the association left unmatched, per square pixel (the counterfactual model's association clutter).
+        """
+    @property
     def consecutive_rejections(self) -> int:
         """
         Poses the EKF's gate rejected in a row up to the last frame.
@@ -2363,7 +2368,7 @@ class CounterfactualSampler:
         tuple of (13,) ndarray and (12, 12) ndarray
             The predicted state and covariance.
         """
-    def sample(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, kind: FaultKind, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+    def sample(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, kind: FaultKind, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
         """
         Draws of the normalised tests r under do(u), do(kind); releases the GIL.
         
@@ -2385,13 +2390,16 @@ class CounterfactualSampler:
         consecutive_rejections : int
             Poses the pipeline's EKF gate rejected in a row up to frame k-1
             (PerceptionPipeline.consecutive_rejections): a further rejection restarts the filter.
+        clutter_density_per_px2 : float
+            Detections the association left unmatched at frame k-1, per square pixel
+            (PerceptionPipeline.clutter_density_per_px2): the association clutter of the draws.
         
         Returns
         -------
         (N, D) ndarray
             One row per draw, D = registry.size.
         """
-    def sample_all(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, hypotheses: typing.Any, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+    def sample_all(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, hypotheses: typing.Any, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
         """
         Draws under each hypothesis, with common belief draws; releases the GIL.
         
@@ -2412,6 +2420,8 @@ class CounterfactualSampler:
         sun_direction : (3,) array_like
         rng : Rng
         consecutive_rejections : int
+        clutter_density_per_px2 : float
+            As in sample.
         
         Returns
         -------
@@ -2654,7 +2664,7 @@ class DiagnoserConfig:
     """
     def __getstate__(self) -> tuple:
         ...
-    def __init__(self, *, tau: typing.SupportsFloat | typing.SupportsIndex = 100.0, weight_floor: typing.SupportsFloat | typing.SupportsIndex = 1e-06, outlier_weight: typing.SupportsFloat | typing.SupportsIndex = 1e-09, test_noise: typing.Any = None, density: DensityModel = ..., kl_draws: typing.SupportsInt | typing.SupportsIndex = 200, weigh_update_status: bool = True, admissible_torques: typing.Any = None) -> None:
+    def __init__(self, *, tau: typing.SupportsFloat | typing.SupportsIndex = 100.0, weight_floor: typing.SupportsFloat | typing.SupportsIndex = 1e-12, outlier_weight: typing.SupportsFloat | typing.SupportsIndex = 1e-09, test_noise: typing.Any = None, density: DensityModel = ..., kl_draws: typing.SupportsInt | typing.SupportsIndex = 200, weigh_update_status: bool = True, admissible_torques: typing.Any = None) -> None:
         """
         Parameters
         ----------
@@ -2830,7 +2840,7 @@ class Diagnoser:
         """
         Uniform weights, nothing declared (a new episode).
         """
-    def step(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, r: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, update_status: typing.Any = None) -> DiagnosisStep:
+    def step(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, r: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, update_status: typing.Any = None) -> DiagnosisStep:
         """
         One FDI step; releases the GIL.
         
@@ -2854,6 +2864,8 @@ class Diagnoser:
             Advanced by the hypotheses' draws and the KL draws.
         consecutive_rejections : int
             Poses the pipeline's EKF gate rejected in a row up to frame k-1.
+        clutter_density_per_px2 : float
+            Detections the association left unmatched at frame k-1, per square pixel.
         update_status : UpdateStatus or int, optional
             The EKF's verdict on the pose at frame k; None leaves it out of the evidence.
         

@@ -57,6 +57,7 @@ def predict(
         sim.sun_direction,
         rng,
         consecutive_rejections=step.consecutive_rejections,
+        clutter_density_per_px2=step.clutter_density_per_px2,
     )
     return np.stack([np.asarray(s, dtype=np.float64) for s in samples])
 
@@ -139,15 +140,16 @@ class Calibration:
     steps: dict[str, int]  # per segment
     references: dict[str, str]  # per segment, the hypothesis it is scored against first
     scores: list[Score]
-    # Per test, the spread of the observed r beyond the reference draws' own, on the fault-free
-    # steps: sqrt(max(0, var(r - mean of the draws) - mean variance of the draws)); what a test
-    # noise eps_r should stand for (unmodelled_noise).
+    # Per test, the misfit of the observed r beyond the reference draws' own spread, on the
+    # fault-free steps: sqrt(max(0, mean (r - mean of the draws)^2 - mean variance of the
+    # draws)); what a test noise eps_r should stand for (unmodelled_noise).
     unmodelled_noise: tuple[float, ...] = ()
 
 
 def unmodelled_noise(predictions: Sequence[SeedPredictions]) -> tuple[float, ...]:
     """The measured noise the model leaves out, per test, from the fault-free steps against δ0
-    (NaN without such steps): the residuals' variance less the draws' mean variance."""
+    (NaN without such steps): the residuals' mean square less the draws' mean variance. The
+    mean square, not the variance: a bias of the model is misfit the density has to carry too."""
     residuals, variances = [], []
     for p in predictions:
         steps = p.segment == 0
@@ -157,7 +159,7 @@ def unmodelled_noise(predictions: Sequence[SeedPredictions]) -> tuple[float, ...
     residual = np.concatenate(residuals)
     if residual.shape[0] < 2:
         return tuple(math.nan for _ in range(predictions[0].observed.shape[1]))
-    excess = residual.var(axis=0, ddof=1) - np.concatenate(variances).mean(axis=0)
+    excess = np.mean(residual**2, axis=0) - np.concatenate(variances).mean(axis=0)
     return tuple(float(v) for v in np.sqrt(np.clip(excess, 0.0, None)))
 
 

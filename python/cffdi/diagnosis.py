@@ -79,12 +79,14 @@ class EpisodeDiagnoser:
         r: NDArray[np.float64],
         consecutive_rejections: int = 0,
         update_status: int | None = None,
+        clutter_density_per_px2: float = 0.0,
     ) -> DiagnosisStep:
         """One FDI step: the belief at k-1, the torque applied since, the observed r' at k.
 
         `consecutive_rejections` is the pipeline's count of gate rejections in a row up to k-1,
         `update_status` its EKF's verdict on the pose at k (an UpdateStatus value; None leaves
-        it out of the evidence). `isolated` indexes :attr:`hypotheses`.
+        it out of the evidence), `clutter_density_per_px2` its unmatched detections per square
+        pixel at k-1. `isolated` indexes :attr:`hypotheses`.
         """
         if self.core is None:
             kind = threshold_baseline(r)
@@ -107,6 +109,7 @@ class EpisodeDiagnoser:
             self.sun,
             self.rng,
             consecutive_rejections=consecutive_rejections,
+            clutter_density_per_px2=clutter_density_per_px2,
             update_status=update_status,
         )
 

@@ -108,6 +108,7 @@ class FdiStepInput:
     r: NDArray[np.float64]
     fault_active: bool  # the truth's fault at t, which the FDI never sees
     consecutive_rejections: int = 0  # the pipeline's gate rejections in a row up to k-1
+    clutter_density_per_px2: float = 0.0  # its unmatched detections per square pixel at k-1
 
 
 def tracking_error(sim: Simulation, x: NDArray[np.float64]) -> float:
@@ -171,7 +172,7 @@ def run_episode(
     clock = _Clock()
     torque = np.zeros(3)
     mean_torque = np.zeros(3)
-    belief = (pipeline.estimate.copy(), pipeline.covariance.copy(), 0)
+    belief = (pipeline.estimate.copy(), pipeline.covariance.copy(), 0, 0.0)
     disable = None if progress is None else not progress
     for k in tqdm(range(sim.frame_count), desc="episode", unit="frame", disable=disable):
         t = k * sim.steps_per_frame * sim.dynamics_dt_s
@@ -199,6 +200,7 @@ def run_episode(
                 np.asarray(result.reliability),
                 belief[2],
                 int(result.update),
+                clutter_density_per_px2=belief[3],
             )
             clock.fdi.append(1e3 * (time.perf_counter() - t0))
         if on_fdi_step is not None and fdi_step:
@@ -211,6 +213,7 @@ def run_episode(
                     np.array(result.reliability, dtype=np.float64),
                     active,
                     belief[2],
+                    belief[3],
                 )
             )
         rows[k] = _row(sim, t, x, result, torque, active, diagnoser, diagnosis)
@@ -218,6 +221,7 @@ def run_episode(
             np.asarray(result.estimate),
             np.asarray(result.covariance),
             pipeline.consecutive_rejections,
+            pipeline.clutter_density_per_px2,
         )
         if k + 1 < sim.frame_count:
             x, torque, mean_torque = _fly_one_frame(

@@ -133,6 +133,42 @@ TEST_F(CounterfactualTests, HealthySamplesAreNearZero) {
   EXPECT_LT(m[5], 0.05);
 }
 
+// The pipeline matches image clutter to the landmarks it predicts but does not detect: with
+// clutter at every predicted landmark, the feature count is every landmark in view and facing,
+// detected or not; without clutter the draws are the ones of a call without a history.
+TEST_F(CounterfactualTests, AssociationClutterMatchesThePredictedUndetectedLandmarks) {
+  const auto feature_counts = [](const Eigen::MatrixXd& r) {
+    return Eigen::VectorXd((1.0 - r.col(0).array()).atanh() *
+                           cffdi::ReliabilityConfig{}.scales[0]);
+  };
+  auto sampler = make();
+  std::mt19937_64 r1(11), r2(11), r3(11);
+  const Eigen::MatrixXd plain = sampler.sample(x, point, no_torque, FaultKind::None, sun, r1);
+  const Eigen::MatrixXd none =
+      sampler.sample(x, point, no_torque, FaultKind::None, sun, r2, cffdi::PipelineHistory{});
+  EXPECT_EQ(plain, none);
+  const Eigen::MatrixXd cluttered = sampler.sample(x, point, no_torque, FaultKind::None, sun, r3,
+                                                   cffdi::PipelineHistory{0, 1.0});
+  const double cos_max = std::cos(pipeline.detection.max_view_angle_rad);
+  const Eigen::Matrix3d dcm = cffdi::quat_to_dcm(x.segment<4>(cffdi::kAttitude));
+  int in_view = 0;
+  for (Eigen::Index i = 0; i < map.size(); ++i) {
+    const Eigen::Vector3d d = map.points.row(i).transpose() - x.segment<3>(cffdi::kPosition);
+    if (-map.normals.row(i).dot(d) / d.norm() <= cos_max) continue;
+    const Eigen::Vector3d p = dcm * d;
+    if (p.z() > 0.0 && camera.in_image(camera.project(p))) ++in_view;
+  }
+  const Eigen::VectorXd detected = feature_counts(plain);
+  const Eigen::VectorXd matched = feature_counts(cluttered);
+  EXPECT_GT(in_view, detected.maxCoeff() + 10.0);  // the window leaves many undetected
+  // Within a landmark or two of the view's edge as the camera moves over the frame.
+  EXPECT_NEAR(matched.minCoeff(), in_view, 2.5);
+  EXPECT_NEAR(matched.maxCoeff(), in_view, 2.5);
+  EXPECT_THROW(sampler.sample(x, point, no_torque, FaultKind::None, sun, r3,
+                              cffdi::PipelineHistory{0, -1.0}),
+               cffdi::InvalidArgument);
+}
+
 TEST_F(CounterfactualTests, EachFaultMovesItsTests) {
   CounterfactualConfig severe;
   severe.severity_low = 1.0;
@@ -152,7 +188,8 @@ TEST_F(CounterfactualTests, EachFaultMovesItsTests) {
   EXPECT_NEAR(d1[5], h[5], 0.05);
   std::mt19937_64 again(7);
   const auto restarted =
-      sampler.sample_all(x, point, no_torque, all, sun, again, pipeline.recovery.max_rejections - 1);
+      sampler.sample_all(x, point, no_torque, all, sun, again,
+                         cffdi::PipelineHistory{pipeline.recovery.max_rejections - 1, 0.0});
   EXPECT_GT(column_quantiles(restarted[1], 0.75)[5], h[5] + 0.3);
   // The feature count does not depend on the estimate: every draw loses features to the blur.
   EXPECT_GT(d1[0], h[0] + 0.05);
@@ -287,11 +324,13 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
                                               : (root * xi).eval());
       }
       for (int i = 0; i < 10; ++i) {
+        // Stratified: draw i of 10 in the i-th tenth of the prior.
         const double severity =
             kind == FaultKind::None
                 ? 0.0
-                : std::uniform_real_distribution<double>(config.severity_low,
-                                                         config.severity_high)(ref);
+                : config.severity_low +
+                      (config.severity_high - config.severity_low) *
+                          (i + std::uniform_real_distribution<double>(0.0, 1.0)(ref)) / 10.0;
         const auto fault = cffdi::sample_fault_scenario(kind, severity, camera, {}, ref);
         State a = x0[static_cast<std::size_t>(i)];
         State b = a;
@@ -302,8 +341,10 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
           std::uniform_real_distribution<double> unit(0.0, 1.0);
           const double believed = a[cffdi::kRate + 2];
           auto drive = fault;
+          // The spins the fault can drive over the whole severity prior.
           if (std::abs(believed) >=
-                  cffdi::kSlowestSpinFraction * fault.severity * cffdi::kSevereSpinRate &&
+                  cffdi::kSlowestSpinFraction * config.severity_low * cffdi::kSevereSpinRate &&
+              std::abs(believed) <= config.severity_high * cffdi::kSevereSpinRate &&
               unit(ref) < cffdi::kSpinLearnedProbability) {
             drive.spin_rate_rad_s = believed;
           } else {
@@ -487,7 +528,7 @@ TEST_F(CounterfactualTests, BadArgumentsThrow) {
                               rng),
                cffdi::InvalidArgument);
   EXPECT_THROW(sampler.sample_all(x, point, no_torque, {}, sun, rng), cffdi::InvalidArgument);
-  EXPECT_THROW(sampler.sample(x, point, no_torque, FaultKind::None, sun, rng, -1),
+  EXPECT_THROW(sampler.sample(x, point, no_torque, FaultKind::None, sun, rng, cffdi::PipelineHistory{-1, 0.0}),
                cffdi::InvalidArgument);
 }
 

@@ -53,6 +53,25 @@ cffdi::GaussianModel reference_gaussian(const Eigen::MatrixXd& s) {
   return cffdi::make_gaussian(mean, (var.array() + 1.0).matrix().asDiagonal());
 }
 
+// The posterior predictive of per-test Gaussians with unknown mean and variance fitted to the
+// draws s, with the unit noise: a product of Student t, N - 1 degrees of freedom, scale²
+// (1 + 1/N) var + 1.
+double reference_predictive(const Eigen::MatrixXd& s, const Eigen::VectorXd& x) {
+  const double n = static_cast<double>(s.rows());
+  const double nu = n - 1.0;
+  const Eigen::VectorXd mean = s.colwise().mean().transpose();
+  const Eigen::MatrixXd centred = s.rowwise() - mean.transpose();
+  const Eigen::VectorXd var = centred.colwise().squaredNorm().transpose() / nu;
+  double sum = 0.0;
+  for (Eigen::Index d = 0; d < x.size(); ++d) {
+    const double scale2 = (1.0 + 1.0 / n) * var[d] + 1.0;
+    const double z2 = (x[d] - mean[d]) * (x[d] - mean[d]) / scale2;
+    sum += std::lgamma((nu + 1.0) / 2.0) - std::lgamma(nu / 2.0) - 0.5 * std::log(nu * M_PI * scale2) -
+           0.5 * (nu + 1.0) * std::log(1.0 + z2 / nu);
+  }
+  return sum;
+}
+
 class DiagnoserTests : public ::testing::Test {
  protected:
   CounterfactualSampler sampler(int samples = 30) const {
@@ -172,7 +191,7 @@ TEST_F(DiagnoserTests, FaultFreeStepsDeclareNothing) {
     std::mt19937_64 rng(3), world(4);
     for (int k = 0; k < 8; ++k) {
       const auto [r, verdict] = observe(FaultKind::None, world);
-      const DiagnosisStep s = d.step(x, covariance, torque, r, sun, rng, 0, verdict);
+      const DiagnosisStep s = d.step(x, covariance, torque, r, sun, rng, {}, verdict);
       EXPECT_FALSE(s.declared) << "step " << k;
       EXPECT_EQ(s.isolated, 0);
       ASSERT_EQ(s.weights.size(), 3);
@@ -195,7 +214,7 @@ TEST_F(DiagnoserTests, StrongSensorDamageIsDeclaredAndIsolated) {
     DiagnosisStep s;
     for (int k = 0; k < 3; ++k) {
       const auto [r, verdict] = observe(FaultKind::SensorDamage, world);
-      s = d.step(x, covariance, torque, r, sun, rng, 0, verdict);
+      s = d.step(x, covariance, torque, r, sun, rng, {}, verdict);
       EXPECT_TRUE(s.declared) << "step " << k;
     }
     EXPECT_EQ(s.isolated, 2);  // hypotheses[2] = SensorDamage
@@ -216,8 +235,8 @@ TEST_F(DiagnoserTests, TheSameSeedGivesTheSameSteps) {
     for (int k = 0; k < 3; ++k) {
       const auto [r, verdict] = observe(k == 0 ? FaultKind::None : FaultKind::VisuallyDeprived,
                                         world);
-      const DiagnosisStep sa = a.step(x, covariance, torque, r, sun, ra, 0, verdict);
-      const DiagnosisStep sb = b.step(x, covariance, torque, r, sun, rb, 0, verdict);
+      const DiagnosisStep sa = a.step(x, covariance, torque, r, sun, ra, {}, verdict);
+      const DiagnosisStep sb = b.step(x, covariance, torque, r, sun, rb, {}, verdict);
       EXPECT_EQ(sa.declared, sb.declared);
       EXPECT_EQ(sa.isolated, sb.isolated);
       EXPECT_EQ(sa.weights, sb.weights);
@@ -235,13 +254,13 @@ TEST_F(DiagnoserTests, LogLikelihoodsAreTheDensitiesVerdictAndOutlierMixture) {
   std::mt19937_64 rng(21), world(22);
   const auto [r, verdict] = observe(FaultKind::SensorDamage, world);
   std::mt19937_64 copy = rng;
-  const DiagnosisStep s = d.step(x, covariance, torque, r, sun, rng, 0, verdict);
+  const DiagnosisStep s = d.step(x, covariance, torque, r, sun, rng, {}, verdict);
   const auto draws = reference.sample_all(x, covariance, torque, kAll, sun, copy);
   const Eigen::ArrayXd noise = c.test_noise.array();
   const double log_outlier = std::log(c.outlier_weight) + noise.log().sum();
   for (std::size_t j = 0; j < kAll.size(); ++j) {
     const Eigen::MatrixXd scaled = draws[j].array().rowwise() / noise.transpose();
-    double l = reference_gaussian(scaled).log_density(Eigen::VectorXd(r.array() / noise));
+    double l = reference_predictive(scaled, Eigen::VectorXd(r.array() / noise));
     const auto& v = reference.last_update_statuses()[j];
     l += std::log(((v.array() == static_cast<int>(verdict)).count() + 1.0) / (v.size() + 3.0));
     const double inlier = std::log(1.0 - c.outlier_weight) + l;
@@ -265,7 +284,7 @@ TEST_F(DiagnoserTests, TheEffectDistributionIsTheMixtureOverTheAdmissibleTorques
     const auto [r, verdict] = observe(FaultKind::None, world);
     const Eigen::Vector3d applied(1e-3, 0.0, -1e-3);
     const std::mt19937_64 common = rng;
-    const DiagnosisStep s = d.step(x, covariance, applied, r, sun, rng, 0, verdict);
+    const DiagnosisStep s = d.step(x, covariance, applied, r, sun, rng, {}, verdict);
 
     const Eigen::ArrayXd noise = c.test_noise.array();
     std::vector<Eigen::MatrixXd> healthy;
@@ -318,8 +337,8 @@ TEST_F(DiagnoserTests, OneAdmissibleTorqueAtTheAppliedOneIsTheHealthyHypothesis)
   Diagnoser with(sampler(), kAll, c), without(sampler(), kAll);
   std::mt19937_64 r1(41), r2(41), world(42);
   const auto [r, verdict] = observe(FaultKind::None, world);
-  const DiagnosisStep a = with.step(x, covariance, torque, r, sun, r1, 0, verdict);
-  const DiagnosisStep b = without.step(x, covariance, torque, r, sun, r2, 0, verdict);
+  const DiagnosisStep a = with.step(x, covariance, torque, r, sun, r1, {}, verdict);
+  const DiagnosisStep b = without.step(x, covariance, torque, r, sun, r2, {}, verdict);
   const auto& ea = with.effect_distribution().mixture.components;
   const auto& eb = without.effect_distribution().mixture.components;
   ASSERT_EQ(ea.size(), 1u);
@@ -337,9 +356,9 @@ TEST_F(DiagnoserTests, TheVerdictWeighsOnlyWhenGivenAndWeighed) {
   Diagnoser a(sampler(), kAll), b(sampler(), kAll, off), c(sampler(), kAll);
   std::mt19937_64 ra(51), rb(51), rc(51), world(52);
   const auto [r, verdict] = observe(FaultKind::None, world);
-  const DiagnosisStep without = a.step(x, covariance, torque, r, sun, ra, 0, std::nullopt);
-  const DiagnosisStep ignored = b.step(x, covariance, torque, r, sun, rb, 0, verdict);
-  const DiagnosisStep weighed = c.step(x, covariance, torque, r, sun, rc, 0, verdict);
+  const DiagnosisStep without = a.step(x, covariance, torque, r, sun, ra, {}, std::nullopt);
+  const DiagnosisStep ignored = b.step(x, covariance, torque, r, sun, rb, {}, verdict);
+  const DiagnosisStep weighed = c.step(x, covariance, torque, r, sun, rc, {}, verdict);
   EXPECT_EQ(without.log_likelihoods, ignored.log_likelihoods);
   EXPECT_NE(without.log_likelihoods, weighed.log_likelihoods);
 }

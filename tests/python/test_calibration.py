@@ -233,14 +233,16 @@ def test_a_scenario_without_fdi_steps_is_an_error(short_scenario_file) -> None:
         calibrate(scenario, [0])
 
 
-def test_unmodelled_noise_recovers_the_noise_the_draws_leave_out() -> None:
+def test_unmodelled_noise_recovers_the_noise_and_bias_the_draws_leave_out() -> None:
     rng = np.random.default_rng(3)
-    steps, draws_per_step, tests = 4000, 30, 2
+    steps, draws_per_step, tests = 4000, 30, 3
     centre = rng.uniform(0.2, 0.8, (steps, 1, tests))
     draws = centre + rng.normal(0.0, 0.02, (steps, draws_per_step, tests))
-    extra = np.array([0.0, 0.03])
+    extra = np.array([0.0, 0.03, 0.0])
+    bias = np.array([0.0, 0.0, 0.025])
     observed = (
         centre[:, 0]
+        + bias
         + rng.normal(0.0, 0.02, (steps, tests))
         + rng.normal(0.0, extra, (steps, tests))
     )
@@ -250,3 +252,5 @@ def test_unmodelled_noise_recovers_the_noise_the_draws_leave_out() -> None:
     noise = unmodelled_noise([p])
     assert noise[0] < 0.006
     assert noise[1] == pytest.approx(0.03, rel=0.15)
+    # A model that is off by a constant misfits as much as one that is noisy.
+    assert noise[2] == pytest.approx(0.025, rel=0.15)

@@ -34,10 +34,11 @@ Array = NDArray[np.float64]
 
 
 def _gaussian_log_density(scaled: Array, point: Array) -> float:
-    """Per-test Gaussians with var(ddof=1) + 1, in units of the noise."""
-    mean = scaled.mean(axis=0)
-    var = scaled.var(axis=0, ddof=1) + 1.0
-    return float(np.sum(-0.5 * ((point - mean) ** 2 / var + np.log(2.0 * np.pi * var))))
+    """The posterior predictive of per-test Gaussians fitted to N draws, in units of the noise:
+    Student t with N - 1 degrees of freedom, scale^2 (1 + 1/N) var(ddof=1) + 1."""
+    n = scaled.shape[0]
+    scale = np.sqrt((1.0 + 1.0 / n) * scaled.var(axis=0, ddof=1) + 1.0)
+    return float(np.sum(stats.t(df=n - 1, loc=scaled.mean(axis=0), scale=scale).logpdf(point)))
 
 
 def _kde_log_density(scaled: Array, point: Array) -> float:
@@ -123,7 +124,7 @@ def test_steps_equal_a_numpy_computation_from_the_same_draws(
             sim.sun_direction,
             rng,
             step.consecutive_rejections,
-            verdict,
+            update_status=verdict,
         )
         draws = sampler.sample_all(
             step.belief,
@@ -230,7 +231,7 @@ def test_config_pickles_and_refuses_bad_values() -> None:
         config.admissible_torques = np.zeros((2, 2))
     with pytest.raises(CffdiError, match="kl_draws"):
         config.kl_draws = 0
-    assert config.tau == 50.0 and config.weight_floor == 1e-6  # refused values change nothing
+    assert config.tau == 50.0 and config.weight_floor == DiagnoserConfig().weight_floor
     with pytest.raises(CffdiError, match="not a pickled DiagnoserConfig"):
         DiagnoserConfig.__new__(DiagnoserConfig).__setstate__((1.0,))
     state = list(config.__getstate__())

@@ -8,7 +8,10 @@
 //   action      the torque u (body frame, N m) held over the frame, and do(δ_j);
 //   prediction  for each of N draws:
 //                 the true state x_{k-1} = x̂_{k-1} ⊕ L ξ, ξ ~ N(0, I_12), L L^T = P;
-//                 a severity s ~ U(severity_low, severity_high) and a fresh fault scenario from
+//                 a severity s from the prior U(severity_low, severity_high), stratified: draw i
+//                 of N takes its severity uniform in the i-th of N equal slices of the prior,
+//                 so that both ends are always represented (a severe fault sits at the prior's
+//                 edge, where 30 independent draws leave gaps), and a fresh fault scenario from
 //                 sample_fault_scenario(δ_j, s) (faults.h);
 //                 under δ1 the scene's spin about +z_C (below);
 //                 x_k = steps_per_frame RK4 steps of dt under u (Dynamics::step) and, under δ1,
@@ -41,27 +44,42 @@
 // The gate's verdict on each draw's pose (accepted, rejected, skipped) is kept beside r
 // (last_update_statuses): the pipeline reports its own verdict at k, which is what tells a spin
 // the filter rejects from a scene that merely shows fewer features.
-// Left out, with their effect: the pipeline's association and RANSAC (the records carry the
-// truth ids, so spurious δ2 features that the pipeline associates within its gate are not
-// counted in s1: a few at most per frame), and the per-step commanded torques (the filter here
-// predicts under their mean over the frame).
+// Left out, with their effect: RANSAC (the pose comes from the true detections, which RANSAC's
+// inliers approximate) and the per-step commanded torques (the filter here predicts under their
+// mean over the frame).
+//
+// Association clutter. The pipeline associates detections with every landmark it predicts in
+// view and facing (frontend.h's associate), mutually nearest within association.gate_px g. A
+// corner of the image that is no landmark (texture, a δ2 spurious feature) is matched to a
+// predicted landmark that was not detected (occluded, shadowed, outside the window, blurred)
+// when it lies within g of its projection and nothing nearer claims it, and then counts in
+// s1, s4 and s5 like a feature. The model draws it: each such landmark of a draw's frame gets a
+// clutter match with probability 1 - exp(-ρ π g²), ρ the pipeline's density of unmatched
+// detections at k-1 (PipelineHistory), at a pixel uniform in the gate. The matches join the
+// records, not the pose (RANSAC rejects them). With ρ = 0, as in the geometric mode without
+// spurious features, nothing is added and no number is drawn. Left out: clutter that takes the
+// place of a detected landmark's own match (the landmark's detection is nearer, within the
+// detector's noise), and the change of ρ within one frame.
 //
 // δ1 and the disturbance torque. In the truth the disturbance drives the body rate about the
 // optical axis to the spin ω_s with the time constant of faults.h, from an onset the hypothesis
 // does not know. A draw either has the filter already tracking the spin (odds
-// kSpinLearnedProbability, when the believed rate about z is one the fault can drive,
-// |ω̂_z| >= the slowest spin of the draw's severity: the disturbance holds it) or the rate at
-// x_{k-1} has gone a fraction h ~ U(0, 1) of the way from the belief's towards ω_s, and over the
-// frame the disturbance keeps driving it there. It overpowers the wheels about z, so u_z does
-// not move the spinning truth under δ1, as in the truth (where τ_d cancels u_z). Without the
-// spin-up the hypothesis predicts the full blur and motion from the first faulty frame, which
-// the truth shows only a few frames later. The EKF, which does not model the disturbance, sees
+// kSpinLearnedProbability, when the believed rate about z is one the fault can drive: the
+// disturbance holds it) or the rate at x_{k-1} has gone a fraction h ~ U(0, 1) of the way from
+// the belief's towards ω_s, and over the frame the disturbance keeps driving it there. The spins
+// the fault can drive are the prior's, |ω̂_z| in [kSlowestSpinFraction severity_low,
+// severity_high] kSevereSpinRate, whatever severity the draw takes: the severity is a nuisance,
+// and the filter's rate says which spin it is. The disturbance overpowers the wheels about z,
+// so u_z does not move the spinning truth under δ1, as in the truth (where τ_d cancels u_z).
+// Without the spin-up the hypothesis predicts the full blur and motion from the first faulty
+// frame, which the truth shows only a few frames later. The EKF, which does not model the disturbance, sees
 // the spin through the poses its gate lets in.
 // The prediction carries no process noise: the belief's P, not Q, is the uncertainty that
 // matters over one frame.
 //
 // Severity. The diagnoser does not know how severe a fault is: each draw takes its own severity
-// from the prior, by default uniform between the mild (kMildSeverity) and severe (1) ends.
+// from the prior, by default uniform between the mild (kMildSeverity) and severe (1) ends,
+// stratified over the draws (above).
 //
 // Common random numbers. sample_all draws the N belief samples ξ once and uses them under every
 // hypothesis, so that the differences between the hypotheses' distributions (the EI's KL terms)
@@ -69,8 +87,9 @@
 //
 // The candidate map. Before the draws are scored, the landmarks that no draw can detect are set
 // aside: those that face away from every sampled camera position (a bound over the positions'
-// spread, exact as a superset since translation does not depend on the fault) and those darker
-// than the healthy window's low end (no fault lowers it). The geometric detection visits
+// spread, exact as a superset since translation does not depend on the fault) and, without
+// association clutter, those darker than the healthy window's low end (no fault lowers it;
+// with clutter a dark landmark can still be matched). The geometric detection visits
 // landmarks in increasing index, and the dropped ones fail before any random draw, so the
 // numbers are the same as on the full map, at a fraction of the cost. Reliability tests see this
 // candidate map in their context, and the records' landmark ids index it.
@@ -143,16 +162,15 @@ class CounterfactualSampler {
                         const IlluminationWindow& healthy, const CounterfactualConfig& config,
                         std::shared_ptr<const MeshRayCaster> caster = nullptr);
 
-  // N x D draws of r under do(u), do(kind), D = registry().size(); `consecutive_rejections` is
-  // the pipeline's count of poses its gate rejected in a row up to k-1 (see the estimator).
-  // Throws InvalidArgument for a non-finite state or torque, a zero sun direction, a negative
-  // count, or a covariance that is not finite, symmetric (to 1e-9 relative) and positive
+  // N x D draws of r under do(u), do(kind), D = registry().size(), given the pipeline's
+  // history. Throws InvalidArgument for a non-finite state or torque, a zero sun direction, an
+  // invalid history, or a covariance that is not finite, symmetric (to 1e-9 relative) and positive
   // semi-definite (a zero covariance is a point belief).
   Eigen::MatrixXd sample(const State& x_prev_estimate,
                          const Eigen::Matrix<double, 12, 12>& covariance,
                          const Eigen::Vector3d& torque, FaultKind kind,
                          const Eigen::Vector3d& sun, std::mt19937_64& rng,
-                         int consecutive_rejections = 0);
+                         const PipelineHistory& history = {});
 
   // One N x D matrix per hypothesis, in order, with common belief draws (see above).
   std::vector<Eigen::MatrixXd> sample_all(const State& x_prev_estimate,
@@ -160,7 +178,7 @@ class CounterfactualSampler {
                                           const Eigen::Vector3d& torque,
                                           const std::vector<FaultKind>& hypotheses,
                                           const Eigen::Vector3d& sun, std::mt19937_64& rng,
-                                          int consecutive_rejections = 0);
+                                          const PipelineHistory& history = {});
 
   // The belief the EKF predicts after holding each torque of `torques` (body frame, N m) for one
   // frame in turn, from (x̂, P): the abduction of a frame further ahead, for predictions of a
@@ -192,7 +210,7 @@ class CounterfactualSampler {
   // without a fault) from fresh draws, and the filter's prediction for frame k.
   void draw_belief(const State& x_prev_estimate, const Eigen::Matrix<double, 12, 12>& covariance,
                    const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
-                   int consecutive_rejections, std::mt19937_64& rng);
+                   const PipelineHistory& history, std::mt19937_64& rng);
   // N x D draws under `kind` from the current belief_ / healthy_next_.
   void evaluate(FaultKind kind, const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
                 std::mt19937_64& rng, Eigen::MatrixXd& out, Eigen::VectorXi& verdicts);
@@ -208,6 +226,9 @@ class CounterfactualSampler {
                       std::mt19937_64& rng, UpdateStatus& verdict);
   void fill_record(FrameRecord& record, Detections detections, const State& estimate,
                    double time_s) const;
+  // Appends the association clutter of one frame to its detections (see above).
+  void add_clutter(const ProjectedLandmarks& projected, Detections& detections,
+                   std::mt19937_64& rng) const;
 
   LandmarkMap map_;
   PinholeCamera camera_;
@@ -235,6 +256,7 @@ class CounterfactualSampler {
   State prior_next_ = State::Zero();
   Eigen::Matrix<double, 12, 12> prior_covariance_ = Eigen::Matrix<double, 12, 12>::Identity();
   int consecutive_rejections_ = 0;
+  double clutter_probability_ = 0.0;  // a predicted landmark's chance of a clutter match
   Eigen::Matrix<double, Eigen::Dynamic, 3> pose_points_;  // the detected landmarks' p_C
   std::vector<Eigen::VectorXi> verdicts_;
   FrameRecord records_[2];

@@ -12,7 +12,13 @@
 //                 Gaussian  diagonal, mean and var(ddof = 1) + 1 per test (0 + 1 for N = 1);
 //                           the tests' correlations are left out on purpose: 30 draws in six
 //                           dimensions estimate them poorly, and a wrongly narrow direction
-//                           makes the likelihood overconfident;
+//                           makes the likelihood overconfident. The likelihood is this
+//                           Gaussian's posterior predictive: per test a Student t with N - 1
+//                           degrees of freedom and scale² (1 + 1/N) var + 1, because the mean
+//                           and variance are estimates from N draws (the plug-in Gaussian scores
+//                           an observation beyond the draws' extremes as if their tails were
+//                           known, and one frame then moves the weights by tens of nats); the EI
+//                           keeps the Gaussian, whose KLs are closed-form;
 //                 Kde       kernels h² Σ + I, h Scott's factor for N draws (the regularization
 //                           1/h² that fit_kde adds to Σ before scaling by h², density.h);
 //               ℓ_j = log p(r' / eps_r | δ_j);
@@ -65,16 +71,27 @@
 
 namespace cffdi {
 
-// The measured noise of the paper's six tests r1..r6, one standard deviation each.
+// The noise of the paper's six tests r1..r6 that the counterfactual model leaves out, one
+// standard deviation each, as `cffdi calibrate` measures it on fault-free flights of the
+// geometric mode (scenarios/fault_free.toml, seeds 0-19: the root mean square of the
+// observations' misfit beyond the δ0 draws' own spread): 0, 0, 7.5e-5, 1.7e-4, 6.1e-3 and
+// 2.1e-3. Floored at 1e-3, so that a density stays proper where the draws and the observation
+// agree exactly (r2 = 0 without stuck pixels; r1 to within a feature or two). The image mode has
+// its own (scenarios/*_image.toml).
 inline Eigen::VectorXd default_test_noise() {
-  return (Eigen::VectorXd(6) << 0.01, 0.05, 0.1, 0.05, 0.05, 0.1).finished();
+  return (Eigen::VectorXd(6) << 0.001, 0.001, 0.001, 0.001, 0.006, 0.002).finished();
 }
 
 struct DiagnoserConfig {
   // Likelihood-ratio threshold: a fault is declared when max_j p(r' | δ_j) / p(r' | δ_0) > tau.
   double tau = 100.0;
-  // Smallest hypothesis weight, so a belief can recover (M · weight_floor < 1).
-  double weight_floor = 1e-6;
+  // Smallest hypothesis weight, so a belief can recover (M · weight_floor < 1). The floor caps
+  // what the weights remember at log(1 / weight_floor) nats against a hypothesis; with the
+  // measured test noise one frame's evidence is tens of nats, so 1e-6 (13.8 nats) let one
+  // ambiguous frame undo seconds of consistent evidence, while 1e-12 (27.6 nats) still gives
+  // way within a frame or two to a hypothesis that explains the frames better. Chosen on the
+  // default body's severe and mild cases, seeds 0-29 (docs/counterfactual.md).
+  double weight_floor = 1e-12;
   // ε, the weight of the uniform outlier component of every density.
   double outlier_weight = 1e-9;
   // eps_r, one per test (the registry's size).
@@ -115,13 +132,13 @@ class Diagnoser {
 
   // One FDI step: the belief at k-1 (estimate and covariance over the tangent space), the torque
   // applied since, the observed tests r' at k (the registry's size, finite), the sun direction,
-  // the caller's generator, the pipeline's gate rejections in a row up to k-1, and its EKF's
+  // the caller's generator, the pipeline's history up to k-1 (counterfactual.h), and its EKF's
   // verdict on the pose at k (nullopt leaves it out of the evidence). The sampler's checks
-  // apply to the belief, torque and sun.
+  // apply to the belief, torque, sun and history.
   DiagnosisStep step(const State& belief, const Eigen::Matrix<double, 12, 12>& covariance,
                      const Eigen::Vector3d& torque, const Eigen::VectorXd& observed,
                      const Eigen::Vector3d& sun, std::mt19937_64& rng,
-                     int consecutive_rejections = 0,
+                     const PipelineHistory& history = {},
                      std::optional<UpdateStatus> observed_update = std::nullopt);
 
   // Uniform weights, nothing declared (a new episode).
@@ -142,7 +159,7 @@ class Diagnoser {
   void fit_effect_distribution(const State& belief,
                                const Eigen::Matrix<double, 12, 12>& covariance,
                                const Eigen::Vector3d& sun, const std::mt19937_64& common,
-                               int consecutive_rejections);
+                               const PipelineHistory& history);
   void scale(Eigen::MatrixXd& samples) const;
 
   CounterfactualSampler sampler_;

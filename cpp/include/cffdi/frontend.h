@@ -84,6 +84,11 @@ struct ProjectedLandmarks {
   Eigen::Matrix<double, Eigen::Dynamic, 3> camera_points;  // one row per id
   Eigen::Matrix<double, Eigen::Dynamic, 2> pixels;         // their noise-free projections
   Eigen::VectorXd brightness;                              // b_i, for the window of C(e)
+  // In view and facing, but occluded or in a cast shadow by the mesh's answers: never detected,
+  // yet the association (below) still predicts them, so that a corner of the image near one of
+  // their projections is matched to them (the counterfactual model's association clutter).
+  std::vector<int> hidden_ids;
+  Eigen::Matrix<double, Eigen::Dynamic, 2> hidden_pixels;  // one row per hidden id
 };
 // Fills `out` (reusing its storage).
 void project_landmarks(const LandmarkMap& map, const PinholeCamera& camera, const State& x,

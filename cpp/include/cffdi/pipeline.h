@@ -66,6 +66,18 @@ struct FrameResult {
   Eigen::VectorXd reliability;
 };
 
+// What the pipeline reported of its frames so far that the counterfactual model
+// (counterfactual.h) conditions on: PerceptionPipeline::history() after frame k-1.
+struct PipelineHistory {
+  // Poses the EKF's gate rejected in a row up to k-1 (the restart counter).
+  int consecutive_rejections = 0;
+  // The detections at k-1 that the association left unmatched, per square pixel: the density of
+  // the image's corners that belong to no landmark (counterfactual.h, "Association clutter").
+  double clutter_density_per_px2 = 0.0;
+  // Throws InvalidArgument for a negative count or a density that is negative or not finite.
+  void validate() const;
+};
+
 class PerceptionPipeline {
  public:
   PerceptionPipeline(LandmarkMap map, const PinholeCamera& camera, const Dynamics& dynamics,
@@ -84,6 +96,8 @@ class PerceptionPipeline {
   const Eigen::Matrix<double, 12, 12>& covariance() const { return ekf_.covariance(); }
   // Poses the EKF's gate rejected in a row up to the last frame (the restart counter).
   int consecutive_rejections() const { return consecutive_rejections_; }
+  // The restart counter and the last frame's unmatched detections per square pixel.
+  PipelineHistory history() const { return {consecutive_rejections_, clutter_density_}; }
   const LandmarkMap& map() const { return map_; }
   const PinholeCamera& camera() const { return camera_; }
   const ReliabilityRegistry& registry() const { return registry_; }
@@ -103,6 +117,7 @@ class PerceptionPipeline {
   Ekf ekf_;
   std::deque<FrameRecord> window_;
   int consecutive_rejections_ = 0;
+  double clutter_density_ = 0.0;
   Eigen::Matrix<double, Eigen::Dynamic, 3> points_;   // correspondence buffers, reused
   Eigen::Matrix<double, Eigen::Dynamic, 2> matched_;
 };

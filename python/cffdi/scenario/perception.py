@@ -8,11 +8,13 @@ from __future__ import annotations
 
 from typing import Literal
 
-from cffdi._core import DiagnoserConfig
+from cffdi._core import CounterfactualConfig, DiagnoserConfig
 from cffdi.scenario.schema import config_section, setting
 
-# The FDI step's defaults are the C++ library's (diagnoser.h); the scenario reads them there.
+# The FDI step's defaults are the C++ library's (diagnoser.h, counterfactual.h); the scenario
+# reads them there.
 _DIAGNOSER = DiagnoserConfig()
+_COUNTERFACTUAL = CounterfactualConfig()
 
 FAULT_NAMES = ("none", "dynamic_scene", "sensor_damage", "visually_deprived")
 Vec6 = tuple[float, float, float, float, float, float]
@@ -155,17 +157,17 @@ class FdiConfig:
     )
     test_noise: Vec6 = setting(
         tuple(float(v) for v in _DIAGNOSER.test_noise),
-        "Standard deviation of each test's own noise eps_r, added to every hypothesis' "
-        "covariance: what the geometric model leaves out (the estimate's noise in r3 and r6), "
-        "and a proper density for a test constant over the draws.",
+        "Standard deviation of each test's noise eps_r that the counterfactual model leaves out,"
+        " added to every hypothesis' density: `cffdi calibrate` measures it on fault-free"
+        " flights (its 'unmodelled noise' line). The default is the geometric mode's; an image"
+        " scenario sets its own.",
         gt=0.0,
     )
     severity_prior: tuple[float, float] = setting(
-        (1.0, 1.0),
+        (_COUNTERFACTUAL.severity_low, _COUNTERFACTUAL.severity_high),
         "The diagnoser's prior on a fault's severity: each counterfactual draw takes a severity"
-        " uniform between these ends; the diagnoser never reads fault.severity. [0.35, 1]"
-        " marginalises it from mild to severe; the default [1, 1] hypothesises the severe"
-        " faults (docs/counterfactual.md gives the measured difference).",
+        " uniform between these ends (stratified over the draws); the diagnoser never reads"
+        " fault.severity. The default spans the mild to the severe end.",
         ge=0.0,
         le=1.0,
     )
