@@ -62,7 +62,7 @@ from cffdi._core import (
     sample_fault_scenario,
     state_plus,
 )
-from cffdi.distributions import FAULT_KINDS, make_sampler
+from cffdi.sampler import FAULT_KINDS, make_sampler
 from cffdi.scenario import load_scenario
 from cffdi.simulation import Simulation, build_simulation
 

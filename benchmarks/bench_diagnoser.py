@@ -19,8 +19,8 @@ from pathlib import Path
 from bench_information import per_call_us
 from cffdi._core import Diagnoser, Rng
 from cffdi.diagnosis import make_diagnoser
-from cffdi.distributions import FAULT_KINDS, diagnosis_sampler
 from cffdi.episode import FdiStepInput, run_episode
+from cffdi.sampler import FAULT_KINDS, diagnosis_sampler
 from cffdi.scenario import load_scenario, with_overrides
 from cffdi.simulation import build_simulation
 

@@ -16,8 +16,8 @@ import numpy as np
 
 import cffdi
 from cffdi.scenario import load_scenario
-from cffdi.sensing import camera_image
 from cffdi.simulation import build_simulation
+from cffdi.world.sensing import camera_image
 
 
 def main() -> None:

@@ -24,7 +24,7 @@ import numpy as np
 
 from bench_information import per_call_us
 from cffdi._core import CounterfactualSampler, MeshRayCaster, Rng
-from cffdi.distributions import FAULT_KINDS, make_sampler
+from cffdi.sampler import FAULT_KINDS, make_sampler
 from cffdi.scenario import load_scenario, with_overrides
 from cffdi.simulation import build_simulation
 

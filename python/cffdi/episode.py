@@ -31,10 +31,10 @@ from cffdi._core import (
     state_plus,
 )
 from cffdi.diagnosis import EpisodeDiagnoser
-from cffdi.distributions import FAULT_KINDS
 from cffdi.errors import CffdiError
-from cffdi.sensing import perceive
+from cffdi.sampler import FAULT_KINDS
 from cffdi.simulation import Simulation
+from cffdi.world.sensing import perceive
 
 METHODS = ("none", "passive", "threshold")
 TESTS = [f"r{j}" for j in range(1, 7)]

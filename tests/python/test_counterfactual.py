@@ -31,8 +31,9 @@ from cffdi._core import (
     quat_to_dcm,
     sample_fault_scenario,
 )
-from cffdi.distributions import FAULT_KINDS, fault_distributions, make_sampler, sample_reliability
+from cffdi.distributions import fault_distributions, sample_reliability
 from cffdi.errors import CffdiError
+from cffdi.sampler import FAULT_KINDS, make_sampler
 from cffdi.simulation import Simulation
 
 ZERO_P = np.zeros((12, 12))

@@ -23,9 +23,9 @@ from cffdi._core import (
     UpdateStatus,
 )
 from cffdi.diagnosis import EpisodeDiagnoser, admissible_torques, diagnoser_config, make_diagnoser
-from cffdi.distributions import FAULT_KINDS, diagnosis_sampler
 from cffdi.episode import FdiStepInput, run_episode
 from cffdi.errors import CffdiError
+from cffdi.sampler import FAULT_KINDS, diagnosis_sampler
 from cffdi.scenario import ScenarioError, load_scenario, with_overrides
 from cffdi.scenario.perception import FdiConfig
 from cffdi.simulation import Simulation, build_simulation

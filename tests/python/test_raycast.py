@@ -20,10 +20,10 @@ from cffdi._core import (
     detect_geometric,
     sample_fault_scenario,
 )
-from cffdi.distributions import make_sampler
 from cffdi.errors import CffdiError
-from cffdi.sensing import mesh_visibility
+from cffdi.sampler import make_sampler
 from cffdi.simulation import Simulation, build_simulation
+from cffdi.world.sensing import mesh_visibility
 from cffdi.world.shape import ShapeModel
 
 ZERO_P = np.zeros((12, 12))

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cffdi import CffdiError, Diagnoser, FaultKind, Rng
-from cffdi.distributions import FAULT_KINDS, diagnosis_sampler
+from cffdi.sampler import FAULT_KINDS, diagnosis_sampler
 from cffdi.scm import FAULT_MODES, CausalModel, ancestors, fault_hypotheses
 
 

@@ -9,6 +9,7 @@ OpenCV's corners inside the pipeline (image_frontend.h).
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,8 +23,10 @@ from cffdi._core import (
     apply_image_effects,
     detect_geometric,
 )
-from cffdi.simulation import Simulation
 from cffdi.world.exposure import render_exposure
+
+if TYPE_CHECKING:  # simulation.py is built from the world: importing it back would be a cycle
+    from cffdi.simulation import Simulation
 
 
 def mesh_visibility(sim: Simulation, x: NDArray[np.float64]) -> MeshVisibility:
