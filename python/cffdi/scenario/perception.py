@@ -6,13 +6,25 @@ each key.
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
-from cffdi._core import DiagnoserConfig
+from cffdi._core import MILD_SEVERITY
+from cffdi.scenario.core_defaults import (
+    ASSOCIATION,
+    COUNTERFACTUAL,
+    DETECTION,
+    DIAGNOSER,
+    EKF,
+    IMAGE_NOISE,
+    PNP,
+    RELIABILITY,
+    VARIANT,
+    WINDOW,
+    enum_name,
+    floats,
+)
 from cffdi.scenario.schema import config_section, setting
-
-# The FDI step's defaults are the C++ library's (diagnoser.h); the scenario reads them there.
-_DIAGNOSER = DiagnoserConfig()
 
 FAULT_NAMES = ("none", "dynamic_scene", "sensor_damage", "visually_deprived")
 Vec6 = tuple[float, float, float, float, float, float]
@@ -27,7 +39,7 @@ class FaultConfig:
     )
     severity: Literal["mild", "severe", "custom"] = setting(
         "severe",
-        'Severity: "mild" (0.35) or "severe" (1.0), or "custom" for severity_level.',
+        f'Severity: "mild" ({MILD_SEVERITY:g}) or "severe" (1.0), or "custom" for severity_level.',
         choices=("mild", "severe", "custom"),
     )
     severity_level: float = setting(
@@ -51,22 +63,22 @@ class PerceptionConfig:
         lt=90.0,
     )
     illumination_low: float = setting(
-        0.08,
+        WINDOW.low,
         "Healthy window of detectable brightness, lower end (pixel value / 255).",
         ge=0.0,
         lt=1.0,
     )
     illumination_high: float = setting(
-        0.97, "Healthy window of detectable brightness, upper end.", gt=0.0, le=1.0
+        WINDOW.high, "Healthy window of detectable brightness, upper end.", gt=0.0, le=1.0
     )
     blur_scale_px: float = setting(
-        1.0,
+        DETECTION.blur_scale_px,
         "Geometric mode: a blur streak of s px loses a feature with 1 - exp(-s / scale).",
         unit="px",
         gt=0.0,
     )
     association_gate_px: float = setting(
-        6.0,
+        ASSOCIATION.gate_px,
         "Largest distance between a detection and a predicted landmark it is matched to.",
         unit="px",
         gt=0.0,
@@ -79,13 +91,16 @@ class PerceptionConfig:
         unit="px",
         gt=0.0,
     )
-    ransac_iterations: int = setting(100, "RANSAC iterations.", ge=1)
-    min_inliers: int = setting(6, "Fewest inliers of an accepted PnP pose.", ge=4)
+    ransac_iterations: int = setting(PNP.ransac_iterations, "RANSAC iterations.", ge=1)
+    min_inliers: int = setting(PNP.min_inliers, "Fewest inliers of an accepted PnP pose.", ge=4)
     huber_scale_px: float = setting(
-        1.0, "Scale of the Huber loss of the Ceres refinement.", unit="px", gt=0.0
+        PNP.huber_scale_px, "Scale of the Huber loss of the Ceres refinement.", unit="px", gt=0.0
     )
     ekf_position_noise: float = setting(
-        1e-4, "EKF process noise density of the position.", unit="m/sqrt(s)", gt=0.0
+        float(EKF.process_noise_density[0]),
+        "EKF process noise density of the position.",
+        unit="m/sqrt(s)",
+        gt=0.0,
     )
     ekf_velocity_noise: float = setting(
         2e-4, "EKF process noise density of the velocity.", unit="m/s/sqrt(s)", gt=0.0
@@ -109,7 +124,10 @@ class PerceptionConfig:
         0.05, "Standard deviation of the EKF's initial attitude error.", unit="deg", ge=0.0
     )
     read_noise_dn: float = setting(
-        2.0, "Image mode: sensor read noise added to each pixel.", unit="DN", ge=0.0
+        IMAGE_NOISE.read_noise_dn,
+        "Image mode: sensor read noise added to each pixel.",
+        unit="DN",
+        ge=0.0,
     )
 
 
@@ -118,17 +136,20 @@ class ReliabilityConfig:
     """The reliability tests s1..s6 (reliability.h) over a window of W = 2 frames."""
 
     scales: Vec6 = setting(
-        (15.0, 5.0, 20.0, 1.0, 2.0, 0.02),
+        floats(RELIABILITY.scales),
         "c1..c6 of the normalisation r1 = 1 - tanh(s1/c1), rj = tanh(sj/cj).",
         gt=0.0,
     )
     interframe_weights: tuple[float, float, float, float] = setting(
-        (0.01, 1.0, 1.0, 0.1),
+        floats(RELIABILITY.interframe_weights),
         "Weights of s6's tangent blocks [dp (1/m), dv (s/m), dtheta (1/rad), domega (s/rad)].",
         ge=0.0,
     )
     stationary_tolerance_px: float = setting(
-        1e-3, "Largest displacement of a stationary pixel between two frames.", unit="px", gt=0.0
+        RELIABILITY.stationary_tolerance_px,
+        "Largest displacement of a stationary pixel between two frames.",
+        unit="px",
+        gt=0.0,
     )
 
 
@@ -140,21 +161,23 @@ class FdiConfig:
         1.0, "Diagnosis starts at this time, as in the paper.", unit="s", ge=0.0
     )
     samples: int = setting(
-        30, "Counterfactual draws N per hypothesis and FDI step (the paper's 30).", ge=2
+        COUNTERFACTUAL.samples,
+        "Counterfactual draws N per hypothesis and FDI step (the paper's 30).",
+        ge=2,
     )
     density: Literal["gaussian", "kde"] = setting(
-        _DIAGNOSER.density.name.lower(),
+        enum_name(DIAGNOSER.density),
         "Density model of r under each hypothesis: per-test Gaussians, or a kernel density"
         " (Scott's bandwidth) whose kernels carry the tests' noise.",
         choices=("gaussian", "kde"),
     )
     tau: float = setting(
-        _DIAGNOSER.tau,
+        DIAGNOSER.tau,
         "Likelihood-ratio threshold: a fault is declared when max_j p(r|δ_j)/p(r|δ_0) > tau.",
         gt=1.0,
     )
     test_noise: Vec6 = setting(
-        tuple(float(v) for v in _DIAGNOSER.test_noise),
+        floats(DIAGNOSER.test_noise),
         "Standard deviation of each test's own noise eps_r, added to every hypothesis' "
         "covariance: what the geometric model leaves out (the estimate's noise in r3 and r6), "
         "and a proper density for a test constant over the draws.",
@@ -170,13 +193,13 @@ class FdiConfig:
         le=1.0,
     )
     weight_floor: float = setting(
-        _DIAGNOSER.weight_floor,
+        DIAGNOSER.weight_floor,
         "Smallest hypothesis weight, so a belief can recover.",
         gt=0.0,
         lt=0.25,
     )
     outlier_weight: float = setting(
-        _DIAGNOSER.outlier_weight,
+        DIAGNOSER.outlier_weight,
         "Weight of the uniform component over [0, 1]^6 mixed into every hypothesis' density of"
         " r: a frame that no hypothesis explains (the one after a filter restart, whose belief"
         " is too wide for any model) then moves the weights by little instead of by the tails"
@@ -202,7 +225,7 @@ class MismatchConfig:
     difference."""
 
     spin_axis_tilt_deg: float = setting(
-        0.0,
+        math.degrees(VARIANT.spin_axis_tilt_rad),
         "dynamic_scene: the spin axis is tilted by this angle from the optical axis, towards a"
         " random azimuth (the hypotheses spin about the optical axis).",
         unit="deg",
@@ -210,7 +233,7 @@ class MismatchConfig:
         le=90.0,
     )
     stuck_jitter_px: float = setting(
-        0.0,
+        VARIANT.stuck_jitter_px,
         "sensor_damage: each stuck pixel is detected N(0, jitter^2) per axis off its place, each"
         " frame (the hypotheses' stuck pixels do not move).",
         unit="px",
@@ -218,14 +241,14 @@ class MismatchConfig:
         le=5.0,
     )
     stuck_cluster_px: float = setting(
-        0.0,
+        VARIANT.stuck_cluster_px,
         "sensor_damage: the stuck pixels lie within this radius of one point of the broken"
         " region instead of spreading over it; 0 spreads them (the hypotheses' model).",
         unit="px",
         ge=0.0,
     )
     window_shape: Literal["both", "dark", "bright"] = setting(
-        "both",
+        enum_name(VARIANT.window_shape),
         "visually_deprived: which ends of the brightness window move: both (the hypotheses'"
         " model), only the dark end (a dim scene) or only the bright end (glare).",
         choices=("both", "dark", "bright"),

@@ -19,6 +19,16 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
+from cffdi.scenario.core_defaults import (
+    COUNTERFACTUAL,
+    DETECTION,
+    ENVIRONMENT,
+    GAINS,
+    SPACECRAFT,
+    camera_rate_hz,
+    diagonal,
+    floats,
+)
 from cffdi.scenario.perception import (
     FaultConfig,
     FdiConfig,
@@ -37,10 +47,10 @@ class SimulationConfig:
 
     duration_s: float = setting(10.0, "Length of the episode.", unit="s", gt=0.0)
     dynamics_dt_s: float = setting(
-        0.02, "Integration step of the truth dynamics (RK4).", unit="s", gt=0.0, le=1.0
+        COUNTERFACTUAL.dt, "Integration step of the truth dynamics (RK4).", unit="s", gt=0.0, le=1.0
     )
     camera_rate_hz: float = setting(
-        10.0,
+        camera_rate_hz(),
         "Frame rate; 1/camera_rate_hz must be a whole number of dynamics steps.",
         unit="Hz",
         gt=0.0,
@@ -90,13 +100,16 @@ class SunConfig:
     """Illumination; the body's rotation is neglected, so the sun is fixed in its frame."""
 
     direction: Vec3 = setting(
-        (1.0, 0.0, 0.0),
+        floats(ENVIRONMENT.sun_direction),
         "Direction from the asteroid towards the sun, asteroid frame.",
         nonzero=True,
         normalise=True,
     )
     distance_au: float = setting(
-        1.0, "Sun distance; scales irradiance and radiation pressure.", unit="AU", gt=0.0
+        ENVIRONMENT.solar_distance_au,
+        "Sun distance; scales irradiance and radiation pressure.",
+        unit="AU",
+        gt=0.0,
     )
 
 
@@ -121,9 +134,9 @@ class CameraConfig:
     height: int = setting(512, "Image height (H of the paper's tests).", unit="px", ge=64, le=4096)
     fov_deg: float = setting(30.0, "Horizontal field of view.", unit="deg", gt=1.0, lt=120.0)
     exposure_s: float = setting(0.04, "Exposure time t_exp.", unit="s", gt=0.0)
-    gain: float = setting(550.0, "Renderer gain from radiance to pixel value.", gt=0.0)
+    gain: float = setting(DETECTION.gain, "Renderer gain from radiance to pixel value.", gt=0.0)
     pixel_noise_px: float = setting(
-        0.2,
+        DETECTION.pixel_noise_px,
         "Geometric mode: standard deviation of the detected keypoints; 0.2 px is the image "
         "mode's corner detector on the landmark marks (benchmarks/bench_detectors.py).",
         unit="px",
@@ -135,18 +148,30 @@ class CameraConfig:
 class SpacecraftConfig:
     """Rigid-body parameters; the body frame is aligned with the camera axes, as in the paper."""
 
-    mass_kg: float = setting(20.0, "Spacecraft mass.", unit="kg", gt=0.0)
+    mass_kg: float = setting(SPACECRAFT.mass_kg, "Spacecraft mass.", unit="kg", gt=0.0)
     inertia_kg_m2: Vec3 = setting(
-        (0.40, 0.50, 0.30), "Principal moments of inertia J_c, body axes.", unit="kg m^2", gt=0.0
+        diagonal(SPACECRAFT.inertia_kg_m2),
+        "Principal moments of inertia J_c, body axes.",
+        unit="kg m^2",
+        gt=0.0,
     )
     max_torque_nm: Vec3 = setting(
-        (0.01, 0.01, 0.01), "Reaction wheel torque limit per body axis.", unit="N m", gt=0.0
+        floats(SPACECRAFT.max_torque_nm),
+        "Reaction wheel torque limit per body axis.",
+        unit="N m",
+        gt=0.0,
     )
     srp_area_m2: float = setting(
-        0.3, "Area facing the sun, for solar radiation pressure.", unit="m^2", ge=0.0
+        SPACECRAFT.srp_area_m2,
+        "Area facing the sun, for solar radiation pressure.",
+        unit="m^2",
+        ge=0.0,
     )
     srp_reflectivity: float = setting(
-        1.3, "Radiation pressure coefficient C_r (1 absorbs, 2 mirrors).", ge=1.0, le=2.0
+        SPACECRAFT.srp_reflectivity,
+        "Radiation pressure coefficient C_r (1 absorbs, 2 mirrors).",
+        ge=1.0,
+        le=2.0,
     )
     initial_pointing_error_deg: float = setting(
         0.0,
@@ -165,9 +190,9 @@ class ControllerConfig:
     """The nadir-pointing attitude controller, specified by its closed-loop response."""
 
     natural_frequency_rad_s: float = setting(
-        0.8, "Closed-loop natural frequency.", unit="rad/s", gt=0.0
+        GAINS.natural_frequency_rad_s, "Closed-loop natural frequency.", unit="rad/s", gt=0.0
     )
-    damping_ratio: float = setting(0.9, "Closed-loop damping ratio.", gt=0.0)
+    damping_ratio: float = setting(GAINS.damping_ratio, "Closed-loop damping ratio.", gt=0.0)
 
 
 @config_section

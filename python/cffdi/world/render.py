@@ -36,7 +36,7 @@ from embreex import rtcore_scene as rtcs
 from embreex.mesh_construction import TriangleMesh
 from numpy.typing import NDArray
 
-from cffdi._core import quat_to_rotation
+from cffdi._core import GeometricDetectionConfig, quat_to_rotation
 from cffdi.errors import CffdiError
 from cffdi.world.albedo import AlbedoModel
 from cffdi.world.shape import ShapeModel
@@ -44,7 +44,8 @@ from cffdi.world.shape import ShapeModel
 #: Default gain: the mean surface albedo (0.3) at normal incidence gives grey level 165 and a
 #: 45 degree incidence about 115; the brightest texture and landmark rings reach 255 only
 #: near normal incidence (well under 1% of lit pixels saturate in typical views).
-DEFAULT_GAIN: float = 550.0
+#: It is the C++ detection model's gain, which the geometric mode's brightness b_i uses.
+DEFAULT_GAIN: float = GeometricDetectionConfig().gain
 
 #: Quaternions farther than this from unit norm are rejected rather than normalised: a drift
 #: that large is a bug upstream, a smaller one is integration rounding and is normalised away.
