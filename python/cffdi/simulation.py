@@ -35,7 +35,9 @@ from cffdi._core import (
     WindowShape,
     fault_from_name,
 )
+from cffdi.errors import ScenarioError
 from cffdi.scenario import Scenario
+from cffdi.scenario.checks import orbit_problems
 from cffdi.world.albedo import AlbedoModel
 from cffdi.world.landmarks import Landmarks, sample_landmarks
 from cffdi.world.orbit import initial_state, sun_terminator_orbit
@@ -184,13 +186,15 @@ def build_simulation(scenario: Scenario, shape: ShapeModel | None = None) -> Sim
     )
     controller = NadirPointingController(dynamics, gains)
 
+    srp = float(np.linalg.norm(dynamics.solar_radiation_acceleration()))
+    _check_orbit(scenario, shape, srp)
     orbit = sun_terminator_orbit(
         shape.gm_m3_s2,
         scenario.orbit.radius_m,
         sun_direction,
         np.radians(scenario.orbit.phase_deg),
         retrograde=scenario.orbit.retrograde,
-        srp_acceleration_m_s2=float(np.linalg.norm(dynamics.solar_radiation_acceleration())),
+        srp_acceleration_m_s2=srp,
     )
     x0 = initial_state(
         orbit,
@@ -258,4 +262,25 @@ def build_simulation(scenario: Scenario, shape: ShapeModel | None = None) -> Sim
         reliability_config=reliability,
         healthy_window=window,
         image_noise=ImageNoiseConfig(read_noise_dn=per.read_noise_dn),
+    )
+
+
+def _check_orbit(scenario: Scenario, shape: ShapeModel, srp_acceleration_m_s2: float) -> None:
+    """The orbit's rules on the built body: a shape file's extent is known only now."""
+    problems = orbit_problems(
+        scenario.orbit.radius_m,
+        shape.bounding_radius_m,
+        shape.long_axis_m,
+        shape.gm_m3_s2,
+        srp_acceleration_m_s2,
+        scenario.camera.width,
+        scenario.camera.fov_deg,
+    )
+    if not problems:
+        return
+    body = "" if scenario.world.shape == "generated" else f" (world.shape = {scenario.world.shape})"
+    where = f" {scenario.source}" if scenario.source is not None else ""
+    lines = "\n".join(f"orbit.radius_m: {line}{body}" for line in problems)
+    raise ScenarioError(
+        f"invalid scenario{where} ({len(problems)} problem{'s' * (len(problems) > 1)}):\n{lines}"
     )

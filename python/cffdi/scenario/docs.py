@@ -89,7 +89,7 @@ def _table(cls: type, prefix: str) -> str:
             f"`{toml_value(spec.default)}`",
             spec.range_text or "any",
             spec.unit or "-",
-            spec.doc,
+            spec.doc_text,
         ]
         rows.append("| " + " | ".join(_escape(c) for c in cells) + " |")
     return "\n".join(rows) + "\n"
@@ -143,7 +143,7 @@ def _toml_table(obj: Any, comments: bool) -> list[str]:
     lines = []
     for name, spec in iter_specs(type(obj)):
         if comments:
-            lines += _comment(spec.doc + _comment_suffix(spec))
+            lines += _comment(spec.doc_text + _comment_suffix(spec))
         lines.append(f"{name} = {toml_value(getattr(obj, name))}")
     return lines
 

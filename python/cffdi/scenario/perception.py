@@ -91,7 +91,14 @@ class PerceptionConfig:
         unit="px",
         gt=0.0,
     )
-    ransac_iterations: int = setting(PNP.ransac_iterations, "RANSAC iterations.", ge=1)
+    ransac_iterations: int = setting(
+        PNP.ransac_iterations,
+        "RANSAC iterations.",
+        ge=1,
+        le=10000,
+        limit="a frame without a consensus runs them all, about 25 us each with 200"
+        " correspondences on one core (0.25 s at the bound).",
+    )
     min_inliers: int = setting(PNP.min_inliers, "Fewest inliers of an accepted PnP pose.", ge=4)
     huber_scale_px: float = setting(
         PNP.huber_scale_px, "Scale of the Huber loss of the Ceres refinement.", unit="px", gt=0.0
@@ -164,6 +171,9 @@ class FdiConfig:
         COUNTERFACTUAL.samples,
         "Counterfactual draws N per hypothesis and FDI step (the paper's 30).",
         ge=2,
+        le=1000,
+        limit="an FDI step costs about 40 ms (gaussian) or 120 ms (kde, quadratic in N) at 1000"
+        " draws on one core, against 1.3 ms at 30.",
     )
     density: Literal["gaussian", "kde"] = setting(
         enum_name(DIAGNOSER.density),

@@ -55,6 +55,12 @@ class Spec:
     nonzero: bool = False
     normalise: bool = False
     sentinel: str | None = None
+    limit: str = ""
+
+    @property
+    def doc_text(self) -> str:
+        """The doc as the docs and the default file show it: with the upper bound's reason."""
+        return f"{self.doc} Upper bound: {self.limit}" if self.limit else self.doc
 
     @property
     def type_text(self) -> str:
@@ -129,6 +135,7 @@ def setting(
     nonempty: bool = False,
     nonzero: bool = False,
     normalise: bool = False,
+    limit: str = "",
 ) -> Any:
     """Declare one scenario key as a dataclass field carrying its :class:`Spec`.
 
@@ -136,6 +143,8 @@ def setting(
     vector of that length) so the common case reads like a table row; pass ``kind="path"`` for
     a file path whose relative form is resolved against the scenario file.  The return type is
     ``Any`` so the field's annotation, not this helper, gives the attribute its static type.
+    ``limit`` says why an upper bound is there (what a larger value would cost), for keys
+    bounded only to keep a run finite; the docs print it.
     """
     if kind is None:
         kind = _infer_kind(default)
@@ -154,6 +163,7 @@ def setting(
         nonzero=nonzero,
         normalise=normalise,
         sentinel=default if kind == "path" else None,
+        limit=limit,
     )
     return dataclasses.field(default=default, metadata={SPEC_KEY: spec})
 
@@ -212,6 +222,8 @@ def config_section(cls: type) -> type:
             raise TypeError(
                 f"{cls.__name__}.{f.name}: annotation {hint!r} does not match kind {spec.kind}"
             )
+        if spec.limit and spec.le is None and spec.lt is None:
+            raise TypeError(f"{cls.__name__}.{f.name}: a limit's reason needs an upper bound")
         if spec.kind == "vector" and spec.nonzero and math.hypot(*spec.default) == 0.0:
             raise TypeError(f"{cls.__name__}.{f.name}: the default must be non-zero")
     return dc

@@ -36,7 +36,7 @@ from cffdi.scenario.perception import (
     PerceptionConfig,
     ReliabilityConfig,
 )
-from cffdi.scenario.schema import config_section, cross_check, section, section_to_dict, setting
+from cffdi.scenario.schema import config_section, section, section_to_dict, setting
 
 Vec3 = tuple[float, float, float]
 
@@ -72,19 +72,43 @@ class WorldConfig:
     )
     shape_seed: int = setting(7, "Seed of the generated body's shape.", ge=0)
     subdivisions: int = setting(
-        6, "Icosphere subdivision level of the generated body (20 * 4^n faces).", ge=3, le=8
+        6,
+        "Icosphere subdivision level of the generated body (20 * 4^n faces).",
+        ge=3,
+        le=8,
+        limit="level 8 has 1.3 million faces and takes about 9 s to generate on one core; each"
+        " level quadruples faces and time.",
     )
     equivalent_diameter_m: float = setting(
-        340.0, "Diameter of the sphere with the generated body's volume.", unit="m", gt=0.0
+        340.0,
+        "Diameter of the sphere with the generated body's volume.",
+        unit="m",
+        ge=1.0,
+        le=1e6,
     )
     long_axis_m: float = setting(
         450.0,
         "Longest extent of the generated body; must exceed equivalent_diameter_m.",
         unit="m",
-        gt=0.0,
+        ge=1.0,
+        le=3e6,
     )
-    craters: int = setting(60, "Number of craters on the generated body.", ge=0)
-    boulders: int = setting(150, "Number of boulders on the generated body.", ge=0)
+    craters: int = setting(
+        60,
+        "Number of craters on the generated body.",
+        ge=0,
+        le=1000,
+        limit="each crater costs about 0.5 ms of generation at subdivisions 6 (8 ms at 8) on"
+        " one core.",
+    )
+    boulders: int = setting(
+        150,
+        "Number of boulders on the generated body.",
+        ge=0,
+        le=2000,
+        limit="each boulder costs about 0.2 ms of generation at subdivisions 6 (3 ms at 8) on"
+        " one core.",
+    )
     bulk_density_kg_m3: float = setting(
         2600.0, "Bulk density; gives the body's mass and gravity.", unit="kg/m^3", gt=0.0
     )
@@ -126,12 +150,20 @@ class OrbitConfig:
     retrograde: bool = setting(False, "Fly the orbit in the opposite sense.")
 
 
+_IMAGE_LIMIT = (
+    "image mode casts a ray per pixel and frame: about 8 s per frame at 4096 x 4096 on one core"
+    " (0.25 s at 512 x 512)."
+)
+
+
 @config_section
 class CameraConfig:
     """The pinhole camera; exposure enters the paper's sharpness test s4 and motion blur."""
 
-    width: int = setting(512, "Image width.", unit="px", ge=64, le=4096)
-    height: int = setting(512, "Image height (H of the paper's tests).", unit="px", ge=64, le=4096)
+    width: int = setting(512, "Image width.", unit="px", ge=64, le=4096, limit=_IMAGE_LIMIT)
+    height: int = setting(
+        512, "Image height (H of the paper's tests).", unit="px", ge=64, le=4096, limit=_IMAGE_LIMIT
+    )
     fov_deg: float = setting(30.0, "Horizontal field of view.", unit="deg", gt=1.0, lt=120.0)
     exposure_s: float = setting(0.04, "Exposure time t_exp.", unit="s", gt=0.0)
     gain: float = setting(DETECTION.gain, "Renderer gain from radiance to pixel value.", gt=0.0)
@@ -215,7 +247,11 @@ class Scenario:
     """
 
     name: str = setting("default", "Label written into summary.json and results.", nonempty=True)
-    seed: int = setting(0, "Seed of the episode's random draws; --seed overrides it.", ge=0)
+    seed: int = setting(
+        0,
+        "Seed of the episode's random draws; --seed overrides it.",
+        ge=0,
+    )
     mode: Literal["geometric", "image"] = setting(
         "geometric",
         "Truth perception model: projected keypoints, or rendered images.",
@@ -249,114 +285,6 @@ class Scenario:
         return with_overrides(self, overrides)
 
 
-@cross_check(
-    "simulation.camera_rate_hz",
-    "simulation.dynamics_dt_s",
-    doc="1/camera_rate_hz is a whole number of dynamics steps (within 1e-9 s).",
-)
-def _camera_period(rate_hz: float, dt_s: float) -> str | None:
-    period = 1.0 / rate_hz
-    steps = round(period / dt_s)
-    if steps >= 1 and abs(period - steps * dt_s) <= 1e-9:
-        return None
-    hint = 1.0 / (max(steps, 1) * dt_s)
-    return (
-        f"the camera period 1/{rate_hz:g} Hz = {period:g} s is {period / dt_s:.6g} dynamics "
-        f"steps of simulation.dynamics_dt_s = {dt_s:g} s; it must be a whole number "
-        f"(e.g. camera_rate_hz = {hint:.9g})"
-    )
-
-
-@cross_check(
-    "simulation.duration_s",
-    "simulation.dynamics_dt_s",
-    doc="duration_s lasts at least one dynamics step.",
-)
-def _duration(duration_s: float, dt_s: float) -> str | None:
-    if duration_s >= dt_s:
-        return None
-    return f"{duration_s:g} s is shorter than one step of simulation.dynamics_dt_s = {dt_s:g} s"
-
-
-@cross_check(
-    "world.long_axis_m",
-    "world.equivalent_diameter_m",
-    doc="long_axis_m exceeds equivalent_diameter_m (only a sphere has them equal).",
-)
-def _long_axis(long_axis_m: float, diameter_m: float) -> str | None:
-    if long_axis_m > diameter_m:
-        return None
-    return f"{long_axis_m:g} m must exceed world.equivalent_diameter_m = {diameter_m:g} m"
-
-
-@cross_check(
-    "orbit.radius_m",
-    "world.long_axis_m",
-    doc="radius_m exceeds half of world.long_axis_m, so the orbit clears the body.",
-)
-def _orbit_radius(radius_m: float, long_axis_m: float) -> str | None:
-    if radius_m > 0.5 * long_axis_m:
-        return None
-    return (
-        f"{radius_m:g} m is inside the body: it must exceed half of "
-        f"world.long_axis_m = {long_axis_m:g} m, i.e. {0.5 * long_axis_m:g} m"
-    )
-
-
-@cross_check(
-    "fdi.severity_prior",
-    doc="severity_prior is [low, high] with low <= high and high > 0.",
-)
-def _severity_prior(prior: tuple[float, float]) -> str | None:
-    low, high = prior
-    if low > high:
-        return f"[{low:g}, {high:g}] is empty: the low end must not exceed the high end"
-    if high <= 0.0:
-        return "[0, 0] holds no fault: the high end must be > 0"
-    return None
-
-
-@cross_check(
-    "fdi.admissible_torque_nm",
-    "spacecraft.max_torque_nm",
-    doc="admissible_torque_nm is within the wheels' limit about the camera's x and z axes.",
-)
-def _admissible_torque(torque_nm: float, limit_nm: Vec3) -> str | None:
-    reach = min(limit_nm[0], limit_nm[2])
-    if torque_nm <= reach:
-        return None
-    return (
-        f"{torque_nm:g} N m exceeds the wheels' limit about x or z, spacecraft.max_torque_nm ="
-        f" {list(limit_nm)}: the candidates would saturate to the same torque"
-    )
-
-
-@cross_check(
-    "perception.illumination_low",
-    "perception.illumination_high",
-    doc="illumination_low is below illumination_high.",
-)
-def _illumination(low: float, high: float) -> str | None:
-    if low < high:
-        return None
-    return f"{low:g} must be below perception.illumination_high = {high:g}"
-
-
-@cross_check(
-    "spacecraft.inertia_kg_m2",
-    doc="the principal moments satisfy the triangle inequality, as a rigid body's must.",
-)
-def _inertia(moments: Vec3) -> str | None:
-    a, b, c = moments
-    tolerance = 1e-12 * (a + b + c)
-    if a + b >= c - tolerance and b + c >= a - tolerance and a + c >= b - tolerance:
-        return None
-    return (
-        f"principal moments {list(moments)} are not those of a rigid body: each must be at "
-        "most the sum of the other two"
-    )
-
-
 __all__ = [
     "CameraConfig",
     "ControllerConfig",
@@ -368,3 +296,6 @@ __all__ = [
     "SunConfig",
     "WorldConfig",
 ]
+
+# Registers the cross-field checks; they read keys of every section.
+import cffdi.scenario.checks  # noqa: E402, F401

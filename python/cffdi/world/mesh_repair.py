@@ -51,6 +51,9 @@ MAX_FILLED_HOLE_EDGES: int = 8
 #: 0.1, a 10:1 cigar about 0.005): less is a flat or degenerate surface, not a body.
 MIN_VOLUME_FRACTION: float = 1e-4
 
+#: Larger coordinates have cubes (volumes) and squared distances beyond double precision.
+MAX_COORDINATE: float = 1e100
+
 _BINARY_STL_HEADER = 84
 _BINARY_STL_FACET = 50
 _ZERO_INDEX = re.compile(rb"^f\s(?:.*\s)?0(?:/|\s|$)", re.MULTILINE)
@@ -172,6 +175,11 @@ def repair_mesh(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, ShapeRepair]:
     if not np.all(np.isfinite(vertices)):
         bad = int(np.count_nonzero(~np.isfinite(vertices).all(axis=1)))
         raise ShapeModelError(f"{bad} vertices have non-finite coordinates")
+    reach = float(np.abs(vertices).max()) if len(vertices) else 0.0
+    if reach > MAX_COORDINATE:
+        raise ShapeModelError(
+            f"coordinates reach {reach:.3g} file units: the volume, their cube, would overflow"
+        )
     if faces.size and (faces.min() < 0 or faces.max() >= len(vertices)):
         raise ShapeModelError(f"face indices must lie in [0, {len(vertices)})")
     size = float(np.linalg.norm(np.ptp(vertices[np.unique(faces)], axis=0)))
@@ -371,6 +379,7 @@ def _turn_outward(faces: Faces, vertices: NDArray[np.float64]) -> Faces:
 
 
 __all__ = [
+    "MAX_COORDINATE",
     "MAX_FILLED_HOLE_EDGES",
     "MERGE_TOLERANCE",
     "MIN_VOLUME_FRACTION",

@@ -42,6 +42,13 @@ DEFAULT_BULK_DENSITY_KG_M3: float = 2600.0
 
 _SUPPORTED_SUFFIXES = (".obj", ".ply", ".stl")
 
+#: The extent a loaded body may have once scaled, in metres from the file's origin: from a
+#: boulder to well beyond any small body. Outside, a scale is wrong by orders of magnitude, and
+#: far outside the volume and the moments of inertia (the fifth power of the size) leave double
+#: precision.
+MIN_BODY_REACH_M: float = 1e-3
+MAX_BODY_REACH_M: float = 1e8
+
 
 @dataclass(frozen=True, eq=False)
 class ShapeModel:
@@ -287,5 +294,12 @@ def load_shape(
         ) from None
     logger.info("shape model %s: %s", p, repair.summary())
     mesh.apply_scale(float(scale))
+    reach = float(np.abs(mesh.vertices).max())
+    if not MIN_BODY_REACH_M <= reach <= MAX_BODY_REACH_M:
+        raise ShapeModelError(
+            f"{p}: at scale {scale:g} its vertices reach {reach:.3g} m from the file's origin:"
+            f" not a body between {MIN_BODY_REACH_M:g} m and {MAX_BODY_REACH_M:g} m (is the"
+            " scale right?)"
+        )
     recentre(mesh)
     return ShapeModel(mesh=mesh, bulk_density_kg_m3=density, name=p.stem, repair=repair)
