@@ -3,15 +3,21 @@ results table, ``results.csv``, with a summary table and plot per scenario and m
 
 An episode is identified by its key (scenario name, method, seed). Its row is appended to
 ``results.csv`` the moment it finishes, so a killed campaign keeps every finished episode and a
-rerun with the same output directory runs only the episodes missing from the file.
+rerun with the same output directory runs only the episodes missing from the file. The local
+pool's workers ignore Ctrl-C (the campaign stops them) and exit when the campaign's process
+dies, so that a killed campaign leaves no process behind.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import functools
 import multiprocessing
 import os
+import signal
+import sys
+import threading
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -230,13 +236,69 @@ def _local(pending: Sequence[Episode], workers: int | None) -> Iterator[Outcome]
     pool = ProcessPoolExecutor(
         max_workers=min(workers or os.cpu_count() or 1, len(pending)),
         mp_context=multiprocessing.get_context("spawn"),
+        initializer=_worker_start,
+        initargs=(os.getpid(),),
     )
+    finished = False
     try:
-        futures = {pool.submit(run_one, episode): episode for episode in pending}
+        # The workers start during the submissions: with Ctrl-C blocked, they inherit it blocked
+        # until they ignore it, so that one arriving while they import is not theirs to report.
+        with _sigint_blocked():
+            futures = {pool.submit(run_one, episode): episode for episode in pending}
         for future in as_completed(futures):
             yield futures[future], _outcome(future)
+        finished = True
     finally:
+        if not finished:
+            # Interrupted (Ctrl-C, an error, the caller closing us): the running episodes are
+            # lost anyway, so the workers go now rather than after their episode.
+            _terminate_workers(pool)
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+_PARENT_POLL_S = 0.5
+
+
+@contextlib.contextmanager
+def _sigint_blocked() -> Iterator[None]:
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)  # a Ctrl-C meanwhile is raised now
+
+
+def _worker_start(parent: int) -> None:
+    """In each worker: Ctrl-C is the campaign's to handle, and the worker dies with it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    if sys.platform.startswith("linux"):
+        # The kernel kills the worker the moment the campaign's process dies, even mid-episode.
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    else:
+        threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+    if os.getppid() != parent:  # the campaign died before the watch began
+        os._exit(1)
+
+
+def _watch_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        threading.Event().wait(_PARENT_POLL_S)
+    os._exit(1)
+
+
+def _terminate_workers(pool: ProcessPoolExecutor) -> None:
+    terminate = getattr(pool, "terminate_workers", None)  # Python 3.14
+    if terminate is not None:
+        terminate()
+        return
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        process.terminate()
 
 
 def _dask(pending: Sequence[Episode], address: str) -> Iterator[Outcome]:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import io
 import statistics
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -13,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from cffdi.errors import CffdiError
+from cffdi.scenario.perception import FAULT_NAMES
 
 COLUMNS = [
     *("scenario", "method", "seed", "mode", "true_fault", "severity", "fault_onset_s"),
@@ -57,24 +59,107 @@ def _number(text: str) -> float | None:
 
 
 def read_results(path: Path) -> list[Row]:
-    """The rows of a results.csv (none if it does not exist yet).
+    """The finished rows of a results.csv (none if it does not exist yet).
 
-    Raises CffdiError if the file has other columns: it is not this table, so it is left as is.
+    A last line without its newline is a row a kill cut short, not a finished episode, and is
+    left out (the appender drops it). Anything else that is not this table's (other columns,
+    bytes that are not UTF-8, a row of the wrong length, a cell that is not its column's, the
+    same episode twice) raises a CffdiError naming the line, and the file is left as is.
     """
-    if not path.exists() or path.stat().st_size == 0:
+    if not path.exists():
         return []
-    with path.open(newline="") as f:
-        reader = csv.reader(f)
-        header = next(reader, [])
-        if header != COLUMNS:
-            raise CffdiError(
-                f"{path} has the columns {header}, not a campaign's {COLUMNS}; it is left "
-                "untouched: move it away or choose another output directory"
-            )
-        # A row cut short by a kill mid-write is not a finished episode.
-        return [
-            dict(zip(COLUMNS, cells, strict=True)) for cells in reader if len(cells) == len(COLUMNS)
-        ]
+    data = path.read_bytes()
+    finished = data[: data.rfind(b"\n") + 1]
+    if not finished:
+        # Empty, or a header cut short before its newline.
+        if _HEADER.startswith(data):
+            return []
+        finished = data + b"\n"  # not a cut header: its columns are reported below
+    try:
+        text = finished.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = finished.count(b"\n", 0, exc.start) + 1
+        raise _bad(path, line, f"not UTF-8 text (bad byte at offset {exc.start})") from None
+    reader = csv.reader(io.StringIO(text, newline=""))
+    header = next(reader, [])
+    if header != COLUMNS:
+        raise CffdiError(
+            f"{path} has the columns {header}, not a campaign's {COLUMNS}; it is left "
+            "untouched: move it away or choose another output directory"
+        )
+    rows: list[Row] = []
+    lines: dict[EpisodeKey, int] = {}
+    for cells in reader:
+        line = reader.line_num
+        if len(cells) != len(COLUMNS):
+            raise _bad(path, line, f"{len(cells)} cells, not the {len(COLUMNS)} columns")
+        row = dict(zip(COLUMNS, cells, strict=True))
+        for column, cell_text in row.items():
+            problem = _CELL_RULES[column](cell_text)
+            if problem is not None:
+                raise _bad(path, line, f"{column} = {cell_text!r}: {problem}")
+        key = row_key(row, path)
+        if key in lines:
+            raise _bad(path, line, f"episode {key} again (first on line {lines[key]})")
+        lines[key] = line
+        rows.append(row)
+    return rows
+
+
+def _bad(path: Path, line: int, problem: str) -> CffdiError:
+    return CffdiError(
+        f"{path}, line {line}: {problem}; the file is left untouched: correct or delete the "
+        "line (a rerun flies a deleted episode again), or choose another output directory"
+    )
+
+
+def _choice(*allowed: str) -> Callable[[str], str | None]:
+    def check(text: str) -> str | None:
+        return None if text in allowed else f"expected one of {', '.join(allowed)}"
+
+    return check
+
+
+def _float(text: str, *, optional: bool = False) -> str | None:
+    if optional and text == "":
+        return None
+    try:
+        float(text)
+    except ValueError:
+        return "expected a number" + (" or an empty cell" if optional else "")
+    return None
+
+
+def _seed(text: str) -> str | None:
+    return None if text.isdigit() and text.isascii() else "expected an integer >= 0"
+
+
+def _name(text: str) -> str | None:
+    return None if text else "expected a name"
+
+
+_FAULTS = _choice(*FAULT_NAMES)
+_CELL_RULES: dict[str, Callable[[str], str | None]] = {
+    "scenario": _name,
+    "method": _name,
+    "seed": _seed,
+    "mode": _choice("geometric", "image"),
+    "true_fault": _FAULTS,
+    "severity": _choice("none", "mild", "severe", "custom"),
+    "fault_onset_s": lambda t: _float(t, optional=True),
+    "detected_at_s": lambda t: _float(t, optional=True),
+    "isolated_at_s": lambda t: _float(t, optional=True),
+    "isolated_fault": _FAULTS,
+    "within_0_4_s": _choice("True", "False"),
+    "false_alarm": _choice("True", "False"),
+    "pnp_success_rate": _float,
+    "position_error_rms_m": _float,
+    "attitude_error_rms_deg": _float,
+    "tracking_error_rms": _float,
+    "mean_ei": lambda t: _float(t, optional=True),
+    "fdi_ms": _float,
+}
+_HEADER = (",".join(COLUMNS) + "\n").encode()
 
 
 def row_key(row: Row, path: Path) -> EpisodeKey:

@@ -2,12 +2,14 @@
 into one resumable results table, ``cffdi validate`` checks scenario files, ``cffdi
 distributions`` draws the reliability-test distributions of two views (the paper's Fig. 3),
 ``cffdi calibrate`` measures how well the counterfactual model's predictions fit the pipeline.
-Exit status 0 on success, 1 on a bad scenario or a failed run, 2 on bad usage.
+Exit status 0 on success, 1 on a bad scenario, a failed run or a file that cannot be written
+(one line on stderr, never a traceback), 2 on bad usage, 130 when interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -28,7 +30,7 @@ def _parser() -> argparse.ArgumentParser:
         "--method", default="none", help="FDI method: none, passive (PF) or threshold (FB)"
     )
     run.add_argument("--seed", type=int, default=None, help="seed (default: the scenario's)")
-    run.add_argument("--out", type=Path, required=True, help="output directory")
+    run.add_argument("--out", required=True, help="output directory")
     run.add_argument("--no-plots", action="store_true", help="skip the images and plots")
     run.add_argument(
         "--progress",
@@ -52,7 +54,7 @@ def _parser() -> argparse.ArgumentParser:
         "--seeds", type=int, default=10, help="number of seeds per scenario and method"
     )
     campaign.add_argument("--seed-start", type=int, default=0, help="first seed (default 0)")
-    campaign.add_argument("--out", type=Path, required=True, help="output directory")
+    campaign.add_argument("--out", required=True, help="output directory")
     where = campaign.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=None, help="local processes (default: CPUs)")
     where.add_argument(
@@ -72,7 +74,7 @@ def _parser() -> argparse.ArgumentParser:
         "distributions", help="plot p(r | x, do(delta_j)) for two views (the paper's Fig. 3)"
     )
     dist.add_argument("scenario", type=Path, help="scenario TOML file")
-    dist.add_argument("--out", type=Path, required=True, help="output PNG file")
+    dist.add_argument("--out", required=True, help="output PNG file")
     dist.add_argument("--samples", type=int, default=300, help="draws per fault and view")
     dist.add_argument("--seed", type=int, default=0, help="seed of the draws")
     dist.add_argument(
@@ -86,7 +88,7 @@ def _parser() -> argparse.ArgumentParser:
     cal.add_argument("scenario", type=Path, help="scenario TOML file")
     cal.add_argument("--seeds", type=int, default=20, help="number of seeds (default 20)")
     cal.add_argument("--seed-start", type=int, default=0, help="first seed (default 0)")
-    cal.add_argument("--out", type=Path, required=True, help="output directory")
+    cal.add_argument("--out", required=True, help="output directory")
     cal.add_argument("--workers", type=int, default=1, help="local processes (default 1)")
     cal.add_argument(
         "--progress",
@@ -113,6 +115,33 @@ def _validate(paths: Sequence[Path]) -> int:
     return status
 
 
+def _out_problems(text: str, *, file_suffix: str | None = None) -> list[str]:
+    """What is wrong with an --out, checked (and its directory created) before any work."""
+    from cffdi.calibration_report import output_dir
+
+    if not text.strip():
+        return ["--out must not be empty"]
+    out = Path(text)
+    if file_suffix is not None:
+        if out.suffix.lower() != file_suffix:
+            return [f"--out must name a {file_suffix} file, got {text}"]
+        if out.is_dir():
+            return [f"--out {out} is a directory, not a {file_suffix} file"]
+        out = out.parent
+    try:
+        output_dir(out)
+    except CffdiError as exc:
+        return [f"--{exc}"]
+    return []
+
+
+def _usage(command: str, problems: Sequence[str]) -> int | None:
+    """Print the usage problems; 2 if there were any."""
+    for line in problems:
+        print(f"cffdi {command}: {line}", file=sys.stderr)
+    return 2 if problems else None
+
+
 def _distributions(args: argparse.Namespace) -> int:
     import numpy as np
 
@@ -121,9 +150,10 @@ def _distributions(args: argparse.Namespace) -> int:
     from cffdi.scenario import load_scenario
     from cffdi.simulation import build_simulation
 
-    if args.samples < 2:
-        print("cffdi distributions: --samples must be at least 2", file=sys.stderr)
-        return 2
+    problems = ["--samples must be at least 2"] if args.samples < 2 else []
+    status = _usage("distributions", problems or _out_problems(args.out, file_suffix=".png"))
+    if status is not None:
+        return status
     base = load_scenario(args.scenario)
     view1 = build_simulation(base)
     # View 2: a quarter orbit on, looking 10 degrees off the centre, so the scene differs.
@@ -143,7 +173,7 @@ def _distributions(args: argparse.Namespace) -> int:
             fault_distributions(sim, sim.initial_state, args.severity, args.samples, args.seed)
         )
         titles.append(f"view {i + 1}")
-    path = plot_distributions(views, titles, args.out)
+    path = plot_distributions(views, titles, Path(args.out))
     for title, samples in zip(titles, views, strict=True):
         for fault, r in samples.items():
             means = " ".join(f"{m:.3f}" for m in np.mean(r, axis=0))
@@ -158,13 +188,15 @@ def _run(args: argparse.Namespace) -> int:
     from cffdi.scenario import load_scenario
     from cffdi.simulation import build_simulation
 
-    if args.method not in METHODS:
-        print(f"cffdi run: --method must be one of {', '.join(METHODS)}", file=sys.stderr)
-        return 2
+    problems = [] if args.method in METHODS else [f"--method must be one of {', '.join(METHODS)}"]
+    status = _usage("run", problems or _out_problems(args.out))
+    if status is not None:
+        return status
+    out = Path(args.out)
     scenario = load_scenario(args.scenario)
     sim = build_simulation(scenario)
     result = run_episode(sim, method=args.method, seed=args.seed, progress=args.progress)
-    files = write_outputs(result, args.out)
+    files = write_outputs(result, out)
     if not args.no_plots:
         from cffdi.plots import plot_episode, save_view
 
@@ -176,9 +208,9 @@ def _run(args: argparse.Namespace) -> int:
             with_points=False,
         )
         files.append(
-            save_view(frame.image, args.out / "view.png", f"{scenario.name}: first frame, t = 0 s")
+            save_view(frame.image, out / "view.png", f"{scenario.name}: first frame, t = 0 s")
         )
-        files.append(plot_episode(result, args.out / "episode.png"))
+        files.append(plot_episode(result, out / "episode.png"))
     s = result.summary
     print(
         f"{s['scenario']} ({s['mode']}, fault {s['true_fault']}): {s['frames']} frames over "
@@ -229,20 +261,27 @@ def _campaign(args: argparse.Namespace) -> int:
     from cffdi.campaign_results import format_table
 
     problems = _campaign_usage(args, CAMPAIGN_METHODS)
-    for line in problems:
-        print(f"cffdi campaign: {line}", file=sys.stderr)
-    if problems:
-        return 2
+    status = _usage("campaign", problems or _out_problems(args.out))
+    if status is not None:
+        return status
     seeds = range(args.seed_start, args.seed_start + args.seeds)
-    result = run_campaign(
-        args.scenarios,
-        args.methods,
-        seeds,
-        args.out,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        progress=args.progress,
-    )
+    try:
+        result = run_campaign(
+            args.scenarios,
+            args.methods,
+            seeds,
+            Path(args.out),
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=args.progress,
+        )
+    except KeyboardInterrupt:
+        print(
+            f"cffdi campaign: interrupted; the finished episodes are kept in "
+            f"{Path(args.out) / 'results.csv'}, and the same command flies the rest",
+            file=sys.stderr,
+        )
+        return 130
     print(
         f"{len(result.rows)} episodes: {len(result.ran)} run now, "
         f"{len(result.rows) - len(result.ran)} already in {result.files[0]}"
@@ -255,7 +294,7 @@ def _campaign(args: argparse.Namespace) -> int:
 
 def _calibrate(args: argparse.Namespace) -> int:
     from cffdi.calibration import calibrate
-    from cffdi.calibration_report import format_table, output_dir, write_calibration
+    from cffdi.calibration_report import format_table, write_calibration
     from cffdi.scenario import load_scenario
 
     problems = []
@@ -265,20 +304,14 @@ def _calibrate(args: argparse.Namespace) -> int:
         problems.append(f"--seed-start must be at least 0, got {args.seed_start}")
     if args.workers < 1:
         problems.append(f"--workers must be at least 1, got {args.workers}")
-    if not problems:
-        # Checked before any episode flies, so a bad --out costs nothing.
-        try:
-            output_dir(args.out)
-        except CffdiError as exc:
-            problems.append(f"--{exc}")
-    for line in problems:
-        print(f"cffdi calibrate: {line}", file=sys.stderr)
-    if problems:
-        return 2
+    # Checked before any episode flies, so a bad --out costs nothing.
+    status = _usage("calibrate", problems or _out_problems(args.out))
+    if status is not None:
+        return status
     scenario = load_scenario(args.scenario)
     seeds = range(args.seed_start, args.seed_start + args.seeds)
     result = calibrate(scenario, seeds, workers=args.workers, progress=args.progress)
-    files = write_calibration(result, args.out)
+    files = write_calibration(result, Path(args.out))
     print(format_table(result))
     for path in files:
         print(f"  wrote {path}")
@@ -289,18 +322,35 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``cffdi`` command."""
     args = _parser().parse_args(argv)
     try:
-        if args.command == "validate":
-            return _validate(args.scenarios)
-        if args.command == "distributions":
-            return _distributions(args)
-        if args.command == "campaign":
-            return _campaign(args)
-        if args.command == "calibrate":
-            return _calibrate(args)
-        return _run(args)
+        return _dispatch(args)
     except CffdiError as exc:
         print(f"cffdi {args.command}: {exc}", file=sys.stderr)
         return 1
+    except BrokenPipeError:
+        # The reader of stdout left (`cffdi ... | head`): what is still buffered goes nowhere,
+        # so that the interpreter's last flush does not fail again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        print(f"cffdi {args.command}: standard output was closed", file=sys.stderr)
+        return 1
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"cffdi {args.command}: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"cffdi {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    if args.command == "validate":
+        return _validate(args.scenarios)
+    if args.command == "distributions":
+        return _distributions(args)
+    if args.command == "campaign":
+        return _campaign(args)
+    if args.command == "calibrate":
+        return _calibrate(args)
+    return _run(args)
 
 
 if __name__ == "__main__":

@@ -245,3 +245,13 @@ def _inliers(min_inliers: int, landmarks: int) -> str | None:
         f"{min_inliers} inliers cannot come from world.landmarks = {landmarks}: the camera sees at"
         f" most the side of the body that faces it, about {landmarks // 2} landmarks"
     )
+
+
+@cross_check("name", doc="name has no control characters: it labels one line of results.csv.")
+def _name(name: str) -> str | None:
+    if name.isprintable():
+        return None
+    return (
+        f"{name!r} has a control character (a line break, a tab...); results.csv keeps one line"
+        " per episode"
+    )
