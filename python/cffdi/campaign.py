@@ -277,6 +277,9 @@ def _worker_start(parent: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if hasattr(signal, "pthread_sigmask"):
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    # tqdm's default lock is a named semaphore of the spawned worker; a worker stopped mid-episode
+    # would leave it to the resource tracker, which then warns. A worker draws no bars.
+    tqdm.set_lock(threading.RLock())
     if sys.platform.startswith("linux"):
         # The kernel kills the worker the moment the campaign's process dies, even mid-episode.
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)

@@ -42,12 +42,20 @@ def _camera_period(rate_hz: float, dt_s: float) -> str | None:
 @cross_check(
     "simulation.duration_s",
     "simulation.dynamics_dt_s",
-    doc="duration_s lasts at least one dynamics step.",
+    doc=f"duration_s lasts at least one dynamics step and at most {MAX_DYNAMICS_STEPS:,}, so"
+    " that a run stays finite (about 90 s of geometric mode on one core).",
 )
 def _duration(duration_s: float, dt_s: float) -> str | None:
-    if duration_s >= dt_s:
+    if duration_s < dt_s:
+        return f"{duration_s:g} s is shorter than one step of simulation.dynamics_dt_s = {dt_s:g} s"
+    steps = duration_s / dt_s
+    if steps <= MAX_DYNAMICS_STEPS:
         return None
-    return f"{duration_s:g} s is shorter than one step of simulation.dynamics_dt_s = {dt_s:g} s"
+    return (
+        f"{duration_s:g} s is {steps:.4g} steps of simulation.dynamics_dt_s = {dt_s:g} s, more"
+        f" than the {MAX_DYNAMICS_STEPS:,} an episode may take (at most"
+        f" {MAX_DYNAMICS_STEPS * dt_s:g} s at this step)"
+    )
 
 
 @cross_check(
@@ -212,23 +220,6 @@ def _onset(onset_s: float, duration_s: float, kind: str) -> str | None:
     return (
         f"{onset_s:g} s is not before the end of the episode, simulation.duration_s ="
         f' {duration_s:g} s: the {kind} fault would never act (kind = "none" flies no fault)'
-    )
-
-
-@cross_check(
-    "simulation.duration_s",
-    "simulation.dynamics_dt_s",
-    doc=f"duration_s is at most {MAX_DYNAMICS_STEPS:,} dynamics steps, so that a run stays"
-    " finite (about 90 s of geometric mode on one core).",
-)
-def _steps(duration_s: float, dt_s: float) -> str | None:
-    steps = duration_s / dt_s
-    if steps <= MAX_DYNAMICS_STEPS:
-        return None
-    return (
-        f"{duration_s:g} s is {steps:.4g} steps of simulation.dynamics_dt_s = {dt_s:g} s, more"
-        f" than the {MAX_DYNAMICS_STEPS:,} an episode may take (at most"
-        f" {MAX_DYNAMICS_STEPS * dt_s:g} s at this step)"
     )
 
 
