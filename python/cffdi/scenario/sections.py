@@ -98,16 +98,16 @@ class WorldConfig:
         "Number of craters on the generated body.",
         ge=0,
         le=1000,
-        limit="each crater costs about 0.5 ms of generation at subdivisions 6 (8 ms at 8) on"
-        " one core.",
+        limit="each crater costs about 0.5 ms of generation at subdivisions 6 on one core, a"
+        " cost that grows with the vertices (16 times as many at 8).",
     )
     boulders: int = setting(
         150,
         "Number of boulders on the generated body.",
         ge=0,
         le=2000,
-        limit="each boulder costs about 0.2 ms of generation at subdivisions 6 (3 ms at 8) on"
-        " one core.",
+        limit="each boulder costs about 0.2 ms of generation at subdivisions 6 on one core, a"
+        " cost that grows with the vertices (16 times as many at 8).",
     )
     bulk_density_kg_m3: float = setting(
         2600.0, "Bulk density; gives the body's mass and gravity.", unit="kg/m^3", gt=0.0
