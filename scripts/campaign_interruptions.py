@@ -128,7 +128,9 @@ def kill_rounds(
             out = work / f"{kill}-{round_}"
             argv = command(scenario, seeds, out)
             for _ in range(args.kills):
-                problems += interrupt(argv, kill, rng.uniform(0.3, args.max_delay))
+                # From 1 s: a Ctrl-C while Python imports the cffdi package, before its command
+                # line runs, is Python's own (a KeyboardInterrupt traceback).
+                problems += interrupt(argv, kill, rng.uniform(1.0, args.max_delay))
                 kills += 1
             done = subprocess.run(argv, capture_output=True, text=True, timeout=600)
             if done.returncode != 0:

@@ -40,6 +40,7 @@ from cffdi.campaign_results import (
 )
 from cffdi.episode import METHODS, run_episode
 from cffdi.errors import CffdiError
+from cffdi.interrupts import sigint_deferred
 from cffdi.scenario import Scenario, load_scenario
 from cffdi.simulation import Simulation, build_simulation
 
@@ -243,7 +244,7 @@ def _local(pending: Sequence[Episode], workers: int | None) -> Iterator[Outcome]
     try:
         # The workers start during the submissions: with Ctrl-C blocked, they inherit it blocked
         # until they ignore it, so that one arriving while they import is not theirs to report.
-        with _sigint_blocked():
+        with sigint_deferred():
             futures = {pool.submit(run_one, episode): episode for episode in pending}
         for future in as_completed(futures):
             yield futures[future], _outcome(future)
@@ -258,18 +259,6 @@ def _local(pending: Sequence[Episode], workers: int | None) -> Iterator[Outcome]
 
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
 _PARENT_POLL_S = 0.5
-
-
-@contextlib.contextmanager
-def _sigint_blocked() -> Iterator[None]:
-    if not hasattr(signal, "pthread_sigmask"):
-        yield
-        return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)  # a Ctrl-C meanwhile is raised now
 
 
 def _worker_start(parent: int) -> None:

@@ -9,6 +9,7 @@ Exit status 0 on success, 1 on a bad scenario, a failed run or a file that canno
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
 from collections.abc import Sequence
@@ -16,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from cffdi.errors import CffdiError
+from cffdi.interrupts import sigint_deferred
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -341,7 +343,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+# What each command imports: loaded with Ctrl-C deferred (cffdi.interrupts says why).
+_MODULES = {
+    "validate": ("cffdi.scenario",),
+    "distributions": ("cffdi.distributions", "cffdi.plots", "cffdi.calibration_report"),
+    "campaign": ("cffdi.campaign", "cffdi.calibration_report", "cffdi.plots"),
+    "calibrate": ("cffdi.calibration", "cffdi.calibration_report", "cffdi.calibration_plot"),
+    "run": ("cffdi.episode", "cffdi.outputs", "cffdi.plots", "cffdi.calibration_report"),
+}
+
+
 def _dispatch(args: argparse.Namespace) -> int:
+    with sigint_deferred():
+        for module in _MODULES[args.command]:
+            importlib.import_module(module)
     if args.command == "validate":
         return _validate(args.scenarios)
     if args.command == "distributions":
