@@ -24,7 +24,7 @@ from cffdi._core import (
     Rng,
     threshold_baseline,
 )
-from cffdi.distributions import diagnosis_sampler
+from cffdi.sampler import diagnosis_sampler
 from cffdi.errors import CffdiError
 from cffdi.scenario.perception import FdiConfig
 from cffdi.scm import fault_hypotheses
