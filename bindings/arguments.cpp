@@ -1,8 +1,12 @@
 #include "arguments.h"
 
+#include <array>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <sstream>
+#include <unordered_set>
+#include <utility>
 
 namespace cffdi::bindings {
 
@@ -190,6 +194,72 @@ std::vector<FaultKind> fault_kinds_arg(const py::handle& obj, const char* name) 
   }
   if (out.empty()) throw InvalidArgument(std::string("argument '") + name + "': must not be empty");
   return out;
+}
+
+namespace {
+
+std::mutex& busy_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+std::unordered_set<const void*>& busy_objects() {
+  static std::unordered_set<const void*> objects;
+  return objects;
+}
+
+}  // namespace
+
+BusyGuard::BusyGuard(const void* object, const char* type_name) : object_(object) {
+  const std::lock_guard<std::mutex> lock(busy_mutex());
+  if (!busy_objects().insert(object).second) {
+    throw InvalidArgument(std::string(type_name) +
+                          " is in use by another thread; use one per thread");
+  }
+}
+
+BusyGuard::~BusyGuard() {
+  const std::lock_guard<std::mutex> lock(busy_mutex());
+  busy_objects().erase(object_);
+}
+
+namespace {
+
+// pybind11 calls type_info::operator_new only to allocate the value of an instance that has none,
+// which is an instance made by __new__ whose __init__ never ran: the one place to refuse it.
+// The hook takes only a size, so each class gets its own instantiation, which knows its name.
+constexpr std::size_t kMaxClasses = 128;
+
+std::array<std::string, kMaxClasses>& class_names() {
+  static std::array<std::string, kMaxClasses> names;
+  return names;
+}
+
+template <std::size_t I>
+void* refuse_uninitialised(std::size_t) {
+  throw py::type_error(class_names()[I] +
+                       " is not initialised: it was made with __new__ and its __init__ never "
+                       "ran; create it by calling " + class_names()[I] + "(...)");
+}
+
+template <std::size_t... I>
+constexpr std::array<void* (*)(std::size_t), sizeof...(I)> refusers(std::index_sequence<I...>) {
+  return {{&refuse_uninitialised<I>...}};
+}
+
+}  // namespace
+
+void refuse_uninitialised_instances(py::module_& m) {
+  static constexpr auto table = refusers(std::make_index_sequence<kMaxClasses>{});
+  std::size_t next = 0;
+  for (const auto& item : py::dict(m.attr("__dict__"))) {
+    if (!PyType_Check(item.second.ptr())) continue;
+    auto* info = py::detail::get_type_info(reinterpret_cast<PyTypeObject*>(item.second.ptr()));
+    if (info == nullptr) continue;
+    if (next == kMaxClasses) py::pybind11_fail("refuse_uninitialised_instances: raise kMaxClasses");
+    class_names()[next] = py::str(item.second.attr("__name__"));
+    info->operator_new = table[next++];
+  }
 }
 
 }  // namespace cffdi::bindings

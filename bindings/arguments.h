@@ -10,6 +10,7 @@
 #include <pybind11/pybind11.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -110,6 +111,95 @@ auto validated_setter(Value Config::*field, Convert convert) {
     self = std::move(copy);
   };
 }
+
+// A config's field as a property: the getter returns a copy, the setter is validated_setter.
+// Every rule lives in the struct's validate(), so the property and the constructor agree.
+template <class Class, class Config, class Value>
+Class& checked_field(Class& cls, const char* name, Value Config::*field, const char* doc) {
+  return cls.def_property(
+      name, [field](const Config& c) { return c.*field; }, validated_setter(field), doc);
+}
+
+template <class Class, class Config, class Value, class Convert>
+Class& checked_field(Class& cls, const char* name, Value Config::*field, Convert convert,
+                     const char* doc) {
+  return cls.def_property(
+      name, [field](const Config& c) { return c.*field; }, validated_setter(field, convert), doc);
+}
+
+// A config built by `make` and checked by its validate() before Python sees it.
+template <class Config>
+Config validated(Config config) {
+  config.validate();
+  return config;
+}
+
+// Pickling of a config as the tuple of its fields, in the given order; unpickling casts each
+// entry back, then runs validate(), so a tampered state is refused like a bad argument.
+template <class Config, class... Values>
+auto checked_pickle(const char* type_name, Values Config::*... fields) {
+  return py::pickle(
+      [fields...](const Config& c) { return py::make_tuple(c.*fields...); },
+      [type_name, fields...](const py::tuple& t) {
+        if (t.size() != sizeof...(fields)) {
+          throw InvalidArgument(std::string("argument 'state': not a pickled ") + type_name);
+        }
+        Config c;
+        std::size_t i = 0;
+        try {
+          ((c.*fields = t[i++].template cast<Values>()), ...);
+        } catch (const py::cast_error&) {
+          throw InvalidArgument(std::string("argument 'state': entry ") + std::to_string(i - 1) +
+                                " of a pickled " + type_name + " has the wrong type");
+        }
+        c.validate();
+        return c;
+      });
+}
+
+// Enum values from Python are checked against the members: pybind11 would accept FaultKind(99)
+// (and unpickle it), which then reaches switch statements that have no such case.
+template <class Enum>
+void checked_enum(py::enum_<Enum>& e) {
+  std::vector<long long> values;
+  for (const auto& item : py::dict(e.attr("__members__"))) {
+    values.push_back(py::int_(py::reinterpret_borrow<py::object>(item.second)).template cast<long long>());
+  }
+  const std::string name = py::str(e.attr("__name__"));
+  auto check = [values, name](long long v) {
+    if (std::find(values.begin(), values.end(), v) == values.end()) {
+      throw InvalidArgument("argument 'value': " + std::to_string(v) + " is not a " + name);
+    }
+    return static_cast<Enum>(v);
+  };
+  e.def(py::init(check), py::arg("value"), py::prepend());
+  e.def(
+      "__setstate__",
+      [check](py::detail::value_and_holder& v_h, long long state) {
+        py::detail::initimpl::setstate<py::enum_<Enum>>(v_h, check(state),
+                                                        Py_TYPE(v_h.inst) != v_h.type->type);
+      },
+      py::detail::is_new_style_constructor(), py::arg("state"), py::prepend());
+}
+
+// Refuses a second call on an object that is in a call already, from another thread: the
+// sampler, the diagnoser and the pipeline reuse buffers, and their methods release the GIL, so
+// two threads on one of them would free the same memory twice. Taken with the GIL held, before
+// it is released, and dropped after it is taken back.
+class BusyGuard {
+ public:
+  BusyGuard(const void* object, const char* type_name);
+  ~BusyGuard();
+  BusyGuard(const BusyGuard&) = delete;
+  BusyGuard& operator=(const BusyGuard&) = delete;
+
+ private:
+  const void* object_;
+};
+
+// Makes every class of the module refuse an instance that was made with Class.__new__ and never
+// initialised: pybind11 would hand its methods unconstructed memory.
+void refuse_uninitialised_instances(py::module_& m);
 
 // A non-empty sequence of FaultKind (not a string).
 std::vector<FaultKind> fault_kinds_arg(const py::handle& obj, const char* name);

@@ -9,9 +9,11 @@
 #include "cffdi/backend.h"
 
 namespace py = pybind11;
-using cffdi::bindings::non_negative_arg;
+using cffdi::bindings::checked_enum;
+using cffdi::bindings::checked_field;
+using cffdi::bindings::checked_pickle;
 using cffdi::bindings::positive_arg;
-using cffdi::bindings::severity_arg;
+using cffdi::bindings::validated;
 using cffdi::Ekf;
 using cffdi::EkfConfig;
 using cffdi::InvalidArgument;
@@ -30,30 +32,8 @@ namespace {
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 using Matrix12d = Eigen::Matrix<double, 12, 12>;
 
-// Attribute checks name the attribute the way a keyword argument is named, so the same message
-// serves the constructor and the setter.
-int at_least_arg(int value, int minimum, const char* name) {
-  if (value < minimum) {
-    throw InvalidArgument(std::string("argument '") + name + "': must be >= " +
-                          std::to_string(minimum) + ", got " + std::to_string(value));
-  }
-  return value;
-}
-
-double confidence_arg(double value) {
-  if (!(std::isfinite(value) && value > 0.0 && value < 1.0)) {
-    throw InvalidArgument("argument 'ransac_confidence': must lie in (0, 1), got " +
-                          std::to_string(value));
-  }
-  return value;
-}
-
 Eigen::Matrix<double, 12, 1> density_arg(const py::handle& obj) {
-  const auto d = vector_arg<12>(obj, "process_noise_density");
-  if ((d.array() < 0.0).any()) {
-    throw InvalidArgument("argument 'process_noise_density': entries must be >= 0");
-  }
-  return d;
+  return vector_arg<12>(obj, "process_noise_density");
 }
 
 std::vector<int> inliers_arg(const py::handle& obj) {
@@ -95,7 +75,7 @@ std::string pnp_repr(const PnpConfig& c) {
 }  // namespace
 
 void bind_backend(py::module_& m) {
-  py::enum_<PoseStatus>(m, "PoseStatus", R"doc(Outcome of a pose estimate (backend.h).
+  checked_enum(py::enum_<PoseStatus>(m, "PoseStatus", R"doc(Outcome of a pose estimate (backend.h).
 
 Member names are those of pose_status_name: ok, too_few_correspondences, ransac_failed,
 refinement_failed, non_finite. Only ``ok`` carries a pose; the others are reliability signals.
@@ -108,37 +88,31 @@ refinement_failed, non_finite. Only ``ok`` carries a pose; the others are reliab
       .value("refinement_failed", PoseStatus::RefinementFailed,
              "The refinement did not converge, or the inliers leave the pose undetermined "
              "(collinear or coincident landmarks).")
-      .value("non_finite", PoseStatus::NonFinite, "An input row or the result was NaN or infinite.");
+      .value("non_finite", PoseStatus::NonFinite, "An input row or the result was NaN or infinite."));
   m.def("pose_status_name", &cffdi::pose_status_name, py::arg("status"),
         "The name of a PoseStatus: 'ok', 'too_few_correspondences', 'ransac_failed', "
         "'refinement_failed' or 'non_finite'.");
 
-  py::enum_<UpdateStatus>(m, "UpdateStatus", R"doc(Outcome of an EKF pose update.
+  checked_enum(py::enum_<UpdateStatus>(m, "UpdateStatus", R"doc(Outcome of an EKF pose update.
 
 accepted: fused; rejected: the innovation failed the chi-square gate (state unchanged);
 skipped: the pose was not ok or carried no usable information (state unchanged).
 )doc")
       .value("accepted", UpdateStatus::Accepted, "The pose was fused.")
       .value("rejected", UpdateStatus::Rejected, "The chi-square gate rejected the innovation.")
-      .value("skipped", UpdateStatus::Skipped, "No usable pose; the state stays as predicted.");
+      .value("skipped", UpdateStatus::Skipped, "No usable pose; the state stays as predicted."));
   m.def("update_status_name", &cffdi::update_status_name, py::arg("status"),
         "The name of an UpdateStatus: 'accepted', 'rejected' or 'skipped'.");
 
   const PnpConfig pnp_default{};
-  py::class_<PnpConfig>(m, "PnpConfig", "Settings of the PnP RANSAC and its Ceres refinement.")
+  py::class_<PnpConfig> pnp(m, "PnpConfig", "Settings of the PnP RANSAC and its Ceres refinement.");
+  pnp
       .def(py::init([](int min_correspondences, int ransac_iterations, double ransac_threshold_px,
                        double ransac_confidence, int min_inliers, bool refine,
                        double huber_scale_px, double pixel_sigma_px) {
-             PnpConfig c;
-             c.min_correspondences = at_least_arg(min_correspondences, 4, "min_correspondences");
-             c.ransac_iterations = at_least_arg(ransac_iterations, 1, "ransac_iterations");
-             c.ransac_threshold_px = positive_arg(ransac_threshold_px, "ransac_threshold_px");
-             c.ransac_confidence = confidence_arg(ransac_confidence);
-             c.min_inliers = at_least_arg(min_inliers, 3, "min_inliers");
-             c.refine = refine;
-             c.huber_scale_px = positive_arg(huber_scale_px, "huber_scale_px");
-             c.pixel_sigma_px = positive_arg(pixel_sigma_px, "pixel_sigma_px");
-             return c;
+             return validated(PnpConfig{min_correspondences, ransac_iterations, ransac_threshold_px,
+                                        ransac_confidence, min_inliers, refine, huber_scale_px,
+                                        pixel_sigma_px});
            }),
            py::arg("min_correspondences") = pnp_default.min_correspondences,
            py::arg("ransac_iterations") = pnp_default.ransac_iterations,
@@ -167,62 +141,33 @@ huber_scale_px : float
 pixel_sigma_px : float
     Keypoint noise, pixels; scales the reported covariance.
 )doc")
-      .def_property(
-          "min_correspondences", [](const PnpConfig& c) { return c.min_correspondences; },
-          [](PnpConfig& c, int v) { c.min_correspondences = at_least_arg(v, 4, "min_correspondences"); },
-          "Fewer correspondences give too_few_correspondences.")
-      .def_property(
-          "ransac_iterations", [](const PnpConfig& c) { return c.ransac_iterations; },
-          [](PnpConfig& c, int v) { c.ransac_iterations = at_least_arg(v, 1, "ransac_iterations"); },
-          "Most RANSAC samples drawn.")
-      .def_property(
-          "ransac_threshold_px", [](const PnpConfig& c) { return c.ransac_threshold_px; },
-          [](PnpConfig& c, double v) { c.ransac_threshold_px = positive_arg(v, "ransac_threshold_px"); },
-          "Inlier reprojection threshold, pixels.")
-      .def_property(
-          "ransac_confidence", [](const PnpConfig& c) { return c.ransac_confidence; },
-          [](PnpConfig& c, double v) { c.ransac_confidence = confidence_arg(v); },
-          "RANSAC's early-stopping confidence, in (0, 1).")
-      .def_property(
-          "min_inliers", [](const PnpConfig& c) { return c.min_inliers; },
-          [](PnpConfig& c, int v) { c.min_inliers = at_least_arg(v, 3, "min_inliers"); },
-          "Fewer inliers give ransac_failed.")
-      .def_readwrite("refine", &PnpConfig::refine, "Whether the Ceres refinement runs.")
-      .def_property(
-          "huber_scale_px", [](const PnpConfig& c) { return c.huber_scale_px; },
-          [](PnpConfig& c, double v) { c.huber_scale_px = positive_arg(v, "huber_scale_px"); },
-          "Huber scale of the refinement, pixels.")
-      .def_property(
-          "pixel_sigma_px", [](const PnpConfig& c) { return c.pixel_sigma_px; },
-          [](PnpConfig& c, double v) { c.pixel_sigma_px = positive_arg(v, "pixel_sigma_px"); },
-          "Keypoint noise that scales the covariance, pixels.")
+      .def("validate", &PnpConfig::validate, "Raise CffdiError naming the field that is out of range.")
       .def("__repr__", &pnp_repr)
-      .def(py::pickle(
-          [](const PnpConfig& c) {
-            return py::make_tuple(c.min_correspondences, c.ransac_iterations,
-                                  c.ransac_threshold_px, c.ransac_confidence, c.min_inliers,
-                                  c.refine, c.huber_scale_px, c.pixel_sigma_px);
-          },
-          [](const py::tuple& t) {
-            if (t.size() != 8) throw InvalidArgument("argument 'state': not a pickled PnpConfig");
-            PnpConfig c;
-            c.min_correspondences = t[0].cast<int>();
-            c.ransac_iterations = t[1].cast<int>();
-            c.ransac_threshold_px = t[2].cast<double>();
-            c.ransac_confidence = t[3].cast<double>();
-            c.min_inliers = t[4].cast<int>();
-            c.refine = t[5].cast<bool>();
-            c.huber_scale_px = t[6].cast<double>();
-            c.pixel_sigma_px = t[7].cast<double>();
-            return c;
-          }));
+      .def(checked_pickle("PnpConfig", &PnpConfig::min_correspondences, &PnpConfig::ransac_iterations,
+                          &PnpConfig::ransac_threshold_px, &PnpConfig::ransac_confidence,
+                          &PnpConfig::min_inliers, &PnpConfig::refine, &PnpConfig::huber_scale_px,
+                          &PnpConfig::pixel_sigma_px));
+  checked_field(pnp, "min_correspondences", &PnpConfig::min_correspondences,
+                "Fewer correspondences give too_few_correspondences.");
+  checked_field(pnp, "ransac_iterations", &PnpConfig::ransac_iterations, "Most RANSAC samples drawn.");
+  checked_field(pnp, "ransac_threshold_px", &PnpConfig::ransac_threshold_px,
+                "Inlier reprojection threshold, pixels.");
+  checked_field(pnp, "ransac_confidence", &PnpConfig::ransac_confidence,
+                "RANSAC's early-stopping confidence, in (0, 1).");
+  checked_field(pnp, "min_inliers", &PnpConfig::min_inliers, "Fewer inliers give ransac_failed.");
+  checked_field(pnp, "refine", &PnpConfig::refine, "Whether the Ceres refinement runs.");
+  checked_field(pnp, "huber_scale_px", &PnpConfig::huber_scale_px,
+                "Huber scale of the refinement, pixels.");
+  checked_field(pnp, "pixel_sigma_px", &PnpConfig::pixel_sigma_px,
+                "Keypoint noise that scales the covariance, pixels.");
 
-  py::class_<EkfConfig>(m, "EkfConfig", "Process noise and gate of the EKF.")
+  py::class_<EkfConfig> ekf(m, "EkfConfig", "Process noise and gate of the EKF.");
+  ekf
       .def(py::init([](const ArrayLike& density, double gate) {
              EkfConfig c;
              if (!density.is_none()) c.process_noise_density = density_arg(density);
-             c.gate_chi2 = positive_arg(gate, "gate_chi2");
-             return c;
+             c.gate_chi2 = gate;
+             return validated(c);
            }),
            py::arg_v("process_noise_density", py::none(), "None"),
            py::arg("gate_chi2") = EkfConfig{}.gate_chi2,
@@ -235,15 +180,11 @@ gate_chi2 : float
     Pose updates whose squared Mahalanobis innovation exceeds this are rejected (6 dof;
     22.46 is the 0.999 quantile).
 )doc")
-      .def_property(
-          "process_noise_density",
-          [](const EkfConfig& c) { return Eigen::Matrix<double, 12, 1>(c.process_noise_density); },
-          [](EkfConfig& c, const ArrayLike& v) { c.process_noise_density = density_arg(v); },
-          "Noise densities (12,) of [p, v, theta, omega], per sqrt(s).")
-      .def_property(
-          "gate_chi2", [](const EkfConfig& c) { return c.gate_chi2; },
-          [](EkfConfig& c, double v) { c.gate_chi2 = positive_arg(v, "gate_chi2"); },
-          "Chi-square gate of the pose update (6 dof).")
+      .def("validate", &EkfConfig::validate, "Raise CffdiError naming the field that is out of range.");
+  checked_field(ekf, "process_noise_density", &EkfConfig::process_noise_density, density_arg,
+                "Noise densities (12,) of [p, v, theta, omega], per sqrt(s).");
+  checked_field(ekf, "gate_chi2", &EkfConfig::gate_chi2, "Chi-square gate of the pose update (6 dof).");
+  ekf
       .def("__repr__",
            [](const EkfConfig& c) {
              std::ostringstream s;
@@ -252,18 +193,7 @@ gate_chi2 : float
              s << "], gate_chi2=" << c.gate_chi2 << ")";
              return s.str();
            })
-      .def(py::pickle(
-          [](const EkfConfig& c) {
-            return py::make_tuple(Eigen::Matrix<double, 12, 1>(c.process_noise_density),
-                                  c.gate_chi2);
-          },
-          [](const py::tuple& t) {
-            if (t.size() != 2) throw InvalidArgument("argument 'state': not a pickled EkfConfig");
-            EkfConfig c;
-            c.process_noise_density = t[0].cast<Eigen::Matrix<double, 12, 1>>();
-            c.gate_chi2 = t[1].cast<double>();
-            return c;
-          }));
+      .def(checked_pickle("EkfConfig", &EkfConfig::process_noise_density, &EkfConfig::gate_chi2));
 
   py::class_<PoseEstimate>(m, "PoseEstimate", R"doc(A camera pose from 2D-3D correspondences.
 

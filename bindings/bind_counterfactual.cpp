@@ -17,6 +17,7 @@ using cffdi::CounterfactualSampler;
 using cffdi::FaultKind;
 using cffdi::InvalidArgument;
 using cffdi::bindings::ArrayLike;
+using cffdi::bindings::BusyGuard;
 using cffdi::bindings::finite_arg;
 using cffdi::bindings::matrix_arg;
 using cffdi::bindings::validated_setter;
@@ -101,6 +102,10 @@ severity_low, severity_high : float
           "Upper end of the hypotheses' severity prior.")
       .def("validate", &CounterfactualConfig::validate,
            "Raise CffdiError naming the field that is out of range.")
+      .def(cffdi::bindings::checked_pickle(
+          "CounterfactualConfig", &CounterfactualConfig::samples,
+          &CounterfactualConfig::steps_per_frame, &CounterfactualConfig::dt,
+          &CounterfactualConfig::severity_low, &CounterfactualConfig::severity_high))
       .def("__repr__", [](const CounterfactualConfig& c) {
         std::ostringstream s;
         s << "CounterfactualConfig(samples=" << c.samples
@@ -125,7 +130,7 @@ See counterfactual.h.
 Landmarks that no draw can detect (facing away from every sampled position, or darker than the
 healthy window) are set aside first, which changes no number; the registry's tests see this
 candidate map in their context. The sampler reuses its buffers across calls: use one sampler
-per thread.
+per thread (a call while another thread's call runs raises CffdiError).
 )doc")
       .def(py::init([](cffdi::LandmarkMap map, const cffdi::PinholeCamera& camera,
                        const cffdi::Dynamics& dynamics, const cffdi::PipelineConfig& pipeline,
@@ -161,6 +166,8 @@ caster : MeshRayCaster, optional
              const ArrayLike& torque, FaultKind kind, const ArrayLike& sun, std::mt19937_64& rng,
              int consecutive_rejections) {
             const BeliefArgs a = belief_args(x, covariance, torque, sun);
+            const BusyGuard busy(&s, "CounterfactualSampler");
+            const BusyGuard busy_rng(&rng, "Rng");
             py::gil_scoped_release release;
             return s.sample(a.x, a.covariance, a.torque, kind, a.sun, rng, consecutive_rejections);
           },
@@ -193,6 +200,8 @@ Returns
              std::mt19937_64& rng, int consecutive_rejections) {
             const BeliefArgs a = belief_args(x, covariance, torque, sun);
             const std::vector<FaultKind> h = cffdi::bindings::fault_kinds_arg(hypotheses, "hypotheses");
+            const BusyGuard busy(&s, "CounterfactualSampler");
+            const BusyGuard busy_rng(&rng, "Rng");
             py::gil_scoped_release release;
             return s.sample_all(a.x, a.covariance, a.torque, h, a.sun, rng,
                                 consecutive_rejections);
@@ -232,6 +241,7 @@ list of (N, D) ndarray
             for (Eigen::Index i = 0; i < t.rows(); ++i) sequence.emplace_back(t.row(i).transpose());
             const auto x0 = vector_arg<13>(x, "x_estimate");
             const auto p0 = matrix_arg<12, 12>(covariance, "covariance");
+            const BusyGuard busy(&s, "CounterfactualSampler");
             py::gil_scoped_release release;
             return s.predict_belief(x0, p0, sequence);
           },
@@ -255,7 +265,10 @@ tuple of (13,) ndarray and (12, 12) ndarray
 )doc")
       .def_property_readonly(
           "last_update_statuses",
-          [](const CounterfactualSampler& s) { return s.last_update_statuses(); },
+          [](const CounterfactualSampler& s) {
+            const BusyGuard busy(&s, "CounterfactualSampler");
+            return s.last_update_statuses();
+          },
           R"doc(The EKF's verdict on each draw's pose at frame k in the last sample or sample_all call.
 
 A list with one (N,) int array per hypothesis, values of UpdateStatus (accepted 0, rejected 1,

@@ -9,6 +9,7 @@
 #include "cffdi/density.h"
 
 namespace py = pybind11;
+using cffdi::bindings::checked_enum;
 using cffdi::BandwidthRule;
 using cffdi::DensityModel;
 using cffdi::EffectDistribution;
@@ -86,13 +87,13 @@ Returns
 void bind_density(py::module_& m) {
   m.attr("DEFAULT_REGULARIZATION") = cffdi::kDefaultRegularization;
 
-  py::enum_<BandwidthRule>(m, "BandwidthRule", "Rule of thumb for a KDE's bandwidth factor.")
+  checked_enum(py::enum_<BandwidthRule>(m, "BandwidthRule", "Rule of thumb for a KDE's bandwidth factor.")
       .value("Scott", BandwidthRule::Scott, "n^(-1/(d+4)), scipy's default.")
-      .value("Silverman", BandwidthRule::Silverman, "(n (d+2) / 4)^(-1/(d+4)).");
+      .value("Silverman", BandwidthRule::Silverman, "(n (d+2) / 4)^(-1/(d+4))."));
 
-  py::enum_<DensityModel>(m, "DensityModel", "Density model of r under each hypothesis.")
+  checked_enum(py::enum_<DensityModel>(m, "DensityModel", "Density model of r under each hypothesis.")
       .value("Gaussian", DensityModel::Gaussian, "One Gaussian per hypothesis (closed-form KLs).")
-      .value("Kde", DensityModel::Kde, "A Gaussian KDE per hypothesis (plug-in KLs).");
+      .value("Kde", DensityModel::Kde, "A Gaussian KDE per hypothesis (plug-in KLs)."));
 
   py::class_<GaussianModel>(m, "GaussianModel",
                             "A multivariate normal density N(mean, covariance) of r.")
@@ -336,13 +337,10 @@ rng : Rng
       "kl", [](const KernelDensity& p, const GaussianMixture& q) { return cffdi::kl(p, q); },
       py::arg("p"), py::arg("q"), py::call_guard<py::gil_scoped_release>(), kl_kde_doc);
 
-  py::class_<InformationConfig>(m, "InformationConfig", "How the information metrics are estimated.")
+  py::class_<InformationConfig> information(m, "InformationConfig", "How the information metrics are estimated.");
+  information
       .def(py::init([](DensityModel model, int kl_draws, double regularization) {
-             InformationConfig c;
-             c.model = model;
-             c.kl_draws = kl_draws;
-             c.regularization = finite_arg(regularization, "regularization");
-             return c;
+             return cffdi::bindings::validated(InformationConfig{model, kl_draws, regularization});
            }),
            py::arg_v("model", DensityModel::Gaussian, "DensityModel.Gaussian"), py::arg("kl_draws") = 200,
            py::arg("regularization") = cffdi::kDefaultRegularization, R"doc(Parameters
@@ -354,10 +352,16 @@ kl_draws : int
 regularization : float
     Added to every fitted covariance's diagonal.
 )doc")
-      .def_readwrite("model", &InformationConfig::model, "DensityModel.")
-      .def_readwrite("kl_draws", &InformationConfig::kl_draws, "Monte Carlo draws per KL.")
-      .def_readwrite("regularization", &InformationConfig::regularization,
-                     "Covariance regularisation.");
+      .def("validate", &InformationConfig::validate,
+           "Raise CffdiError naming the field that is out of range.")
+      .def(cffdi::bindings::checked_pickle("InformationConfig", &InformationConfig::model,
+                                           &InformationConfig::kl_draws,
+                                           &InformationConfig::regularization));
+  using cffdi::bindings::checked_field;
+  checked_field(information, "model", &InformationConfig::model, "DensityModel.");
+  checked_field(information, "kl_draws", &InformationConfig::kl_draws, "Monte Carlo draws per KL.");
+  checked_field(information, "regularization", &InformationConfig::regularization,
+                "Covariance regularisation.");
 
   py::class_<InformationMetrics>(m, "InformationMetrics",
                                  "D_detect, D_isolate and EI per fault i = 1..M (index i - 1).")

@@ -20,6 +20,7 @@ using cffdi::FaultKind;
 using cffdi::InvalidArgument;
 using cffdi::UpdateStatus;
 using cffdi::bindings::ArrayLike;
+using cffdi::bindings::BusyGuard;
 using cffdi::bindings::dynamic_vector_arg;
 using cffdi::bindings::fault_kinds_arg;
 using cffdi::bindings::matrix_arg;
@@ -250,10 +251,12 @@ The counterfactual sampler predicts r under every hypothesis delta_0..delta_M fr
 belief and the applied torque; the densities fitted to the draws weigh the observed r' and
 the EKF's verdict into likelihood ratios against delta_0 (detection) and Bayes weights over the
 faults (isolation); the weighted EI of the applied torque is measured against the effect
-distribution over the admissible torques. Not thread-safe: one Diagnoser per thread.
+distribution over the admissible torques. Not thread-safe: one Diagnoser per thread (a call
+while another thread's step runs raises CffdiError).
 )doc")
       .def(py::init([](const cffdi::CounterfactualSampler& sampler, const py::object& hypotheses,
                        const DiagnoserConfig& config) {
+             const BusyGuard busy(&sampler, "CounterfactualSampler");
              return Diagnoser(sampler, fault_kinds_arg(hypotheses, "hypotheses"), config);
            }),
            py::arg("sampler"), py::arg("hypotheses"),
@@ -279,13 +282,22 @@ config : DiagnoserConfig
             const Eigen::VectorXd observed = dynamic_vector_arg(r, "r");
             const Eigen::Vector3d s = vector_arg<3>(sun, "sun_direction");
             const std::optional<UpdateStatus> verdict = update_status_arg(update_status);
+            const BusyGuard busy(&d, "Diagnoser");
+            const BusyGuard busy_rng(&rng, "Rng");
             py::gil_scoped_release release;
             return d.step(belief, p, u, observed, s, rng, consecutive_rejections, verdict);
           },
           py::arg("x_prev_estimate"), py::arg("covariance"), py::arg("torque"), py::arg("r"),
           py::arg("sun_direction"), py::arg("rng"), py::arg("consecutive_rejections") = 0,
           py::arg("update_status") = py::none(), kStepDoc)
-      .def("reset", &Diagnoser::reset, "Uniform weights, nothing declared (a new episode).")
+      // Everything that step() writes with the GIL released is read or reset under the guard.
+      .def(
+          "reset",
+          [](Diagnoser& d) {
+            const BusyGuard busy(&d, "Diagnoser");
+            d.reset();
+          },
+          "Uniform weights, nothing declared (a new episode).")
       .def_property_readonly(
           "config", [](const Diagnoser& d) { return d.config(); }, "The DiagnoserConfig (a copy).")
       .def_property_readonly(
@@ -293,13 +305,25 @@ config : DiagnoserConfig
           "delta_0..delta_M, a list of FaultKind.")
       .def_property_readonly("fault_count", &Diagnoser::fault_count, "M, the faults.")
       .def_property_readonly(
-          "sampler", [](const Diagnoser& d) { return d.sampler(); },
+          "sampler",
+          [](const Diagnoser& d) {
+            const BusyGuard busy(&d, "Diagnoser");
+            return d.sampler();
+          },
           "The CounterfactualSampler (a copy).")
       .def_property_readonly(
-          "passive", [](const Diagnoser& d) { return d.passive(); },
+          "passive",
+          [](const Diagnoser& d) {
+            const BusyGuard busy(&d, "Diagnoser");
+            return d.passive();
+          },
           "The PassiveFdi with its weights (a copy).")
       .def_property_readonly(
-          "effect_distribution", [](const Diagnoser& d) { return d.effect_distribution(); },
+          "effect_distribution",
+          [](const Diagnoser& d) {
+            const BusyGuard busy(&d, "Diagnoser");
+            return d.effect_distribution();
+          },
           "The last step's EffectDistribution, in units of test_noise (a copy).")
       .def("__repr__", [](const Diagnoser& d) {
         std::ostringstream o;

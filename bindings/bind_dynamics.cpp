@@ -11,7 +11,9 @@ using cffdi::Dynamics;
 using cffdi::Environment;
 using cffdi::NadirPointingController;
 using cffdi::SpacecraftParams;
+using cffdi::bindings::checked_pickle;
 using cffdi::bindings::finite_arg;
+using cffdi::bindings::validated;
 using cffdi::bindings::matrix_arg;
 using cffdi::bindings::rows_arg;
 using cffdi::bindings::vector_arg;
@@ -34,12 +36,12 @@ void bind_dynamics(py::module_& m) {
       .def(py::init([](double mass, const ArrayLike& inertia, const ArrayLike& torque,
                        double area, double reflectivity) {
              SpacecraftParams p;
-             p.mass_kg = finite_arg(mass, "mass_kg");
+             p.mass_kg = mass;
              p.inertia_kg_m2 = inertia_arg(inertia);
              p.max_torque_nm = vector_arg<3>(torque, "max_torque_nm");
-             p.srp_area_m2 = finite_arg(area, "srp_area_m2");
-             p.srp_reflectivity = finite_arg(reflectivity, "srp_reflectivity");
-             return p;
+             p.srp_area_m2 = area;
+             p.srp_reflectivity = reflectivity;
+             return validated(p);
            }),
            py::arg("mass_kg") = 20.0,
            py::arg_v("inertia_kg_m2", Eigen::Vector3d(0.40, 0.50, 0.30), "[0.4, 0.5, 0.3]"),
@@ -62,29 +64,20 @@ srp_reflectivity : float
       .def_readonly("max_torque_nm", &SpacecraftParams::max_torque_nm, "Wheel torque limits (3,), N m.")
       .def_readonly("srp_area_m2", &SpacecraftParams::srp_area_m2, "SRP area, m^2.")
       .def_readonly("srp_reflectivity", &SpacecraftParams::srp_reflectivity, "SRP coefficient C_r.")
-      .def(py::pickle(
-          [](const SpacecraftParams& p) {
-            return py::make_tuple(p.mass_kg, p.inertia_kg_m2, p.max_torque_nm, p.srp_area_m2,
-                                  p.srp_reflectivity);
-          },
-          [](const py::tuple& t) {
-            SpacecraftParams p;
-            p.mass_kg = t[0].cast<double>();
-            p.inertia_kg_m2 = t[1].cast<Eigen::Matrix3d>();
-            p.max_torque_nm = t[2].cast<Eigen::Vector3d>();
-            p.srp_area_m2 = t[3].cast<double>();
-            p.srp_reflectivity = t[4].cast<double>();
-            return p;
-          }));
+      .def("validate", &SpacecraftParams::validate,
+           "Raise CffdiError naming the field that is out of range.")
+      .def(checked_pickle("SpacecraftParams", &SpacecraftParams::mass_kg,
+                          &SpacecraftParams::inertia_kg_m2, &SpacecraftParams::max_torque_nm,
+                          &SpacecraftParams::srp_area_m2, &SpacecraftParams::srp_reflectivity));
 
   py::class_<Environment>(m, "Environment", "The asteroid's gravity and the sun.")
       .def(py::init([](double gm, const ArrayLike& sun, double distance, bool srp) {
              Environment e;
-             e.gm_m3_s2 = finite_arg(gm, "gm_m3_s2");
+             e.gm_m3_s2 = gm;
              e.sun_direction = vector_arg<3>(sun, "sun_direction");
-             e.solar_distance_au = finite_arg(distance, "solar_distance_au");
+             e.solar_distance_au = distance;
              e.solar_radiation_pressure = srp;
-             return e;
+             return validated(e);
            }),
            py::arg("gm_m3_s2"), py::arg_v("sun_direction", Eigen::Vector3d(Eigen::Vector3d::UnitX()), "[1.0, 0.0, 0.0]"),
            py::arg("solar_distance_au") = 1.0, py::arg("solar_radiation_pressure") = true,
@@ -104,19 +97,10 @@ solar_radiation_pressure : bool
       .def_readonly("solar_distance_au", &Environment::solar_distance_au, "Distance to the sun, au.")
       .def_readonly("solar_radiation_pressure", &Environment::solar_radiation_pressure,
                     "Whether SRP is applied.")
-      .def(py::pickle(
-          [](const Environment& e) {
-            return py::make_tuple(e.gm_m3_s2, e.sun_direction, e.solar_distance_au,
-                                  e.solar_radiation_pressure);
-          },
-          [](const py::tuple& t) {
-            Environment e;
-            e.gm_m3_s2 = t[0].cast<double>();
-            e.sun_direction = t[1].cast<Eigen::Vector3d>();
-            e.solar_distance_au = t[2].cast<double>();
-            e.solar_radiation_pressure = t[3].cast<bool>();
-            return e;
-          }));
+      .def("validate", &Environment::validate,
+           "Raise CffdiError naming the field that is out of range.")
+      .def(checked_pickle("Environment", &Environment::gm_m3_s2, &Environment::sun_direction,
+                          &Environment::solar_distance_au, &Environment::solar_radiation_pressure));
 
   py::class_<Dynamics>(m, "Dynamics", R"doc(Truth dynamics x = [p, v, q, omega] relative to the asteroid.
 
@@ -237,15 +221,14 @@ Returns
 
   py::class_<AttitudeGains>(m, "AttitudeGains", "Gains of the nadir-pointing controller.")
       .def(py::init([](double wn, double zeta) {
-             AttitudeGains g;
-             g.natural_frequency_rad_s = finite_arg(wn, "natural_frequency_rad_s");
-             g.damping_ratio = finite_arg(zeta, "damping_ratio");
-             return g;
+             return validated(AttitudeGains{wn, zeta});
            }),
            py::arg("natural_frequency_rad_s") = 0.8, py::arg("damping_ratio") = 0.9,
            "k_p = wn^2 and k_d = 2 zeta wn of the PD law.")
       .def_readonly("natural_frequency_rad_s", &AttitudeGains::natural_frequency_rad_s, "wn, rad/s.")
-      .def_readonly("damping_ratio", &AttitudeGains::damping_ratio, "zeta.");
+      .def_readonly("damping_ratio", &AttitudeGains::damping_ratio, "zeta.")
+      .def(checked_pickle("AttitudeGains", &AttitudeGains::natural_frequency_rad_s,
+                          &AttitudeGains::damping_ratio));
 
   py::class_<NadirPointingController>(m, "NadirPointingController",
                                       R"doc(Quaternion-feedback controller keeping the camera on the asteroid's centre.

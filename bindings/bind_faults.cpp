@@ -19,6 +19,10 @@ using cffdi::bindings::finite_arg;
 using cffdi::bindings::rows_arg;
 using cffdi::bindings::vector_arg;
 using cffdi::bindings::matrix_arg;
+using cffdi::bindings::checked_enum;
+using cffdi::bindings::checked_field;
+using cffdi::bindings::checked_pickle;
+using cffdi::bindings::validated;
 using cffdi::bindings::validated_setter;
 
 namespace {
@@ -52,12 +56,16 @@ Eigen::Matrix3d inertia_arg(const ArrayLike& obj) {
   return matrix_arg<3, 3>(obj, "inertia");
 }
 
+// Within 1e-6 of unit (validate()'s rule), stored exactly unit.
 Eigen::Vector3d spin_axis_arg(const py::handle& obj) {
   const Eigen::Vector3d a = vector_arg<3>(obj, "spin_axis");
-  if (std::abs(a.norm() - 1.0) > 1e-6) {
-    throw InvalidArgument("argument 'spin_axis': must be a unit vector (within 1e-6)");
-  }
-  return a.normalized();
+  return std::abs(a.norm() - 1.0) <= 1e-6 ? Eigen::Vector3d(a.normalized()) : a;
+}
+
+Eigen::Vector2d lens_centre_arg(const py::handle& obj) { return vector_arg<2>(obj, "lens_centre_px"); }
+
+Eigen::Matrix<double, Eigen::Dynamic, 2> stuck_pixels_arg(const py::handle& obj) {
+  return rows_arg<2>(obj, "stuck_pixels");
 }
 
 py::tuple scenario_state(const FaultScenario& f) {
@@ -69,23 +77,19 @@ py::tuple scenario_state(const FaultScenario& f) {
 
 FaultScenario scenario_from_state(const py::tuple& t) {
   if (t.size() != 11) throw InvalidArgument("argument 'state': not a pickled FaultScenario");
-  const int kind = t[0].cast<int>();
-  if (kind < 0 || kind >= cffdi::kFaultKindCount) {
-    throw InvalidArgument("argument 'state': unknown FaultKind value " + std::to_string(kind));
-  }
   FaultScenario f;
-  f.kind = static_cast<FaultKind>(kind);
-  f.severity = severity_arg(t[1].cast<double>());
+  f.kind = static_cast<FaultKind>(t[0].cast<int>());
+  f.severity = t[1].cast<double>();
   f.spin_rate_rad_s = t[2].cast<double>();
-  f.lens_centre_px = t[3].cast<Eigen::Vector2d>();
+  f.lens_centre_px = lens_centre_arg(t[3]);
   f.lens_radius_px = t[4].cast<double>();
   f.spurious_rate = t[5].cast<double>();
-  f.stuck_pixels = t[6].cast<Eigen::Matrix<double, Eigen::Dynamic, 2>>();
+  f.stuck_pixels = stuck_pixels_arg(t[6]);
   f.window.low = t[7].cast<double>();
   f.window.high = t[8].cast<double>();
   f.spin_axis = spin_axis_arg(t[9]);
-  f.stuck_jitter_px = non_negative_arg(t[10].cast<double>(), "stuck_jitter_px");
-  return f;
+  f.stuck_jitter_px = t[10].cast<double>();
+  return validated(f);
 }
 
 }  // namespace
@@ -97,6 +101,7 @@ void bind_faults(py::module_& m) {
   m.attr("SPIN_TIME_CONSTANT") = cffdi::kSpinTimeConstant;
   m.attr("SEVERE_SPURIOUS_RATE") = cffdi::kSevereSpuriousRate;
   m.attr("SEVERE_STUCK_COUNT") = cffdi::kSevereStuckCount;
+  m.attr("MAX_SPURIOUS_RATE") = cffdi::kMaxSpuriousRate;
   m.attr("FAULT_KIND_COUNT") = cffdi::kFaultKindCount;
 
   py::class_<std::mt19937_64>(m, "Rng", R"doc(The seeded random generator that every draw of cffdi goes through.
@@ -123,10 +128,16 @@ seed : int
       .def(
           "discard",
           [](std::mt19937_64& r, long long n) {
-            if (n < 0) throw InvalidArgument("argument 'n': must be >= 0, got " + std::to_string(n));
+            // discard() is linear in n (about a nanosecond an output) and C++ does not see
+            // Ctrl-C, so n is bounded to keep a call under a few seconds.
+            constexpr long long kMaxDiscard = 1LL << 32;
+            if (n < 0 || n > kMaxDiscard) {
+              throw InvalidArgument("argument 'n': must lie in [0, 2**32], got " +
+                                    std::to_string(n));
+            }
             r.discard(static_cast<unsigned long long>(n));
           },
-          py::arg("n"), "Advance the generator by n raw outputs.")
+          py::arg("n"), "Advance the generator by n raw outputs, 0 <= n <= 2**32 (linear in n).")
       .def(
           "copy", [](const std::mt19937_64& r) { return std::mt19937_64(r); },
           "An independent generator in the same state.")
@@ -147,16 +158,17 @@ seed : int
                       }))
       .def("__repr__", [](const std::mt19937_64&) { return std::string("Rng(<mt19937_64 state>)"); });
 
-  py::enum_<FaultKind>(m, "FaultKind", R"doc(The fault hypotheses δ0..δ3 (faults.h).
+  py::enum_<FaultKind> fault_kind(m, "FaultKind", R"doc(The fault hypotheses δ0..δ3 (faults.h).
 
 Member names are the names of summary.json: none, dynamic_scene, sensor_damage,
 visually_deprived (see fault_name and fault_from_name).
-)doc")
-      .value("none", FaultKind::None, "δ0, the healthy pipeline.")
+)doc");
+  fault_kind.value("none", FaultKind::None, "δ0, the healthy pipeline.")
       .value("dynamic_scene", FaultKind::DynamicScene, "δ1: the scene spins about the optical axis.")
       .value("sensor_damage", FaultKind::SensorDamage, "δ2: a broken lens region, spurious and stuck pixels.")
       .value("visually_deprived", FaultKind::VisuallyDeprived,
              "δ3: the illumination window narrows.");
+  checked_enum(fault_kind);
 
   m.def("fault_name", &cffdi::fault_name, py::arg("kind"),
         "The summary.json name of a FaultKind: 'none', 'dynamic_scene', 'sensor_damage' or "
@@ -164,103 +176,69 @@ visually_deprived (see fault_name and fault_from_name).
   m.def("fault_from_name", &cffdi::fault_from_name, py::arg("name"),
         "The FaultKind of a summary.json name; raises CffdiError for an unknown name.");
 
-  py::class_<IlluminationWindow>(m, "IlluminationWindow", R"doc(Window [low, high] of detectable brightness.
+  py::class_<IlluminationWindow> window(m, "IlluminationWindow", R"doc(Window [low, high] of detectable brightness.
 
 Brightness is normalised: b = gain * albedo * max(0, n . s) / 255, the renderer's pixel value
 over 255. The healthy camera's window is [0.08, 0.97]; δ3 narrows it.
-)doc")
-      .def(py::init([](double low, double high) {
-             IlluminationWindow w;
-             w.low = finite_arg(low, "low");
-             w.high = finite_arg(high, "high");
-             if (!(w.low < w.high)) {
-               throw InvalidArgument("arguments 'low', 'high': expected low < high, got [" +
-                                     std::to_string(low) + ", " + std::to_string(high) + "]");
-             }
-             return w;
-           }),
+)doc");
+  window
+      .def(py::init([](double low, double high) { return validated(IlluminationWindow{low, high}); }),
            py::arg("low") = IlluminationWindow{}.low, py::arg("high") = IlluminationWindow{}.high,
            R"doc(Parameters
 ----------
 low, high : float
     Bounds of the normalised brightness, low < high.
-)doc")
-      .def_property(
-          "low", [](const IlluminationWindow& w) { return w.low; },
-          [](IlluminationWindow& w, double v) { w.low = finite_arg(v, "low"); },
-          "Lower bound: darker landmarks are not detected.")
-      .def_property(
-          "high", [](const IlluminationWindow& w) { return w.high; },
-          [](IlluminationWindow& w, double v) { w.high = finite_arg(v, "high"); },
-          "Upper bound: brighter (saturated) landmarks are not detected.")
+)doc");
+  checked_field(window, "low", &IlluminationWindow::low,
+                "Lower bound: darker landmarks are not detected (< high).");
+  checked_field(window, "high", &IlluminationWindow::high,
+                "Upper bound: brighter (saturated) landmarks are not detected (> low).");
+  window.def("validate", &IlluminationWindow::validate,
+             "Raise CffdiError unless low < high, both finite.")
       .def("__repr__",
            [](const IlluminationWindow& w) {
              std::ostringstream s;
              s << "IlluminationWindow(low=" << w.low << ", high=" << w.high << ")";
              return s.str();
            })
-      .def(py::pickle([](const IlluminationWindow& w) { return py::make_tuple(w.low, w.high); },
-                      [](const py::tuple& t) {
-                        IlluminationWindow w;
-                        w.low = t[0].cast<double>();
-                        w.high = t[1].cast<double>();
-                        return w;
-                      }));
+      .def(checked_pickle("IlluminationWindow", &IlluminationWindow::low, &IlluminationWindow::high));
 
-  py::class_<FaultScenario>(m, "FaultScenario", R"doc(One draw of a fault's random parameters (faults.h).
+  py::class_<FaultScenario> scenario(m, "FaultScenario", R"doc(One draw of a fault's random parameters (faults.h).
 
 The default is the healthy scenario. Draw one with sample_fault_scenario; the attributes may
 also be set by hand (each setter checks its value).
-)doc")
+)doc");
+  scenario
       .def(py::init([]() {
              FaultScenario f;
              f.stuck_pixels.resize(0, 2);
              return f;
            }),
            "The healthy scenario: kind none, severity 0, no lens region, the healthy window.")
-      .def_property(
-          "kind", [](const FaultScenario& f) { return f.kind; },
-          [](FaultScenario& f, FaultKind k) { f.kind = k; }, "The FaultKind.")
-      .def_property(
-          "severity", [](const FaultScenario& f) { return f.severity; },
-          [](FaultScenario& f, double s) { f.severity = severity_arg(s); },
-          "Severity in [0, 1]: 0 no effect, MILD_SEVERITY mild, 1 severe.")
-      .def_property(
-          "spin_rate_rad_s", [](const FaultScenario& f) { return f.spin_rate_rad_s; },
-          [](FaultScenario& f, double v) { f.spin_rate_rad_s = finite_arg(v, "spin_rate_rad_s"); },
-          "δ1: the spin rate about spin_axis that the disturbance drives the body to, rad/s (signed).")
-      .def_property(
-          "spin_axis", [](const FaultScenario& f) { return Eigen::Vector3d(f.spin_axis); },
-          [](FaultScenario& f, const ArrayLike& a) { f.spin_axis = spin_axis_arg(a); },
-          "δ1: the unit spin axis, body (= camera) frame; +z_C, the optical axis, by default.")
-      .def_property(
-          "stuck_jitter_px", [](const FaultScenario& f) { return f.stuck_jitter_px; },
-          [](FaultScenario& f, double v) { f.stuck_jitter_px = non_negative_arg(v, "stuck_jitter_px"); },
-          "δ2: per-frame N(0, jitter^2) offset of each stuck pixel's detection, px.")
-      .def_property(
-          "lens_centre_px",
-          [](const FaultScenario& f) { return Eigen::Vector2d(f.lens_centre_px); },
-          [](FaultScenario& f, const ArrayLike& c) {
-            f.lens_centre_px = vector_arg<2>(c, "lens_centre_px");
-          },
-          "δ2: centre (u, v) of the broken lens disc, pixels, shape (2,).")
-      .def_property(
-          "lens_radius_px", [](const FaultScenario& f) { return f.lens_radius_px; },
-          [](FaultScenario& f, double v) { f.lens_radius_px = non_negative_arg(v, "lens_radius_px"); },
-          "δ2: radius of the broken lens disc, pixels (0: no disc).")
-      .def_property(
-          "spurious_rate", [](const FaultScenario& f) { return f.spurious_rate; },
-          [](FaultScenario& f, double v) { f.spurious_rate = non_negative_arg(v, "spurious_rate"); },
-          "δ2: mean number of spurious features per frame inside the disc (Poisson).")
-      .def_property(
-          "stuck_pixels",
-          [](const FaultScenario& f) { return Eigen::Matrix<double, Eigen::Dynamic, 2>(f.stuck_pixels); },
-          [](FaultScenario& f, const ArrayLike& p) { f.stuck_pixels = rows_arg<2>(p, "stuck_pixels"); },
-          "δ2: stuck pixels (N, 2) as (u, v), detected at exactly these places every frame.")
-      .def_property(
-          "window", [](const FaultScenario& f) { return f.window; },
-          [](FaultScenario& f, const IlluminationWindow& w) { f.window = w; },
-          "The IlluminationWindow in effect (δ3 narrows it; a copy: assign to change it).")
+      .def("validate", &FaultScenario::validate,
+           "Raise CffdiError naming the field that is out of range.");
+  checked_field(scenario, "kind", &FaultScenario::kind, "The FaultKind.");
+  checked_field(scenario, "severity", &FaultScenario::severity,
+                "Severity in [0, 1]: 0 no effect, MILD_SEVERITY mild, 1 severe.");
+  checked_field(scenario, "spin_rate_rad_s", &FaultScenario::spin_rate_rad_s,
+                "δ1: the spin rate about spin_axis that the disturbance drives the body to, rad/s "
+                "(signed).");
+  checked_field(scenario, "spin_axis", &FaultScenario::spin_axis, spin_axis_arg,
+                "δ1: the unit spin axis, body (= camera) frame; +z_C, the optical axis, by default.");
+  checked_field(scenario, "stuck_jitter_px", &FaultScenario::stuck_jitter_px,
+                "δ2: per-frame N(0, jitter^2) offset of each stuck pixel's detection, px.");
+  checked_field(scenario, "lens_centre_px", &FaultScenario::lens_centre_px, lens_centre_arg,
+                "δ2: centre (u, v) of the broken lens disc, pixels, shape (2,).");
+  checked_field(scenario, "lens_radius_px", &FaultScenario::lens_radius_px,
+                "δ2: radius of the broken lens disc, pixels (0: no disc).");
+  checked_field(scenario, "spurious_rate", &FaultScenario::spurious_rate,
+                "δ2: mean number of spurious features per frame inside the disc (Poisson), at "
+                "most MAX_SPURIOUS_RATE.");
+  checked_field(scenario, "stuck_pixels", &FaultScenario::stuck_pixels, stuck_pixels_arg,
+                "δ2: stuck pixels (N, 2) as (u, v), detected at exactly these places every frame.");
+  checked_field(scenario, "window", &FaultScenario::window,
+                "The IlluminationWindow in effect (δ3 narrows it; a copy: assign to change it).");
+  scenario
       .def(
           "in_lens",
           [](const FaultScenario& f, const ArrayLike& pixel) -> py::object {
@@ -301,16 +279,18 @@ bool or (N,) ndarray of bool
            })
       .def(py::pickle(&scenario_state, &scenario_from_state));
 
-  py::enum_<cffdi::WindowShape>(m, "WindowShape",
-                                "How a variant of δ3 narrows the window of detectable brightness.")
-      .value("both", cffdi::WindowShape::Both, "Both ends move in (the hypotheses' model).")
+  py::enum_<cffdi::WindowShape> window_shape(
+      m, "WindowShape", "How a variant of δ3 narrows the window of detectable brightness.");
+  window_shape.value("both", cffdi::WindowShape::Both, "Both ends move in (the hypotheses' model).")
       .value("dark", cffdi::WindowShape::Dark, "Only the dark end rises: a dim scene.")
       .value("bright", cffdi::WindowShape::Bright, "Only the bright end falls: glare.");
+  checked_enum(window_shape);
 
-  py::class_<cffdi::FaultVariant>(m, "FaultVariant", R"doc(How the truth's fault generator differs from the hypotheses' (faults.h).
+  py::class_<cffdi::FaultVariant> variant(m, "FaultVariant", R"doc(How the truth's fault generator differs from the hypotheses' (faults.h).
 
 The default is no difference. The scenario's ``mismatch`` section sets it for the truth only.
-)doc")
+)doc");
+  variant
       .def(py::init([](double spin_axis_tilt_rad, double stuck_jitter_px, double stuck_cluster_px,
                        cffdi::WindowShape window_shape) {
              cffdi::FaultVariant v;
@@ -335,21 +315,17 @@ stuck_cluster_px : float
 window_shape : WindowShape
     δ3: which ends of the brightness window move.
 )doc")
-      .def_property("spin_axis_tilt_rad",
-                    [](const cffdi::FaultVariant& v) { return v.spin_axis_tilt_rad; },
-                    validated_setter(&cffdi::FaultVariant::spin_axis_tilt_rad),
-                    "δ1: tilt of the spin axis from the optical axis, rad.")
-      .def_property("stuck_jitter_px",
-                    [](const cffdi::FaultVariant& v) { return v.stuck_jitter_px; },
-                    validated_setter(&cffdi::FaultVariant::stuck_jitter_px),
-                    "δ2: per-frame jitter of the stuck pixels, px.")
-      .def_property("stuck_cluster_px",
-                    [](const cffdi::FaultVariant& v) { return v.stuck_cluster_px; },
-                    validated_setter(&cffdi::FaultVariant::stuck_cluster_px),
-                    "δ2: radius of the stuck pixels' cluster, px (0: spread).")
-      .def_property("window_shape", [](const cffdi::FaultVariant& v) { return v.window_shape; },
-                    validated_setter(&cffdi::FaultVariant::window_shape),
-                    "δ3: which ends of the brightness window move.")
+;
+  using cffdi::FaultVariant;
+  checked_field(variant, "spin_axis_tilt_rad", &FaultVariant::spin_axis_tilt_rad,
+                "δ1: tilt of the spin axis from the optical axis, rad.");
+  checked_field(variant, "stuck_jitter_px", &FaultVariant::stuck_jitter_px,
+                "δ2: per-frame jitter of the stuck pixels, px.");
+  checked_field(variant, "stuck_cluster_px", &FaultVariant::stuck_cluster_px,
+                "δ2: radius of the stuck pixels' cluster, px (0: spread).");
+  checked_field(variant, "window_shape", &FaultVariant::window_shape,
+                "δ3: which ends of the brightness window move.");
+  variant
       .def("validate", &cffdi::FaultVariant::validate,
            "Raise CffdiError naming the field that is out of range.")
       .def("__repr__", [](const cffdi::FaultVariant& v) {
@@ -359,7 +335,10 @@ window_shape : WindowShape
           << ", stuck_cluster_px=" << v.stuck_cluster_px
           << ", window_shape=" << static_cast<int>(v.window_shape) << ")";
         return s.str();
-      });
+      })
+      .def(checked_pickle("FaultVariant", &FaultVariant::spin_axis_tilt_rad,
+                          &FaultVariant::stuck_jitter_px, &FaultVariant::stuck_cluster_px,
+                          &FaultVariant::window_shape));
 
   m.def(
       "sample_fault_scenario",

@@ -15,16 +15,20 @@ using cffdi::PassiveFdiResult;
 using cffdi::ThresholdBaselineConfig;
 using cffdi::bindings::ArrayLike;
 using cffdi::bindings::dynamic_vector_arg;
-using cffdi::bindings::finite_arg;
+using cffdi::bindings::checked_field;
+using cffdi::bindings::checked_pickle;
+using cffdi::bindings::validated;
+using cffdi::bindings::validated_setter;
 
 namespace {
 
-double tau_arg(double tau) {
-  if (!(std::isfinite(tau) && tau > 0.0)) {
-    throw InvalidArgument("argument 'tau': must be positive and finite, got " +
-                          std::to_string(tau));
+// tau and weight_floor are stored as logs; a value outside (0, inf) has none.
+double log_arg(double value, const char* name) {
+  if (!(std::isfinite(value) && value > 0.0)) {
+    throw InvalidArgument(std::string("argument '") + name + "': must be positive and finite, got " +
+                          std::to_string(value));
   }
-  return tau;
+  return std::log(value);
 }
 
 // Log-likelihoods may be -inf but never NaN or +inf; the C++ check says which entry, the
@@ -44,21 +48,11 @@ Eigen::VectorXd log_likelihoods_arg(const ArrayLike& obj) {
 }  // namespace
 
 void bind_fdi(py::module_& m) {
-  py::class_<PassiveFdiConfig>(m, "PassiveFdiConfig", "Threshold, weight floor and latching of the passive FDI.")
+  py::class_<PassiveFdiConfig> passive(m, "PassiveFdiConfig", "Threshold, weight floor and latching of the passive FDI.");
+  passive
       .def(py::init([](double tau, double weight_floor, int clear_after) {
-             PassiveFdiConfig c;
-             c.log_tau = std::log(tau_arg(tau));
-             if (!(std::isfinite(weight_floor) && weight_floor > 0.0 && weight_floor < 1.0)) {
-               throw InvalidArgument("argument 'weight_floor': must lie in (0, 1), got " +
-                                     std::to_string(weight_floor));
-             }
-             c.log_weight_floor = std::log(weight_floor);
-             if (clear_after < 0) {
-               throw InvalidArgument("argument 'clear_after': must be >= 0, got " +
-                                     std::to_string(clear_after));
-             }
-             c.clear_after = clear_after;
-             return c;
+             return validated(PassiveFdiConfig{log_arg(tau, "tau"),
+                                               log_arg(weight_floor, "weight_floor"), clear_after});
            }),
            py::arg("tau") = 100.0, py::arg("weight_floor") = 1e-6, py::arg("clear_after") = 0,
            R"doc(Parameters
@@ -72,18 +66,20 @@ clear_after : int
 )doc")
       .def_property(
           "tau", [](const PassiveFdiConfig& c) { return std::exp(c.log_tau); },
-          [](PassiveFdiConfig& c, double v) { c.log_tau = std::log(tau_arg(v)); },
+          [](PassiveFdiConfig& c, double tau) {
+            validated_setter(&PassiveFdiConfig::log_tau)(c, log_arg(tau, "tau"));
+          },
           "The threshold tau (> 0).")
-      .def_property(
-          "log_tau", [](const PassiveFdiConfig& c) { return c.log_tau; },
-          [](PassiveFdiConfig& c, double v) { c.log_tau = finite_arg(v, "log_tau"); },
-          "log tau (finite).")
-      .def_property(
-          "log_weight_floor", [](const PassiveFdiConfig& c) { return c.log_weight_floor; },
-          [](PassiveFdiConfig& c, double v) { c.log_weight_floor = finite_arg(v, "log_weight_floor"); },
-          "log of the lowest weight.")
-      .def_readwrite("clear_after", &PassiveFdiConfig::clear_after,
-                     "Steps below tau that clear a declaration (0: latch).")
+      .def("validate", &PassiveFdiConfig::validate,
+           "Raise CffdiError naming the field that is out of range.")
+      .def(checked_pickle("PassiveFdiConfig", &PassiveFdiConfig::log_tau,
+                          &PassiveFdiConfig::log_weight_floor, &PassiveFdiConfig::clear_after));
+  checked_field(passive, "log_tau", &PassiveFdiConfig::log_tau, "log tau (finite).");
+  checked_field(passive, "log_weight_floor", &PassiveFdiConfig::log_weight_floor,
+                "log of the lowest weight (< 0).");
+  checked_field(passive, "clear_after", &PassiveFdiConfig::clear_after,
+                "Steps below tau that clear a declaration (0: latch).");
+  passive
       .def("__repr__", [](const PassiveFdiConfig& c) {
         std::ostringstream s;
         s << "PassiveFdiConfig(tau=" << std::exp(c.log_tau)
@@ -172,11 +168,7 @@ PassiveFdiResult
   py::class_<ThresholdBaselineConfig>(m, "ThresholdBaselineConfig",
                                       "Thresholds of the baseline FB (the paper's 0.3, 0.5, 0.02).")
       .def(py::init([](double r6, double r2, double r1) {
-             ThresholdBaselineConfig c;
-             c.r6 = finite_arg(r6, "r6");
-             c.r2 = finite_arg(r2, "r2");
-             c.r1 = finite_arg(r1, "r1");
-             return c;
+             return validated(ThresholdBaselineConfig{r6, r2, r1});
            }),
            py::arg("r6") = 0.3, py::arg("r2") = 0.5, py::arg("r1") = 0.02,
            R"doc(Parameters
@@ -186,7 +178,9 @@ r6, r2, r1 : float
 )doc")
       .def_readonly("r6", &ThresholdBaselineConfig::r6, "dynamic_scene threshold on r6.")
       .def_readonly("r2", &ThresholdBaselineConfig::r2, "sensor_damage threshold on r2.")
-      .def_readonly("r1", &ThresholdBaselineConfig::r1, "visually_deprived threshold on r1.");
+      .def_readonly("r1", &ThresholdBaselineConfig::r1, "visually_deprived threshold on r1.")
+      .def(checked_pickle("ThresholdBaselineConfig", &ThresholdBaselineConfig::r6,
+                          &ThresholdBaselineConfig::r2, &ThresholdBaselineConfig::r1));
 
   m.def(
       "threshold_baseline",

@@ -11,9 +11,9 @@
 
 namespace py = pybind11;
 using cffdi::bindings::index_array;
-using cffdi::bindings::non_negative_arg;
-using cffdi::bindings::positive_arg;
-using cffdi::bindings::severity_arg;
+using cffdi::bindings::checked_field;
+using cffdi::bindings::checked_pickle;
+using cffdi::bindings::validated;
 using cffdi::AssociationConfig;
 using cffdi::Detections;
 using cffdi::FaultScenario;
@@ -91,14 +91,6 @@ MeshVisibility visibility_arg(const OptionalVisibility& obj) {
   return obj.cast<MeshVisibility>();
 }
 
-double view_angle_arg(double value) {
-  finite_arg(value, "max_view_angle_rad");
-  if (value <= 0.0 || value > M_PI) {
-    throw InvalidArgument("argument 'max_view_angle_rad': must lie in (0, pi], got " +
-                          std::to_string(value));
-  }
-  return value;
-}
 
 }  // namespace
 
@@ -147,15 +139,11 @@ albedo : (N,) array_like
                                dynamic_vector_arg(t[2], "albedo"));
           }));
 
-  py::class_<GeometricDetectionConfig>(m, "GeometricDetectionConfig",
-                                       "Parameters of the geometric detection model (frontend.h).")
+  py::class_<GeometricDetectionConfig> geometric(m, "GeometricDetectionConfig",
+                                       "Parameters of the geometric detection model (frontend.h).");
+  geometric
       .def(py::init([](double noise, double angle, double gain, double blur) {
-             GeometricDetectionConfig c;
-             c.pixel_noise_px = non_negative_arg(noise, "pixel_noise_px");
-             c.max_view_angle_rad = view_angle_arg(angle);
-             c.gain = positive_arg(gain, "gain");
-             c.blur_scale_px = positive_arg(blur, "blur_scale_px");
-             return c;
+             return validated(GeometricDetectionConfig{noise, angle, gain, blur});
            }),
            py::arg("pixel_noise_px") = GeometricDetectionConfig{}.pixel_noise_px,
            py::arg("max_view_angle_rad") = GeometricDetectionConfig{}.max_view_angle_rad,
@@ -172,22 +160,17 @@ gain : float
 blur_scale_px : float
     δ1: a feature is lost with probability 1 - exp(-streak / blur_scale_px) (> 0).
 )doc")
-      .def_property(
-          "pixel_noise_px", [](const GeometricDetectionConfig& c) { return c.pixel_noise_px; },
-          [](GeometricDetectionConfig& c, double v) { c.pixel_noise_px = non_negative_arg(v, "pixel_noise_px"); },
-          "Pixel noise standard deviation per axis, px.")
-      .def_property(
-          "max_view_angle_rad", [](const GeometricDetectionConfig& c) { return c.max_view_angle_rad; },
-          [](GeometricDetectionConfig& c, double v) { c.max_view_angle_rad = view_angle_arg(v); },
-          "Largest angle off the normal at which a landmark is seen, rad.")
-      .def_property(
-          "gain", [](const GeometricDetectionConfig& c) { return c.gain; },
-          [](GeometricDetectionConfig& c, double v) { c.gain = positive_arg(v, "gain"); },
-          "Renderer gain used for the brightness.")
-      .def_property(
-          "blur_scale_px", [](const GeometricDetectionConfig& c) { return c.blur_scale_px; },
-          [](GeometricDetectionConfig& c, double v) { c.blur_scale_px = positive_arg(v, "blur_scale_px"); },
-          "δ1 blur scale, px.")
+      .def("validate", &GeometricDetectionConfig::validate,
+           "Raise CffdiError naming the field that is out of range.");
+  checked_field(geometric, "pixel_noise_px", &GeometricDetectionConfig::pixel_noise_px,
+                "Pixel noise standard deviation per axis, px.");
+  checked_field(geometric, "max_view_angle_rad", &GeometricDetectionConfig::max_view_angle_rad,
+                "Largest angle off the normal at which a landmark is seen, rad.");
+  checked_field(geometric, "gain", &GeometricDetectionConfig::gain,
+                "Renderer gain used for the brightness.");
+  checked_field(geometric, "blur_scale_px", &GeometricDetectionConfig::blur_scale_px,
+                "δ1 blur scale, px.");
+  geometric
       .def("__repr__",
            [](const GeometricDetectionConfig& c) {
              std::ostringstream s;
@@ -196,18 +179,9 @@ blur_scale_px : float
                << ", blur_scale_px=" << c.blur_scale_px << ")";
              return s.str();
            })
-      .def(py::pickle(
-          [](const GeometricDetectionConfig& c) {
-            return py::make_tuple(c.pixel_noise_px, c.max_view_angle_rad, c.gain, c.blur_scale_px);
-          },
-          [](const py::tuple& t) {
-            GeometricDetectionConfig c;
-            c.pixel_noise_px = t[0].cast<double>();
-            c.max_view_angle_rad = t[1].cast<double>();
-            c.gain = t[2].cast<double>();
-            c.blur_scale_px = t[3].cast<double>();
-            return c;
-          }));
+      .def(checked_pickle("GeometricDetectionConfig", &GeometricDetectionConfig::pixel_noise_px,
+                          &GeometricDetectionConfig::max_view_angle_rad,
+                          &GeometricDetectionConfig::gain, &GeometricDetectionConfig::blur_scale_px));
 
   py::class_<MeshVisibility>(m, "MeshVisibility", R"doc(The mesh's per-landmark answers (MeshRayCaster.landmark_visibility).
 
@@ -236,13 +210,8 @@ shadowed : (N,) array_like of bool, optional
 
   py::class_<Detections>(m, "Detections", "The detected features of one frame.")
       .def(py::init([](const ArrayLike& pixels, const ArrayLike& truth) {
-             Detections d;
-             d.pixels = rows_arg<2>(pixels, "pixels");
-             d.truth_landmark = index_vector_arg(truth, "truth_landmark");
-             if (d.truth_landmark.size() != static_cast<std::size_t>(d.pixels.rows())) {
-               throw InvalidArgument("argument 'truth_landmark': expected one id per pixel row");
-             }
-             return d;
+             return validated(
+                 Detections{rows_arg<2>(pixels, "pixels"), index_vector_arg(truth, "truth_landmark")});
            }),
            py::arg("pixels"), py::arg("truth_landmark"),
            R"doc(Parameters
@@ -267,36 +236,28 @@ truth_landmark : (N,) array_like of int
                                   index_array(d.truth_landmark));
           },
           [](const py::tuple& t) {
-            Detections d;
-            d.pixels = rows_arg<2>(t[0], "pixels");
-            d.truth_landmark = index_vector_arg(t[1], "truth_landmark");
-            return d;
+            if (t.size() != 2) throw InvalidArgument("argument 'state': not a pickled Detections");
+            return validated(
+                Detections{rows_arg<2>(t[0], "pixels"), index_vector_arg(t[1], "truth_landmark")});
           }));
 
-  py::class_<AssociationConfig>(m, "AssociationConfig", "Parameters of the association.")
+  py::class_<AssociationConfig> association(m, "AssociationConfig", "Parameters of the association.");
+  association
       .def(py::init([](double gate) {
-             AssociationConfig c;
-             c.gate_px = positive_arg(gate, "gate_px");
-             return c;
+             return validated(AssociationConfig{gate});
            }),
            py::arg("gate_px") = AssociationConfig{}.gate_px,
            "gate_px : float -- detections further than this from every prediction stay unmatched (> 0).")
-      .def_property(
-          "gate_px", [](const AssociationConfig& c) { return c.gate_px; },
-          [](AssociationConfig& c, double v) { c.gate_px = positive_arg(v, "gate_px"); },
-          "Association gate, px.")
+      .def("validate", &AssociationConfig::validate, "Raise CffdiError for a bad gate.");
+  checked_field(association, "gate_px", &AssociationConfig::gate_px, "Association gate, px.");
+  association
       .def("__repr__",
            [](const AssociationConfig& c) {
              std::ostringstream s;
              s << "AssociationConfig(gate_px=" << c.gate_px << ")";
              return s.str();
            })
-      .def(py::pickle([](const AssociationConfig& c) { return py::make_tuple(c.gate_px); },
-                      [](const py::tuple& t) {
-                        AssociationConfig c;
-                        c.gate_px = t[0].cast<double>();
-                        return c;
-                      }));
+      .def(checked_pickle("AssociationConfig", &AssociationConfig::gate_px));
 
   m.def(
       "detectable_landmarks",

@@ -15,7 +15,9 @@ using cffdi::ImageDetectionConfig;
 using cffdi::ImageNoiseConfig;
 using cffdi::InvalidArgument;
 using cffdi::bindings::ArrayLike;
-using cffdi::bindings::shape_string;
+using cffdi::bindings::checked_field;
+using cffdi::bindings::checked_pickle;
+using cffdi::bindings::validated;
 
 namespace {
 
@@ -31,89 +33,72 @@ std::string detection_repr(const ImageDetectionConfig& c) {
 
 void bind_image_frontend(py::module_& m) {
   const ImageDetectionConfig detection_defaults;
-  py::class_<ImageDetectionConfig>(m, "ImageDetectionConfig",
-                                   "Settings of the Shi-Tomasi corner detector of image mode.")
+  m.attr("MAX_CORNER_DISTANCE_PX") = cffdi::kMaxCornerDistancePx;
+  m.attr("MAX_BLOCK_SIZE") = cffdi::kMaxBlockSize;
+  py::class_<ImageDetectionConfig> detection(m, "ImageDetectionConfig",
+                                   "Settings of the Shi-Tomasi corner detector of image mode.");
+  detection
       .def(py::init([](int max_features, double quality_level, double min_distance_px,
                        int block_size, bool subpixel) {
-             ImageDetectionConfig c;
-             c.max_features = max_features;
-             c.quality_level = quality_level;
-             c.min_distance_px = min_distance_px;
-             c.block_size = block_size;
-             c.subpixel = subpixel;
-             return c;
+             return validated(ImageDetectionConfig{max_features, quality_level, min_distance_px,
+                                                   block_size, subpixel});
            }),
            py::kw_only(), py::arg("max_features") = detection_defaults.max_features,
            py::arg("quality_level") = detection_defaults.quality_level,
            py::arg("min_distance_px") = detection_defaults.min_distance_px,
            py::arg("block_size") = detection_defaults.block_size,
            py::arg("subpixel") = detection_defaults.subpixel,
-           R"doc(Parameters (keyword only; checked by detect_corners)
+           R"doc(Parameters (keyword only)
 ----------
 max_features : int
     Most corners returned, the strongest first (> 0).
 quality_level : float
     Corners weaker than this fraction of the strongest one are dropped, in (0, 1].
 min_distance_px : float
-    Smallest distance between two corners, pixels (> 0).
+    Smallest distance between two corners, pixels, in (0, MAX_CORNER_DISTANCE_PX].
 block_size : int
-    Side of the window of the structure tensor, pixels (> 0).
+    Side of the window of the structure tensor, pixels, in [1, MAX_BLOCK_SIZE].
 subpixel : bool
     Refine the corners with Förstner's operator (the better of a corner and a round-blob
     fit; cv::cornerSubPix, a corner fit only, misplaces the landmarks' round marks).
 )doc")
-      .def_readwrite("max_features", &ImageDetectionConfig::max_features,
-                     "Most corners returned.")
-      .def_readwrite("quality_level", &ImageDetectionConfig::quality_level,
-                     "Relative corner strength threshold, (0, 1].")
-      .def_readwrite("min_distance_px", &ImageDetectionConfig::min_distance_px,
-                     "Smallest distance between corners, pixels.")
-      .def_readwrite("block_size", &ImageDetectionConfig::block_size,
-                     "Structure-tensor window side, pixels.")
-      .def_readwrite("subpixel", &ImageDetectionConfig::subpixel,
-                     "Subpixel refinement (Förstner's operator) on/off.")
+      .def("validate", &ImageDetectionConfig::validate,
+           "Raise CffdiError naming the field that is out of range.")
       .def("__repr__", &detection_repr)
-      .def(py::pickle(
-          [](const ImageDetectionConfig& c) {
-            return py::make_tuple(c.max_features, c.quality_level, c.min_distance_px,
-                                  c.block_size, c.subpixel);
-          },
-          [](const py::tuple& t) {
-            ImageDetectionConfig c;
-            c.max_features = t[0].cast<int>();
-            c.quality_level = t[1].cast<double>();
-            c.min_distance_px = t[2].cast<double>();
-            c.block_size = t[3].cast<int>();
-            c.subpixel = t[4].cast<bool>();
-            return c;
-          }));
+      .def(checked_pickle("ImageDetectionConfig", &ImageDetectionConfig::max_features,
+                          &ImageDetectionConfig::quality_level,
+                          &ImageDetectionConfig::min_distance_px, &ImageDetectionConfig::block_size,
+                          &ImageDetectionConfig::subpixel));
+  checked_field(detection, "max_features", &ImageDetectionConfig::max_features,
+                "Most corners returned.");
+  checked_field(detection, "quality_level", &ImageDetectionConfig::quality_level,
+                "Relative corner strength threshold, (0, 1].");
+  checked_field(detection, "min_distance_px", &ImageDetectionConfig::min_distance_px,
+                "Smallest distance between corners, pixels.");
+  checked_field(detection, "block_size", &ImageDetectionConfig::block_size,
+                "Structure-tensor window side, pixels.");
+  checked_field(detection, "subpixel", &ImageDetectionConfig::subpixel,
+                "Subpixel refinement (Förstner's operator) on/off.");
 
-  py::class_<ImageNoiseConfig>(m, "ImageNoiseConfig", "The image sensor's noise.")
-      .def(py::init([](double read_noise_dn) {
-             ImageNoiseConfig n;
-             n.read_noise_dn = read_noise_dn;
-             return n;
-           }),
+  py::class_<ImageNoiseConfig> noise(m, "ImageNoiseConfig", "The image sensor's noise.");
+  noise
+      .def(py::init([](double read_noise_dn) { return validated(ImageNoiseConfig{read_noise_dn}); }),
            py::kw_only(), py::arg("read_noise_dn") = ImageNoiseConfig().read_noise_dn,
-           R"doc(Parameters (keyword only; checked by apply_image_effects)
+           R"doc(Parameters (keyword only)
 ----------
 read_noise_dn : float
     Standard deviation of the Gaussian read noise, grey levels (>= 0; 0 adds none).
 )doc")
-      .def_readwrite("read_noise_dn", &ImageNoiseConfig::read_noise_dn,
-                     "Read-noise standard deviation, grey levels.")
+      .def("validate", &ImageNoiseConfig::validate, "Raise CffdiError for a bad read noise.")
       .def("__repr__",
            [](const ImageNoiseConfig& n) {
              std::ostringstream s;
              s << "ImageNoiseConfig(read_noise_dn=" << n.read_noise_dn << ")";
              return s.str();
            })
-      .def(py::pickle([](const ImageNoiseConfig& n) { return py::make_tuple(n.read_noise_dn); },
-                      [](const py::tuple& t) {
-                        ImageNoiseConfig n;
-                        n.read_noise_dn = t[0].cast<double>();
-                        return n;
-                      }));
+      .def(checked_pickle("ImageNoiseConfig", &ImageNoiseConfig::read_noise_dn));
+  checked_field(noise, "read_noise_dn", &ImageNoiseConfig::read_noise_dn,
+                "Read-noise standard deviation, grey levels.");
 
   m.def(
       "detect_corners",
@@ -153,6 +138,7 @@ Returns
         const int width = static_cast<int>(img.shape(1));
         ImageArray out({img.shape(0), img.shape(1)});
         std::memcpy(out.mutable_data(), img.data(), static_cast<std::size_t>(img.size()));
+        const cffdi::bindings::BusyGuard busy_rng(&rng, "Rng");
         {
           py::gil_scoped_release release;
           cffdi::apply_image_effects(out.mutable_data(), height, width, fault, noise, rng);

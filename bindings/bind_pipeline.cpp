@@ -8,6 +8,9 @@ using cffdi::FrameResult;
 using cffdi::PerceptionPipeline;
 using cffdi::PipelineConfig;
 using cffdi::bindings::ArrayLike;
+using cffdi::bindings::BusyGuard;
+using cffdi::bindings::checked_pickle;
+using cffdi::bindings::validated;
 using cffdi::bindings::finite_arg;
 using cffdi::bindings::matrix_arg;
 using cffdi::bindings::rows_arg;
@@ -17,10 +20,7 @@ void bind_pipeline(py::module_& m) {
   py::class_<cffdi::RecoveryConfig>(m, "RecoveryConfig",
                                     "How the pipeline recovers when the motion outruns the EKF.")
       .def(py::init([](double gate_px, int max_rejections, double reset_rate_sigma) {
-             CFFDI_CHECK(gate_px > 0.0, "argument 'gate_px': must be positive");
-             CFFDI_CHECK(max_rejections >= 1, "argument 'max_rejections': must be at least 1");
-             CFFDI_CHECK(reset_rate_sigma > 0.0, "argument 'reset_rate_sigma': must be positive");
-             return cffdi::RecoveryConfig{gate_px, max_rejections, reset_rate_sigma};
+             return validated(cffdi::RecoveryConfig{gate_px, max_rejections, reset_rate_sigma});
            }),
            py::arg("gate_px") = 30.0, py::arg("max_rejections") = 2,
            py::arg("reset_rate_sigma") = 0.3,
@@ -37,14 +37,17 @@ reset_rate_sigma : float
       .def_readonly("max_rejections", &cffdi::RecoveryConfig::max_rejections,
                     "Rejections before a restart.")
       .def_readonly("reset_rate_sigma", &cffdi::RecoveryConfig::reset_rate_sigma,
-                    "Rate uncertainty after a restart, rad/s.");
+                    "Rate uncertainty after a restart, rad/s.")
+      .def(checked_pickle("RecoveryConfig", &cffdi::RecoveryConfig::gate_px,
+                          &cffdi::RecoveryConfig::max_rejections,
+                          &cffdi::RecoveryConfig::reset_rate_sigma));
 
   py::class_<PipelineConfig>(m, "PipelineConfig", "Settings of every stage of the perception pipeline.")
       .def(py::init([](const cffdi::GeometricDetectionConfig& detection,
                        const cffdi::AssociationConfig& association, const cffdi::PnpConfig& pnp,
                        const cffdi::EkfConfig& ekf, const cffdi::ImageDetectionConfig& image,
                        const cffdi::RecoveryConfig& recovery) {
-             return PipelineConfig{detection, association, pnp, ekf, image, recovery};
+             return validated(PipelineConfig{detection, association, pnp, ekf, image, recovery});
            }),
            py::arg_v("detection", cffdi::GeometricDetectionConfig{}, "GeometricDetectionConfig()"),
            py::arg_v("association", cffdi::AssociationConfig{}, "AssociationConfig()"),
@@ -58,7 +61,11 @@ reset_rate_sigma : float
       .def_readonly("pnp", &PipelineConfig::pnp, "PnpConfig.")
       .def_readonly("ekf", &PipelineConfig::ekf, "EkfConfig.")
       .def_readonly("image", &PipelineConfig::image, "ImageDetectionConfig.")
-      .def_readonly("recovery", &PipelineConfig::recovery, "RecoveryConfig.");
+      .def_readonly("recovery", &PipelineConfig::recovery, "RecoveryConfig.")
+      .def("validate", &PipelineConfig::validate, "Raise CffdiError naming the stage's bad field.")
+      .def(checked_pickle("PipelineConfig", &PipelineConfig::detection, &PipelineConfig::association,
+                          &PipelineConfig::pnp, &PipelineConfig::ekf, &PipelineConfig::image,
+                          &PipelineConfig::recovery));
 
   py::class_<FrameResult>(m, "FrameResult", "What the pipeline made of one frame.")
       .def_readonly("time_s", &FrameResult::time_s, "Time of the frame, s.")
@@ -93,6 +100,7 @@ the commanded torques, then process() (detected pixels) or process_image() (an 8
       .def(
           "initialize",
           [](PerceptionPipeline& p, const ArrayLike& x0, const ArrayLike& p0) {
+            const BusyGuard busy(&p, "PerceptionPipeline");
             p.initialize(vector_arg<13>(x0, "x0"), matrix_arg<12, 12>(p0, "p0"));
           },
           py::arg("x0"), py::arg("p0"),
@@ -100,6 +108,7 @@ the commanded torques, then process() (detected pixels) or process_image() (an 8
       .def(
           "predict",
           [](PerceptionPipeline& p, const ArrayLike& torque, double dt) {
+            const BusyGuard busy(&p, "PerceptionPipeline");
             p.predict(vector_arg<3>(torque, "torque"), finite_arg(dt, "dt"));
           },
           py::arg("torque"), py::arg("dt"), "Propagate the EKF over dt (s) under the commanded torque (3,).")
@@ -107,6 +116,7 @@ the commanded torques, then process() (detected pixels) or process_image() (an 8
           "process",
           [](PerceptionPipeline& p, const ArrayLike& pixels, double time_s) {
             const auto px = rows_arg<2>(pixels, "pixels");
+            const BusyGuard busy(&p, "PerceptionPipeline");
             py::gil_scoped_release release;
             return p.process(px, time_s);
           },
@@ -129,15 +139,34 @@ FrameResult
             const cffdi::bindings::ImageArray c = cffdi::bindings::image_arg(image, "image");
             const int h = static_cast<int>(c.shape(0));
             const int w = static_cast<int>(c.shape(1));
+            const BusyGuard busy(&p, "PerceptionPipeline");
             py::gil_scoped_release release;
             return p.process_image(c.data(), h, w, time_s);
           },
           py::arg("image"), py::arg("time_s"),
           "Detect corners on a (H, W) uint8 image, then run the frame; returns a FrameResult.")
-      .def_property_readonly("estimate", &PerceptionPipeline::estimate, "EKF state (13,).")
-      .def_property_readonly("consecutive_rejections", &PerceptionPipeline::consecutive_rejections,
-                             "Poses the EKF's gate rejected in a row up to the last frame.")
-      .def_property_readonly("covariance", &PerceptionPipeline::covariance, "EKF covariance (12, 12).")
+      // Readers of state that process() writes with the GIL released take the guard too.
+      .def_property_readonly(
+          "estimate",
+          [](const PerceptionPipeline& p) {
+            const BusyGuard busy(&p, "PerceptionPipeline");
+            return cffdi::State(p.estimate());
+          },
+          "EKF state (13,).")
+      .def_property_readonly(
+          "consecutive_rejections",
+          [](const PerceptionPipeline& p) {
+            const BusyGuard busy(&p, "PerceptionPipeline");
+            return p.consecutive_rejections();
+          },
+          "Poses the EKF's gate rejected in a row up to the last frame.")
+      .def_property_readonly(
+          "covariance",
+          [](const PerceptionPipeline& p) {
+            const BusyGuard busy(&p, "PerceptionPipeline");
+            return Eigen::Matrix<double, 12, 12>(p.covariance());
+          },
+          "EKF covariance (12, 12).")
       .def_property_readonly("registry", &PerceptionPipeline::registry, "The ReliabilityRegistry.")
       .def_property_readonly("camera", &PerceptionPipeline::camera, "The PinholeCamera.");
 }

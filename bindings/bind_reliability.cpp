@@ -22,7 +22,10 @@ using cffdi::ReliabilityRegistry;
 using cffdi::ReliabilityTest;
 using cffdi::bindings::ArrayLike;
 using cffdi::bindings::dynamic_vector_arg;
+using cffdi::bindings::checked_field;
+using cffdi::bindings::checked_pickle;
 using cffdi::bindings::finite_arg;
+using cffdi::bindings::validated;
 using cffdi::bindings::rows_arg;
 using cffdi::bindings::vector_arg;
 using Window = std::vector<const FrameRecord*>;
@@ -181,28 +184,29 @@ FrameRecord make_record(double time_s, const ArrayLike& estimate, const ArrayLik
                         const ArrayLike& landmarks,
                         const py::typing::Optional<cffdi::PoseStatus>& pose_status) {
   FrameRecord f;
-  f.time_s = finite_arg(time_s, "time_s");
+  f.time_s = time_s;
   if (!estimate.is_none()) f.estimate = vector_arg<13>(estimate, "estimate");
   if (!pixels.is_none()) f.pixels = rows_arg<2>(pixels, "pixels");
   f.landmarks = landmark_ids_arg(landmarks, static_cast<std::size_t>(f.pixels.rows()));
-  if (f.landmarks.size() != static_cast<std::size_t>(f.pixels.rows())) {
-    throw InvalidArgument("argument 'landmarks': expected one id per pixel row (" +
-                          std::to_string(f.pixels.rows()) + "), got " +
-                          std::to_string(f.landmarks.size()));
-  }
   if (!pose_status.is_none()) {
     if (!py::isinstance<cffdi::PoseStatus>(pose_status)) {
       throw InvalidArgument("argument 'pose_status': expected a PoseStatus or None");
     }
     f.pose_status = pose_status.cast<cffdi::PoseStatus>();
   }
-  return f;
+  return validated(f);
 }
 
-Eigen::Matrix<double, 6, 1> scales_arg(const py::handle& obj) {
-  const Eigen::Matrix<double, 6, 1> s = vector_arg<6>(obj, "scales");
-  if ((s.array() <= 0.0).any()) throw InvalidArgument("argument 'scales': every scale must be > 0");
-  return s;
+cffdi::State estimate_arg(const py::handle& obj) { return vector_arg<13>(obj, "estimate"); }
+
+Eigen::Matrix<double, Eigen::Dynamic, 2> pixels_arg(const py::handle& obj) {
+  return rows_arg<2>(obj, "pixels");
+}
+
+Eigen::Matrix<double, 6, 1> scales_arg(const py::handle& obj) { return vector_arg<6>(obj, "scales"); }
+
+Eigen::Vector4d interframe_weights_arg(const py::handle& obj) {
+  return vector_arg<4>(obj, "interframe_weights");
 }
 
 // Pixels of landmarks `ids` at state x: the frame the geometric model would record.
@@ -223,7 +227,8 @@ Eigen::Matrix<double, Eigen::Dynamic, 2> project_ids(const LandmarkMap& map,
 }  // namespace
 
 void bind_reliability(py::module_& m) {
-  py::class_<FrameRecord>(m, "FrameRecord", "What the reliability tests read of one frame.")
+  py::class_<FrameRecord> record(m, "FrameRecord", "What the reliability tests read of one frame.");
+  record
       .def(py::init(&make_record), py::arg("time_s") = 0.0, py::arg("estimate") = py::none(),
            py::arg("pixels") = py::none(), py::arg("landmarks") = py::none(),
            py::arg("pose_status") = py::none(),
@@ -239,27 +244,19 @@ landmarks : (N,) array_like of int, optional
 pose_status : PoseStatus, optional
     Status of the frame's PnP (PoseStatus.ok when not given).
 )doc")
-      .def_property(
-          "time_s", [](const FrameRecord& f) { return f.time_s; },
-          [](FrameRecord& f, double t) { f.time_s = finite_arg(t, "time_s"); }, "Time, s.")
-      .def_property(
-          "estimate", [](const FrameRecord& f) { return cffdi::State(f.estimate); },
-          [](FrameRecord& f, const ArrayLike& x) { f.estimate = vector_arg<13>(x, "estimate"); },
-          "State estimate (13,) (a copy: assign to change it).")
-      .def_property(
-          "pixels", [](const FrameRecord& f) { return Eigen::Matrix<double, Eigen::Dynamic, 2>(f.pixels); },
-          [](FrameRecord& f, const ArrayLike& p) { f.pixels = rows_arg<2>(p, "pixels"); },
-          "Detections (N, 2) (a copy); keep `landmarks` the same length.")
-      .def_property(
-          "landmarks", [](const FrameRecord& f) { return index_array(f.landmarks); },
-          [](FrameRecord& f, const ArrayLike& ids) {
-            f.landmarks = landmark_ids_arg(ids, 0);
-          },
-          "Per detection: landmark index or -1, int64 (N,) (a copy).")
-      .def_property(
-          "pose_status", [](const FrameRecord& f) { return py::cast(f.pose_status); },
-          [](FrameRecord& f, cffdi::PoseStatus s) { f.pose_status = s; },
-          "PoseStatus of the frame's PnP.")
+      .def("validate", &FrameRecord::validate, "Raise CffdiError naming the field that is out of range.");
+  checked_field(record, "time_s", &FrameRecord::time_s, "Time, s.");
+  checked_field(record, "estimate", &FrameRecord::estimate, estimate_arg,
+                "State estimate (13,) (a copy: assign to change it).");
+  checked_field(record, "pixels", &FrameRecord::pixels, pixels_arg,
+                "Detections (N, 2) (a copy); the same N as `landmarks`.");
+  record.def_property(
+      "landmarks", [](const FrameRecord& f) { return index_array(f.landmarks); },
+      cffdi::bindings::validated_setter(&FrameRecord::landmarks,
+                                        [](const py::handle& ids) { return landmark_ids_arg(ids, 0); }),
+      "Per detection: landmark index or -1, int64 (N,) (a copy).");
+  checked_field(record, "pose_status", &FrameRecord::pose_status, "PoseStatus of the frame's PnP.");
+  record
       .def("__repr__",
            [](const FrameRecord& f) {
              std::ostringstream s;
@@ -276,28 +273,18 @@ pose_status : PoseStatus, optional
             if (t.size() != 5) throw InvalidArgument("argument 'state': not a pickled FrameRecord");
             FrameRecord f;
             f.time_s = t[0].cast<double>();
-            f.estimate = vector_arg<13>(t[1], "estimate");
-            f.pixels = rows_arg<2>(t[2], "pixels");
+            f.estimate = estimate_arg(t[1]);
+            f.pixels = pixels_arg(t[2]);
             f.landmarks = landmark_ids_arg(t[3], 0);
             f.pose_status = static_cast<cffdi::PoseStatus>(t[4].cast<int>());
-            return f;
+            return validated(f);
           }));
 
-  py::class_<ReliabilityConfig>(m, "ReliabilityConfig", "Scales and tolerance of the paper's six tests.")
+  py::class_<ReliabilityConfig> reliability(m, "ReliabilityConfig", "Scales and tolerance of the paper's six tests.");
+  reliability
       .def(py::init([](const ArrayLike& scales, double tolerance, const ArrayLike& weights) {
-             ReliabilityConfig c;
-             c.scales = scales_arg(scales);
-             c.interframe_weights = vector_arg<4>(weights, "interframe_weights");
-             if (c.interframe_weights.minCoeff() < 0.0 || c.interframe_weights.maxCoeff() <= 0.0) {
-               throw InvalidArgument(
-                   "argument 'interframe_weights': must be >= 0 and not all zero");
-             }
-             finite_arg(tolerance, "stationary_tolerance_px");
-             if (tolerance < 0.0) {
-               throw InvalidArgument("argument 'stationary_tolerance_px': must be >= 0");
-             }
-             c.stationary_tolerance_px = tolerance;
-             return c;
+             return validated(ReliabilityConfig{scales_arg(scales), tolerance,
+                                                interframe_weights_arg(weights)});
            }),
            py::arg_v("scales", ReliabilityConfig{}.scales, "[15.0, 5.0, 20.0, 1.0, 2.0, 0.02]"),
            py::arg("stationary_tolerance_px") = ReliabilityConfig{}.stationary_tolerance_px,
@@ -312,35 +299,17 @@ stationary_tolerance_px : float
 interframe_weights : (4,) array_like
     Weights of s6 for the tangent blocks [dp, dv, dtheta, domega] (see reliability.h).
 )doc")
-      .def_property(
-          "scales", [](const ReliabilityConfig& c) { return Eigen::Matrix<double, 6, 1>(c.scales); },
-          [](ReliabilityConfig& c, const ArrayLike& s) { c.scales = scales_arg(s); },
-          "c1..c6 (6,) (a copy: assign to change it).")
-      .def_property(
-          "stationary_tolerance_px",
-          [](const ReliabilityConfig& c) { return c.stationary_tolerance_px; },
-          [](ReliabilityConfig& c, double t) {
-            finite_arg(t, "stationary_tolerance_px");
-            if (t < 0.0) throw InvalidArgument("argument 'stationary_tolerance_px': must be >= 0");
-            c.stationary_tolerance_px = t;
-          },
-          "Tolerance of s2, px.")
-      .def_property_readonly(
-          "interframe_weights",
-          [](const ReliabilityConfig& c) { return Eigen::Vector4d(c.interframe_weights); },
-          "Weights (4,) of s6's tangent blocks [dp, dv, dtheta, domega].")
-      .def(py::pickle(
-          [](const ReliabilityConfig& c) {
-            return py::make_tuple(Eigen::Matrix<double, 6, 1>(c.scales), c.stationary_tolerance_px,
-                                  Eigen::Vector4d(c.interframe_weights));
-          },
-          [](const py::tuple& t) {
-            ReliabilityConfig c;
-            c.scales = scales_arg(t[0]);
-            c.stationary_tolerance_px = t[1].cast<double>();
-            c.interframe_weights = t[2].cast<Eigen::Vector4d>();
-            return c;
-          }));
+      .def("validate", &ReliabilityConfig::validate,
+           "Raise CffdiError naming the field that is out of range.")
+      .def(checked_pickle("ReliabilityConfig", &ReliabilityConfig::scales,
+                          &ReliabilityConfig::stationary_tolerance_px,
+                          &ReliabilityConfig::interframe_weights));
+  checked_field(reliability, "scales", &ReliabilityConfig::scales, scales_arg,
+                "c1..c6 (6,) (a copy: assign to change it).");
+  checked_field(reliability, "stationary_tolerance_px", &ReliabilityConfig::stationary_tolerance_px,
+                "Tolerance of s2, px.");
+  checked_field(reliability, "interframe_weights", &ReliabilityConfig::interframe_weights,
+                interframe_weights_arg, "Weights (4,) of s6's tangent blocks [dp, dv, dtheta, domega].");
 
   py::class_<PythonContext>(m, "ReliabilityContext", R"doc(What a reliability test may read besides the window.
 

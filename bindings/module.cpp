@@ -2,6 +2,7 @@
 // module and the translation of the library's exceptions into cffdi.CffdiError.
 #include <pybind11/pybind11.h>
 
+#include "arguments.h"
 #include "cffdi/error.h"
 
 namespace py = pybind11;
@@ -54,4 +55,6 @@ PYBIND11_MODULE(_core, m) {
   bind_counterfactual(m);
   bind_fdi(m);
   bind_diagnoser(m);
+
+  cffdi::bindings::refuse_uninitialised_instances(m);
 }

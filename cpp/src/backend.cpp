@@ -98,24 +98,6 @@ bool rows_finite(const Points& points, const Pixels& pixels) {
   return points.allFinite() && pixels.allFinite();
 }
 
-void check_config(const PnpConfig& c) {
-  CFFDI_CHECK(c.min_correspondences >= 4,
-              "PnpConfig.min_correspondences must be >= 4 (PnP needs 4 points), got "
-                  << c.min_correspondences);
-  CFFDI_CHECK(c.min_inliers >= 3,
-              "PnpConfig.min_inliers must be >= 3 (6 pose parameters), got " << c.min_inliers);
-  CFFDI_CHECK(c.ransac_iterations >= 1,
-              "PnpConfig.ransac_iterations must be >= 1, got " << c.ransac_iterations);
-  CFFDI_CHECK(std::isfinite(c.ransac_threshold_px) && c.ransac_threshold_px > 0.0,
-              "PnpConfig.ransac_threshold_px must be positive, got " << c.ransac_threshold_px);
-  CFFDI_CHECK(std::isfinite(c.ransac_confidence) && c.ransac_confidence > 0.0 &&
-                  c.ransac_confidence < 1.0,
-              "PnpConfig.ransac_confidence must lie in (0, 1), got " << c.ransac_confidence);
-  CFFDI_CHECK(std::isfinite(c.huber_scale_px) && c.huber_scale_px > 0.0,
-              "PnpConfig.huber_scale_px must be positive, got " << c.huber_scale_px);
-  CFFDI_CHECK(std::isfinite(c.pixel_sigma_px) && c.pixel_sigma_px > 0.0,
-              "PnpConfig.pixel_sigma_px must be positive, got " << c.pixel_sigma_px);
-}
 
 // Indices of the correspondences in front of the camera whose reprojection error is within the
 // threshold, in double precision (OpenCV's RANSAC scores in float and ignores cheirality).
@@ -335,10 +317,32 @@ bool pose_covariance(const Eigen::Matrix<double, 6, 6>& information,
   return true;
 }
 
+void PnpConfig::validate() const {
+  CFFDI_CHECK(min_correspondences >= 4,
+              "min_correspondences must be >= 4 (PnP needs 4 points), got " << min_correspondences);
+  CFFDI_CHECK(min_inliers >= 3, "min_inliers must be >= 3 (6 pose parameters), got " << min_inliers);
+  CFFDI_CHECK(ransac_iterations >= 1, "ransac_iterations must be >= 1, got " << ransac_iterations);
+  CFFDI_CHECK(std::isfinite(ransac_threshold_px) && ransac_threshold_px > 0.0,
+              "ransac_threshold_px must be positive, got " << ransac_threshold_px);
+  CFFDI_CHECK(std::isfinite(ransac_confidence) && ransac_confidence > 0.0 && ransac_confidence < 1.0,
+              "ransac_confidence must lie in (0, 1), got " << ransac_confidence);
+  CFFDI_CHECK(std::isfinite(huber_scale_px) && huber_scale_px > 0.0,
+              "huber_scale_px must be positive, got " << huber_scale_px);
+  CFFDI_CHECK(std::isfinite(pixel_sigma_px) && pixel_sigma_px > 0.0,
+              "pixel_sigma_px must be positive, got " << pixel_sigma_px);
+}
+
+void EkfConfig::validate() const {
+  CFFDI_CHECK(process_noise_density.allFinite() && (process_noise_density.array() >= 0.0).all(),
+              "process_noise_density must be finite and >= 0");
+  CFFDI_CHECK(std::isfinite(gate_chi2) && gate_chi2 > 0.0,
+              "gate_chi2 must be positive, got " << gate_chi2);
+}
+
 PoseEstimate estimate_pose(const Points& points, const Pixels& pixels, const PinholeCamera& camera,
                            const PnpConfig& config, const State* prior) {
   check_sizes(points, pixels);
-  check_config(config);
+  config.validate();
   PoseEstimate out;
   if (!rows_finite(points, pixels)) {
     out.status = PoseStatus::NonFinite;
@@ -529,11 +533,7 @@ constexpr int kMeasured[6] = {kTangentPosition,     kTangentPosition + 1, kTange
 }  // namespace
 
 Ekf::Ekf(const Dynamics& dynamics, const EkfConfig& config) : dynamics_(dynamics), config_(config) {
-  CFFDI_CHECK(config.process_noise_density.allFinite() &&
-                  (config.process_noise_density.array() >= 0.0).all(),
-              "EkfConfig.process_noise_density must be finite and >= 0");
-  CFFDI_CHECK(std::isfinite(config.gate_chi2) && config.gate_chi2 > 0.0,
-              "EkfConfig.gate_chi2 must be positive, got " << config.gate_chi2);
+  config.validate();
 }
 
 void Ekf::initialize(const State& x, const Eigen::Matrix<double, 12, 12>& covariance) {

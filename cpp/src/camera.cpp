@@ -13,8 +13,9 @@ PinholeCamera::PinholeCamera(double fx, double fy, double cx, double cy, int wid
   CFFDI_CHECK(std::isfinite(fx) && fx > 0.0, "fx must be positive and finite, got " << fx);
   CFFDI_CHECK(std::isfinite(fy) && fy > 0.0, "fy must be positive and finite, got " << fy);
   CFFDI_CHECK(std::isfinite(cx) && std::isfinite(cy), "principal point must be finite");
-  CFFDI_CHECK(width > 0 && height > 0,
-              "image size must be at least 1 x 1, got " << width << " x " << height);
+  CFFDI_CHECK(width > 0 && height > 0 && width <= kMaxImageSide && height <= kMaxImageSide,
+              "image size must lie in 1 x 1 .. " << kMaxImageSide << " x " << kMaxImageSide
+                                                 << ", got " << width << " x " << height);
   CFFDI_CHECK(std::isfinite(exposure_s) && exposure_s > 0.0,
               "exposure_s must be positive and finite, got " << exposure_s);
 }

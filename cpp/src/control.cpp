@@ -7,13 +7,17 @@
 
 namespace cffdi {
 
+void AttitudeGains::validate() const {
+  CFFDI_CHECK(std::isfinite(natural_frequency_rad_s) && natural_frequency_rad_s > 0.0,
+              "natural_frequency_rad_s must be positive, got " << natural_frequency_rad_s);
+  CFFDI_CHECK(std::isfinite(damping_ratio) && damping_ratio > 0.0,
+              "damping_ratio must be positive, got " << damping_ratio);
+}
+
 NadirPointingController::NadirPointingController(const Dynamics& dynamics,
                                                  const AttitudeGains& gains)
     : dynamics_(dynamics), gains_(gains) {
-  CFFDI_CHECK(std::isfinite(gains.natural_frequency_rad_s) && gains.natural_frequency_rad_s > 0.0,
-              "natural_frequency_rad_s must be positive, got " << gains.natural_frequency_rad_s);
-  CFFDI_CHECK(std::isfinite(gains.damping_ratio) && gains.damping_ratio > 0.0,
-              "damping_ratio must be positive, got " << gains.damping_ratio);
+  gains.validate();
 }
 
 Quaternion NadirPointingController::desired_attitude(const Eigen::Vector3d& position,

@@ -71,27 +71,35 @@ void check_dt(double dt) {
 
 }  // namespace
 
-Dynamics::Dynamics(const SpacecraftParams& spacecraft, const Environment& environment)
-    : spacecraft_(spacecraft), environment_(environment) {
-  CFFDI_CHECK(std::isfinite(spacecraft.mass_kg) && spacecraft.mass_kg > 0.0,
-              "mass_kg must be positive, got " << spacecraft.mass_kg);
-  const Eigen::Matrix3d& j = spacecraft.inertia_kg_m2;
+void SpacecraftParams::validate() const {
+  CFFDI_CHECK(std::isfinite(mass_kg) && mass_kg > 0.0, "mass_kg must be positive, got " << mass_kg);
+  const Eigen::Matrix3d& j = inertia_kg_m2;
   CFFDI_CHECK(j.allFinite() && (j - j.transpose()).norm() <= 1e-12 * j.norm(),
               "inertia_kg_m2 must be finite and symmetric");
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(j);
   CFFDI_CHECK(eig.eigenvalues().minCoeff() > 0.0, "inertia_kg_m2 must be positive definite");
-  CFFDI_CHECK(spacecraft.max_torque_nm.allFinite() && spacecraft.max_torque_nm.minCoeff() > 0.0,
+  CFFDI_CHECK(max_torque_nm.allFinite() && max_torque_nm.minCoeff() > 0.0,
               "max_torque_nm must be positive on every axis");
-  CFFDI_CHECK(spacecraft.srp_area_m2 >= 0.0, "srp_area_m2 must be non-negative");
-  CFFDI_CHECK(spacecraft.srp_reflectivity >= 0.0 && spacecraft.srp_reflectivity <= 2.0,
-              "srp_reflectivity must lie in [0, 2], got " << spacecraft.srp_reflectivity);
-  CFFDI_CHECK(std::isfinite(environment.gm_m3_s2) && environment.gm_m3_s2 > 0.0,
-              "gm_m3_s2 must be positive, got " << environment.gm_m3_s2);
-  CFFDI_CHECK(environment.sun_direction.allFinite() && environment.sun_direction.norm() > 1e-12,
+  CFFDI_CHECK(std::isfinite(srp_area_m2) && srp_area_m2 >= 0.0,
+              "srp_area_m2 must be finite and non-negative, got " << srp_area_m2);
+  CFFDI_CHECK(std::isfinite(srp_reflectivity) && srp_reflectivity >= 0.0 && srp_reflectivity <= 2.0,
+              "srp_reflectivity must lie in [0, 2], got " << srp_reflectivity);
+}
+
+void Environment::validate() const {
+  CFFDI_CHECK(std::isfinite(gm_m3_s2) && gm_m3_s2 > 0.0, "gm_m3_s2 must be positive, got " << gm_m3_s2);
+  CFFDI_CHECK(sun_direction.allFinite() && sun_direction.norm() > 1e-12,
               "sun_direction must be a non-zero vector");
-  CFFDI_CHECK(environment.solar_distance_au > 0.0, "solar_distance_au must be positive");
+  CFFDI_CHECK(std::isfinite(solar_distance_au) && solar_distance_au > 0.0,
+              "solar_distance_au must be positive, got " << solar_distance_au);
+}
+
+Dynamics::Dynamics(const SpacecraftParams& spacecraft, const Environment& environment)
+    : spacecraft_(spacecraft), environment_(environment) {
+  spacecraft_.validate();
+  environment_.validate();
   environment_.sun_direction.normalize();
-  inertia_inverse_ = j.inverse();
+  inertia_inverse_ = spacecraft_.inertia_kg_m2.inverse();
   srp_acceleration_.setZero();
   if (environment.solar_radiation_pressure) {
     const double d = environment.solar_distance_au;

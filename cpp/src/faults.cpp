@@ -117,6 +117,34 @@ void sample_visually_deprived(FaultScenario& f, const IlluminationWindow& health
 
 }  // namespace
 
+void IlluminationWindow::validate() const {
+  CFFDI_CHECK(std::isfinite(low) && std::isfinite(high) && low < high,
+              "the illumination window must be finite with low < high, got [" << low << ", "
+                                                                              << high << "]");
+}
+
+void FaultScenario::validate() const {
+  const int k = static_cast<int>(kind);
+  CFFDI_CHECK(k >= 0 && k < kFaultKindCount, "kind: unknown FaultKind value " << k);
+  CFFDI_CHECK(std::isfinite(severity) && severity >= 0.0 && severity <= 1.0,
+              "severity must lie in [0, 1], got " << severity);
+  CFFDI_CHECK(std::isfinite(spin_rate_rad_s), "spin_rate_rad_s must be finite, got "
+                                                  << spin_rate_rad_s);
+  CFFDI_CHECK(spin_axis.allFinite() && std::abs(spin_axis.norm() - 1.0) <= 1e-6,
+              "spin_axis must be a unit vector (within 1e-6)");
+  CFFDI_CHECK(lens_centre_px.allFinite(), "lens_centre_px must be finite");
+  CFFDI_CHECK(std::isfinite(lens_radius_px) && lens_radius_px >= 0.0,
+              "lens_radius_px must be finite and >= 0, got " << lens_radius_px);
+  CFFDI_CHECK(std::isfinite(spurious_rate) && spurious_rate >= 0.0 &&
+                  spurious_rate <= kMaxSpuriousRate,
+              "spurious_rate must lie in [0, " << kMaxSpuriousRate << "] (a frame's cost grows "
+                                               << "with it), got " << spurious_rate);
+  CFFDI_CHECK(stuck_pixels.allFinite(), "stuck_pixels contain NaN or infinity");
+  CFFDI_CHECK(std::isfinite(stuck_jitter_px) && stuck_jitter_px >= 0.0,
+              "stuck_jitter_px must be finite and >= 0, got " << stuck_jitter_px);
+  window.validate();
+}
+
 void FaultVariant::validate() const {
   CFFDI_CHECK(std::isfinite(spin_axis_tilt_rad) && spin_axis_tilt_rad >= 0.0 &&
                   spin_axis_tilt_rad <= 0.5 * M_PI,
@@ -135,10 +163,7 @@ FaultScenario sample_fault_scenario(FaultKind kind, double severity, const Pinho
   variant.validate();
   CFFDI_CHECK(std::isfinite(severity) && severity >= 0.0 && severity <= 1.0,
               "severity must lie in [0, 1], got " << severity);
-  CFFDI_CHECK(std::isfinite(healthy.low) && std::isfinite(healthy.high) &&
-                  healthy.low < healthy.high,
-              "the healthy illumination window must be finite with low < high, got ["
-                  << healthy.low << ", " << healthy.high << "]");
+  healthy.validate();
   FaultScenario f;
   f.kind = kind;
   f.window = healthy;

@@ -26,17 +26,27 @@ int argmax_one_based(const Eigen::VectorXd& v) {
 
 }  // namespace
 
+void PassiveFdiConfig::validate() const {
+  CFFDI_CHECK(std::isfinite(log_tau),
+              "log_tau must be finite (the threshold tau must lie in (0, inf)), got " << log_tau);
+  CFFDI_CHECK(std::isfinite(log_weight_floor) && log_weight_floor < 0.0,
+              "log_weight_floor must be finite and < 0 (weight_floor in (0, 1)), got "
+                  << log_weight_floor);
+  CFFDI_CHECK(clear_after >= 0, "clear_after must be >= 0, got " << clear_after);
+}
+
+void ThresholdBaselineConfig::validate() const {
+  CFFDI_CHECK(std::isfinite(r1) && std::isfinite(r2) && std::isfinite(r6),
+              "threshold baseline thresholds r6, r2, r1 must be finite");
+}
+
 PassiveFdi::PassiveFdi(int fault_count, const PassiveFdiConfig& config) : config_(config) {
   CFFDI_CHECK(fault_count >= 1, "fault_count must be >= 1, got " << fault_count);
-  CFFDI_CHECK(std::isfinite(config_.log_tau),
-              "log_tau must be finite (the threshold tau must lie in (0, inf)), got "
-                  << config_.log_tau);
-  CFFDI_CHECK(std::isfinite(config_.log_weight_floor) &&
-                  config_.log_weight_floor < -std::log(static_cast<double>(fault_count)),
+  config_.validate();
+  CFFDI_CHECK(config_.log_weight_floor < -std::log(static_cast<double>(fault_count)),
               "log_weight_floor must be finite and below log(1 / fault_count) = "
                   << -std::log(static_cast<double>(fault_count)) << ", got "
                   << config_.log_weight_floor);
-  CFFDI_CHECK(config_.clear_after >= 0, "clear_after must be >= 0, got " << config_.clear_after);
   log_weights_.resize(fault_count);
   reset();
 }
@@ -118,8 +128,7 @@ PassiveFdiResult PassiveFdi::step(const Eigen::VectorXd& log_likelihoods) {
 FaultKind threshold_baseline(const Eigen::VectorXd& r, const ThresholdBaselineConfig& config) {
   CFFDI_CHECK(r.size() == 6, "r must hold the 6 tests r1..r6, got " << r.size() << " entries");
   CFFDI_CHECK(r.allFinite(), "r contains NaN or infinity");
-  CFFDI_CHECK(std::isfinite(config.r1) && std::isfinite(config.r2) && std::isfinite(config.r6),
-              "threshold baseline thresholds must be finite");
+  config.validate();
   if (r[5] > config.r6) return FaultKind::DynamicScene;
   if (r[1] > config.r2) return FaultKind::SensorDamage;
   if (r[0] > config.r1) return FaultKind::VisuallyDeprived;

@@ -33,6 +33,32 @@ LandmarkMap::LandmarkMap(Eigen::Matrix<double, Eigen::Dynamic, 3> points_in,
   }
 }
 
+void GeometricDetectionConfig::validate() const {
+  CFFDI_CHECK(std::isfinite(pixel_noise_px) && pixel_noise_px >= 0.0,
+              "pixel_noise_px must be finite and >= 0, got " << pixel_noise_px);
+  CFFDI_CHECK(std::isfinite(max_view_angle_rad) && max_view_angle_rad > 0.0 &&
+                  max_view_angle_rad <= M_PI,
+              "max_view_angle_rad must lie in (0, pi], got " << max_view_angle_rad);
+  CFFDI_CHECK(std::isfinite(gain) && gain > 0.0, "gain must be positive and finite, got " << gain);
+  CFFDI_CHECK(std::isfinite(blur_scale_px) && blur_scale_px > 0.0,
+              "blur_scale_px must be positive and finite, got " << blur_scale_px);
+}
+
+void Detections::validate() const {
+  CFFDI_CHECK(pixels.allFinite(), "pixels contain NaN or infinity");
+  CFFDI_CHECK(truth_landmark.size() == static_cast<std::size_t>(pixels.rows()),
+              "truth_landmark: expected one id per pixel row (" << pixels.rows() << "), got "
+                                                                << truth_landmark.size());
+  for (const int id : truth_landmark) {
+    CFFDI_CHECK(id >= -1, "truth_landmark: ids must be >= -1, got " << id);
+  }
+}
+
+void AssociationConfig::validate() const {
+  CFFDI_CHECK(std::isfinite(gate_px) && gate_px > 0.0,
+              "gate_px must be positive and finite, got " << gate_px);
+}
+
 namespace {
 
 void check_geometry_inputs(const LandmarkMap& map, const State& x,
@@ -42,11 +68,7 @@ void check_geometry_inputs(const LandmarkMap& map, const State& x,
   CFFDI_CHECK(x.allFinite(), "state x contains NaN or infinity");
   CFFDI_CHECK(sun_direction.allFinite() && sun_direction.norm() > 0.0,
               "sun_direction must be finite and non-zero");
-  CFFDI_CHECK(std::isfinite(config.max_view_angle_rad) && config.max_view_angle_rad > 0.0 &&
-                  config.max_view_angle_rad <= M_PI,
-              "max_view_angle_rad must lie in (0, pi], got " << config.max_view_angle_rad);
-  CFFDI_CHECK(std::isfinite(config.gain) && config.gain > 0.0,
-              "gain must be positive and finite, got " << config.gain);
+  config.validate();
   const auto n = static_cast<std::size_t>(map.size());
   CFFDI_CHECK(visibility.occluded.empty() || visibility.occluded.size() == n,
               "visibility.occluded has " << visibility.occluded.size()
@@ -57,20 +79,8 @@ void check_geometry_inputs(const LandmarkMap& map, const State& x,
 }
 
 void check_fault_inputs(const GeometricDetectionConfig& config, const FaultScenario& fault) {
-  CFFDI_CHECK(std::isfinite(config.pixel_noise_px) && config.pixel_noise_px >= 0.0,
-              "pixel_noise_px must be finite and >= 0, got " << config.pixel_noise_px);
-  CFFDI_CHECK(std::isfinite(config.blur_scale_px) && config.blur_scale_px > 0.0,
-              "blur_scale_px must be positive and finite, got " << config.blur_scale_px);
-  CFFDI_CHECK(std::isfinite(fault.window.low) && std::isfinite(fault.window.high),
-              "the fault's illumination window must be finite");
-  CFFDI_CHECK(std::isfinite(fault.lens_radius_px) && fault.lens_radius_px >= 0.0 &&
-                  fault.lens_centre_px.allFinite(),
-              "the fault's lens region must be finite with a radius >= 0");
-  CFFDI_CHECK(std::isfinite(fault.spurious_rate) && fault.spurious_rate >= 0.0,
-              "the fault's spurious_rate must be finite and >= 0, got " << fault.spurious_rate);
-  CFFDI_CHECK(fault.stuck_pixels.allFinite(), "the fault's stuck pixels contain NaN or infinity");
-  CFFDI_CHECK(std::isfinite(fault.stuck_jitter_px) && fault.stuck_jitter_px >= 0.0,
-              "the fault's stuck_jitter_px must be finite and >= 0, got " << fault.stuck_jitter_px);
+  config.validate();
+  fault.validate();
 }
 
 // True when the landmark faces the camera; `d` = q_i - p, the ray from the camera.
@@ -298,12 +308,9 @@ std::vector<int> associate(const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixel
                            const LandmarkMap& map, const PinholeCamera& camera,
                            const State& predicted, const GeometricDetectionConfig& detection,
                            const AssociationConfig& config) {
-  CFFDI_CHECK(std::isfinite(config.gate_px) && config.gate_px > 0.0,
-              "gate_px must be positive and finite, got " << config.gate_px);
+  config.validate();
   CFFDI_CHECK(predicted.allFinite(), "predicted state contains NaN or infinity");
-  CFFDI_CHECK(std::isfinite(detection.max_view_angle_rad) && detection.max_view_angle_rad > 0.0 &&
-                  detection.max_view_angle_rad <= M_PI,
-              "max_view_angle_rad must lie in (0, pi], got " << detection.max_view_angle_rad);
+  detection.validate();
   const Eigen::Matrix3d dcm = quat_to_dcm(quat_normalize(predicted.segment<4>(kAttitude)));
   const Eigen::Vector3d position = predicted.segment<3>(kPosition);
   const double cos_max = std::cos(detection.max_view_angle_rad);

@@ -202,20 +202,28 @@ void damage_lens(std::uint8_t* image, int height, int width, const FaultScenario
 
 }  // namespace
 
+void ImageDetectionConfig::validate() const {
+  CFFDI_CHECK(max_features > 0, "max_features must be positive, got " << max_features);
+  CFFDI_CHECK(std::isfinite(quality_level) && quality_level > 0.0 && quality_level <= 1.0,
+              "quality_level must lie in (0, 1], got " << quality_level);
+  CFFDI_CHECK(std::isfinite(min_distance_px) && min_distance_px > 0.0 &&
+                  min_distance_px <= kMaxCornerDistancePx,
+              "min_distance_px must lie in (0, " << kMaxCornerDistancePx << "], got "
+                                                 << min_distance_px);
+  CFFDI_CHECK(block_size > 0 && block_size <= kMaxBlockSize,
+              "block_size must lie in [1, " << kMaxBlockSize << "], got " << block_size);
+}
+
+void ImageNoiseConfig::validate() const {
+  CFFDI_CHECK(std::isfinite(read_noise_dn) && read_noise_dn >= 0.0,
+              "read_noise_dn must be finite and >= 0, got " << read_noise_dn);
+}
+
 Eigen::Matrix<double, Eigen::Dynamic, 2> detect_corners(const std::uint8_t* image, int height,
                                                         int width,
                                                         const ImageDetectionConfig& config) {
   check_image(image, height, width);
-  CFFDI_CHECK(config.max_features > 0,
-              "config.max_features must be positive, got " << config.max_features);
-  CFFDI_CHECK(std::isfinite(config.quality_level) && config.quality_level > 0.0 &&
-                  config.quality_level <= 1.0,
-              "config.quality_level must lie in (0, 1], got " << config.quality_level);
-  CFFDI_CHECK(std::isfinite(config.min_distance_px) && config.min_distance_px > 0.0,
-              "config.min_distance_px must be finite and positive, got "
-                  << config.min_distance_px);
-  CFFDI_CHECK(config.block_size > 0,
-              "config.block_size must be positive, got " << config.block_size);
+  config.validate();
 
   Eigen::Matrix<double, Eigen::Dynamic, 2> out(0, 2);
   // OpenCV only reads the buffer; the const_cast is what cv::Mat's wrapping constructor needs.
@@ -250,26 +258,9 @@ Eigen::Matrix<double, Eigen::Dynamic, 2> detect_corners(const std::uint8_t* imag
 void apply_image_effects(std::uint8_t* image, int height, int width, const FaultScenario& fault,
                          const ImageNoiseConfig& noise, std::mt19937_64& rng) {
   check_image(image, height, width);
-  CFFDI_CHECK(std::isfinite(noise.read_noise_dn) && noise.read_noise_dn >= 0.0,
-              "noise.read_noise_dn must be finite and >= 0, got " << noise.read_noise_dn);
+  noise.validate();
+  fault.validate();
   const std::size_t size = static_cast<std::size_t>(height) * static_cast<std::size_t>(width);
-  if (fault.kind == FaultKind::SensorDamage) {
-    CFFDI_CHECK(fault.lens_centre_px.allFinite() && std::isfinite(fault.lens_radius_px) &&
-                    fault.lens_radius_px >= 0.0,
-                "fault lens centre must be finite and its radius finite and >= 0, got centre ("
-                    << fault.lens_centre_px.x() << ", " << fault.lens_centre_px.y()
-                    << "), radius " << fault.lens_radius_px);
-    CFFDI_CHECK(fault.stuck_pixels.allFinite(), "fault.stuck_pixels must be finite");
-    CFFDI_CHECK(std::isfinite(fault.spurious_rate) && fault.spurious_rate >= 0.0,
-                "fault.spurious_rate must be finite and >= 0, got " << fault.spurious_rate);
-  }
-  if (fault.kind == FaultKind::VisuallyDeprived) {
-    CFFDI_CHECK(std::isfinite(fault.window.low) && std::isfinite(fault.window.high) &&
-                    fault.window.low <= fault.window.high,
-                "fault.window must be finite with low <= high, got [" << fault.window.low << ", "
-                                                                      << fault.window.high
-                                                                      << "]");
-  }
 
   if (noise.read_noise_dn > 0.0) add_read_noise(image, size, noise.read_noise_dn, rng);
   if (fault.kind == FaultKind::VisuallyDeprived) clip_to_window(image, size, fault.window);

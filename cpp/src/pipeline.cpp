@@ -6,6 +6,22 @@
 
 namespace cffdi {
 
+void RecoveryConfig::validate() const {
+  CFFDI_CHECK(std::isfinite(gate_px) && gate_px > 0.0, "gate_px must be positive, got " << gate_px);
+  CFFDI_CHECK(max_rejections >= 1, "max_rejections must be at least 1, got " << max_rejections);
+  CFFDI_CHECK(std::isfinite(reset_rate_sigma) && reset_rate_sigma > 0.0,
+              "reset_rate_sigma must be positive, got " << reset_rate_sigma);
+}
+
+void PipelineConfig::validate() const {
+  detection.validate();
+  association.validate();
+  pnp.validate();
+  ekf.validate();
+  image.validate();
+  recovery.validate();
+}
+
 PerceptionPipeline::PerceptionPipeline(LandmarkMap map, const PinholeCamera& camera,
                                        const Dynamics& dynamics, const PipelineConfig& config,
                                        ReliabilityRegistry registry)
@@ -14,6 +30,7 @@ PerceptionPipeline::PerceptionPipeline(LandmarkMap map, const PinholeCamera& cam
       config_(config),
       registry_(std::move(registry)),
       ekf_(dynamics, config.ekf) {
+  config_.validate();
   CFFDI_CHECK(map_.size() >= 4, "the landmark map needs at least 4 landmarks, got " << map_.size());
   points_.resize(map_.size(), 3);
   matched_.resize(map_.size(), 2);

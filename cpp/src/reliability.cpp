@@ -236,6 +236,32 @@ class InterframeTest final : public ReliabilityTest {
 
 }  // namespace
 
+void FrameRecord::validate() const {
+  CFFDI_CHECK(std::isfinite(time_s), "time_s must be finite, got " << time_s);
+  CFFDI_CHECK(estimate.allFinite(), "estimate contains NaN or infinity");
+  CFFDI_CHECK(pixels.allFinite(), "pixels contain NaN or infinity");
+  CFFDI_CHECK(landmarks.size() == static_cast<std::size_t>(pixels.rows()),
+              "landmarks: expected one id per pixel row (" << pixels.rows() << "), got "
+                                                           << landmarks.size());
+  for (const int id : landmarks) {
+    CFFDI_CHECK(id >= -1, "landmarks: ids must be >= -1 (-1: no landmark), got " << id);
+  }
+  const int status = static_cast<int>(pose_status);
+  CFFDI_CHECK(status >= static_cast<int>(PoseStatus::Ok) &&
+                  status <= static_cast<int>(PoseStatus::NonFinite),
+              "pose_status: unknown PoseStatus value " << status);
+}
+
+void ReliabilityConfig::validate() const {
+  CFFDI_CHECK(scales.allFinite() && (scales.array() > 0.0).all(),
+              "scales: every scale must be positive and finite");
+  CFFDI_CHECK(std::isfinite(stationary_tolerance_px) && stationary_tolerance_px >= 0.0,
+              "stationary_tolerance_px must be finite and >= 0, got " << stationary_tolerance_px);
+  CFFDI_CHECK(interframe_weights.allFinite() && interframe_weights.minCoeff() >= 0.0 &&
+                  interframe_weights.maxCoeff() > 0.0,
+              "interframe_weights must be finite, >= 0 and not all zero");
+}
+
 std::shared_ptr<ReliabilityTest> make_feature_count_test() {
   return std::make_shared<FeatureCountTest>();
 }
@@ -270,6 +296,7 @@ ReliabilityRegistry::ReliabilityRegistry(int window) : window_(window), scales_(
 }
 
 ReliabilityRegistry ReliabilityRegistry::paper(const ReliabilityConfig& config) {
+  config.validate();
   ReliabilityRegistry registry(2);
   registry.add(make_feature_count_test(), config.scales[0]);
   registry.add(make_stationary_pixels_test(config.stationary_tolerance_px), config.scales[1]);
@@ -310,7 +337,13 @@ Eigen::VectorXd ReliabilityRegistry::statistics(const std::vector<const FrameRec
   CFFDI_CHECK(context.camera != nullptr, "the reliability context has no camera");
   Eigen::VectorXd s(size());
   for (int j = 0; j < size(); ++j) {
-    s[j] = tests_[static_cast<std::size_t>(j)]->statistic(window, context);
+    const ReliabilityTest& test = *tests_[static_cast<std::size_t>(j)];
+    s[j] = test.statistic(window, context);
+    // A NaN would pass tanh and every density unnoticed; a negative value leaves [0, 1].
+    if (!(s[j] >= 0.0)) {
+      throw Error("reliability test '" + test.name() + "' returned " + std::to_string(s[j]) +
+                  "; a statistic must be >= 0 (not NaN)");
+    }
   }
   return s;
 }
@@ -320,6 +353,10 @@ Eigen::VectorXd ReliabilityRegistry::normalise(const Eigen::VectorXd& statistics
               "expected " << size() << " statistics, got " << statistics.size());
   Eigen::VectorXd r(size());
   for (int j = 0; j < size(); ++j) {
+    // r lies in [0, 1] only for s >= 0, which every test's statistic is (counts and norms).
+    CFFDI_CHECK(statistics[j] >= 0.0, "statistic " << j << " ('" << tests_[static_cast<std::size_t>(j)]->name()
+                                                   << "') must be >= 0 (not NaN), got "
+                                                   << statistics[j]);
     const double t = std::tanh(statistics[j] / scales_[j]);
     r[j] = tests_[static_cast<std::size_t>(j)]->higher_is_healthy() ? 1.0 - t : t;
   }

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'BandwidthRule', 'CounterfactualConfig', 'CounterfactualSampler', 'DEFAULT_REGULARIZATION', 'DensityModel', 'Detections', 'Diagnoser', 'DiagnoserConfig', 'DiagnosisStep', 'Dynamics', 'EffectDistribution', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FaultVariant', 'FrameRecord', 'FrameResult', 'GaussianMixture', 'GaussianModel', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'InformationConfig', 'InformationMetrics', 'KernelDensity', 'LandmarkMap', 'MILD_SEVERITY', 'MeshRayCaster', 'MeshVisibility', 'NadirPointingController', 'PassiveFdi', 'PassiveFdiConfig', 'PassiveFdiResult', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'PnpConfig', 'PoseCorrection', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SLOWEST_SPIN_FRACTION', 'SPIN_LEARNED_PROBABILITY', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'ThresholdBaselineConfig', 'UpdateStatus', 'WindowShape', 'apply_image_effects', 'associate', 'correct_with_pose', 'detect_corners', 'detect_geometric', 'detectability', 'detectable_landmarks', 'dynamic_scene_torque', 'ed_mixture', 'effect_distribution', 'effective_information', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'fit_gaussian', 'fit_kde', 'information_metrics', 'isolability', 'kl', 'kl_estimate', 'kl_gaussian', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'mixture_of', 'pose_covariance', 'pose_information', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'scott_factor', 'silverman_factor', 'skew', 'state_difference', 'state_plus', 'threshold_baseline', 'update_status_name', 'weighted_ei']
+__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'BandwidthRule', 'CounterfactualConfig', 'CounterfactualSampler', 'DEFAULT_REGULARIZATION', 'DensityModel', 'Detections', 'Diagnoser', 'DiagnoserConfig', 'DiagnosisStep', 'Dynamics', 'EffectDistribution', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FaultVariant', 'FrameRecord', 'FrameResult', 'GaussianMixture', 'GaussianModel', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'InformationConfig', 'InformationMetrics', 'KernelDensity', 'LandmarkMap', 'MAX_BLOCK_SIZE', 'MAX_CORNER_DISTANCE_PX', 'MAX_SPURIOUS_RATE', 'MILD_SEVERITY', 'MeshRayCaster', 'MeshVisibility', 'NadirPointingController', 'PassiveFdi', 'PassiveFdiConfig', 'PassiveFdiResult', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'PnpConfig', 'PoseCorrection', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SLOWEST_SPIN_FRACTION', 'SPIN_LEARNED_PROBABILITY', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'ThresholdBaselineConfig', 'UpdateStatus', 'WindowShape', 'apply_image_effects', 'associate', 'correct_with_pose', 'detect_corners', 'detect_geometric', 'detectability', 'detectable_landmarks', 'dynamic_scene_torque', 'ed_mixture', 'effect_distribution', 'effective_information', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'fit_gaussian', 'fit_kde', 'information_metrics', 'isolability', 'kl', 'kl_estimate', 'kl_gaussian', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'mixture_of', 'pose_covariance', 'pose_information', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'scott_factor', 'silverman_factor', 'skew', 'state_difference', 'state_plus', 'threshold_baseline', 'update_status_name', 'weighted_ei']
 class PinholeCamera:
     """
     Pinhole camera without distortion.
@@ -150,6 +150,10 @@ class SpacecraftParams:
         """
     def __setstate__(self, arg0: tuple) -> None:
         ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
     @property
     def inertia_kg_m2(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
         """
@@ -196,6 +200,10 @@ class Environment:
         """
     def __setstate__(self, arg0: tuple) -> None:
         ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
     @property
     def gm_m3_s2(self) -> float:
         """
@@ -314,10 +322,14 @@ class AttitudeGains:
     """
     Gains of the nadir-pointing controller.
     """
+    def __getstate__(self) -> tuple[float, float]:
+        ...
     def __init__(self, natural_frequency_rad_s: typing.SupportsFloat | typing.SupportsIndex = 0.8, damping_ratio: typing.SupportsFloat | typing.SupportsIndex = 0.9) -> None:
         """
         k_p = wn^2 and k_d = 2 zeta wn of the PD law.
         """
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
     @property
     def damping_ratio(self) -> float:
         """
@@ -400,7 +412,7 @@ class Rng:
         """
     def discard(self, n: typing.SupportsInt | typing.SupportsIndex) -> None:
         """
-        Advance the generator by n raw outputs.
+        Advance the generator by n raw outputs, 0 <= n <= 2**32 (linear in n).
         """
     def next_uint64(self) -> int:
         """
@@ -445,6 +457,10 @@ class FaultKind:
         ...
     def __index__(self) -> int:
         ...
+    @typing.overload
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
     def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     def __int__(self) -> int:
@@ -457,6 +473,10 @@ class FaultKind:
         ...
     def __repr__(self) -> str:
         ...
+    @typing.overload
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
     def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     def __str__(self) -> str:
@@ -487,10 +507,14 @@ class IlluminationWindow:
         ...
     def __setstate__(self, arg0: tuple) -> None:
         ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError unless low < high, both finite.
+        """
     @property
     def high(self) -> float:
         """
-        Upper bound: brighter (saturated) landmarks are not detected.
+        Upper bound: brighter (saturated) landmarks are not detected (> low).
         """
     @high.setter
     def high(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -498,7 +522,7 @@ class IlluminationWindow:
     @property
     def low(self) -> float:
         """
-        Lower bound: darker landmarks are not detected.
+        Lower bound: darker landmarks are not detected (< high).
         """
     @low.setter
     def low(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -532,6 +556,10 @@ class FaultScenario:
         Returns
         -------
         bool or (N,) ndarray of bool
+        """
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
         """
     @property
     def kind(self) -> FaultKind:
@@ -584,7 +612,7 @@ class FaultScenario:
     @property
     def spurious_rate(self) -> float:
         """
-        δ2: mean number of spurious features per frame inside the disc (Poisson).
+        δ2: mean number of spurious features per frame inside the disc (Poisson), at most MAX_SPURIOUS_RATE.
         """
     @spurious_rate.setter
     def spurious_rate(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -641,6 +669,10 @@ class WindowShape:
         ...
     def __index__(self) -> int:
         ...
+    @typing.overload
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
     def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     def __int__(self) -> int:
@@ -653,6 +685,10 @@ class WindowShape:
         ...
     def __repr__(self) -> str:
         ...
+    @typing.overload
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
     def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     def __str__(self) -> str:
@@ -669,6 +705,8 @@ class FaultVariant:
     
     The default is no difference. The scenario's ``mismatch`` section sets it for the truth only.
     """
+    def __getstate__(self) -> tuple[float, float, float, WindowShape]:
+        ...
     def __init__(self, spin_axis_tilt_rad: typing.SupportsFloat | typing.SupportsIndex = 0.0, stuck_jitter_px: typing.SupportsFloat | typing.SupportsIndex = 0.0, stuck_cluster_px: typing.SupportsFloat | typing.SupportsIndex = 0.0, window_shape: WindowShape = ...) -> None:
         """
         Parameters
@@ -683,6 +721,8 @@ class FaultVariant:
             δ3: which ends of the brightness window move.
         """
     def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
         ...
     def validate(self) -> None:
         """
@@ -789,6 +829,10 @@ class GeometricDetectionConfig:
         ...
     def __setstate__(self, arg0: tuple) -> None:
         ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
     @property
     def blur_scale_px(self) -> float:
         """
@@ -891,6 +935,10 @@ class AssociationConfig:
         ...
     def __setstate__(self, arg0: tuple) -> None:
         ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError for a bad gate.
+        """
     @property
     def gate_px(self) -> float:
         """
@@ -1024,6 +1072,10 @@ class PoseStatus:
         ...
     def __index__(self) -> int:
         ...
+    @typing.overload
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
     def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     def __int__(self) -> int:
@@ -1036,6 +1088,10 @@ class PoseStatus:
         ...
     def __repr__(self) -> str:
         ...
+    @typing.overload
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
     def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     def __str__(self) -> str:
@@ -1078,6 +1134,10 @@ class UpdateStatus:
         ...
     def __index__(self) -> int:
         ...
+    @typing.overload
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
     def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     def __int__(self) -> int:
@@ -1090,6 +1150,10 @@ class UpdateStatus:
         ...
     def __repr__(self) -> str:
         ...
+    @typing.overload
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
     def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     def __str__(self) -> str:
@@ -1131,6 +1195,10 @@ class PnpConfig:
         ...
     def __setstate__(self, arg0: tuple) -> None:
         ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
     @property
     def huber_scale_px(self) -> float:
         """
@@ -1193,7 +1261,7 @@ class PnpConfig:
         Whether the Ceres refinement runs.
         """
     @refine.setter
-    def refine(self, arg0: bool) -> None:
+    def refine(self, arg1: bool) -> None:
         ...
 class EkfConfig:
     """
@@ -1216,6 +1284,10 @@ class EkfConfig:
         ...
     def __setstate__(self, arg0: tuple) -> None:
         ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
     @property
     def gate_chi2(self) -> float:
         """
@@ -1400,6 +1472,10 @@ class FrameRecord:
         ...
     def __setstate__(self, arg0: tuple) -> None:
         ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
     @property
     def estimate(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[13, 1]"]:
         """
@@ -1419,13 +1495,13 @@ class FrameRecord:
     @property
     def pixels(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
         """
-        Detections (N, 2) (a copy); keep `landmarks` the same length.
+        Detections (N, 2) (a copy); the same N as `landmarks`.
         """
     @pixels.setter
     def pixels(self, arg1: numpy.typing.ArrayLike) -> None:
         ...
     @property
-    def pose_status(self) -> typing.Any:
+    def pose_status(self) -> PoseStatus:
         """
         PoseStatus of the frame's PnP.
         """
@@ -1459,11 +1535,18 @@ class ReliabilityConfig:
         """
     def __setstate__(self, arg0: tuple) -> None:
         ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
     @property
     def interframe_weights(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
         """
         Weights (4,) of s6's tangent blocks [dp, dv, dtheta, domega].
         """
+    @interframe_weights.setter
+    def interframe_weights(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
     @property
     def scales(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
         """
@@ -1622,16 +1705,16 @@ class ImageDetectionConfig:
         ...
     def __init__(self, *, max_features: typing.SupportsInt | typing.SupportsIndex = 1500, quality_level: typing.SupportsFloat | typing.SupportsIndex = 0.01, min_distance_px: typing.SupportsFloat | typing.SupportsIndex = 4.0, block_size: typing.SupportsInt | typing.SupportsIndex = 5, subpixel: bool = True) -> None:
         """
-        Parameters (keyword only; checked by detect_corners)
+        Parameters (keyword only)
         ----------
         max_features : int
             Most corners returned, the strongest first (> 0).
         quality_level : float
             Corners weaker than this fraction of the strongest one are dropped, in (0, 1].
         min_distance_px : float
-            Smallest distance between two corners, pixels (> 0).
+            Smallest distance between two corners, pixels, in (0, MAX_CORNER_DISTANCE_PX].
         block_size : int
-            Side of the window of the structure tensor, pixels (> 0).
+            Side of the window of the structure tensor, pixels, in [1, MAX_BLOCK_SIZE].
         subpixel : bool
             Refine the corners with Förstner's operator (the better of a corner and a round-blob
             fit; cv::cornerSubPix, a corner fit only, misplaces the landmarks' round marks).
@@ -1640,13 +1723,17 @@ class ImageDetectionConfig:
         ...
     def __setstate__(self, arg0: tuple) -> None:
         ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
     @property
     def block_size(self) -> int:
         """
         Structure-tensor window side, pixels.
         """
     @block_size.setter
-    def block_size(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+    def block_size(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
     def max_features(self) -> int:
@@ -1654,7 +1741,7 @@ class ImageDetectionConfig:
         Most corners returned.
         """
     @max_features.setter
-    def max_features(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+    def max_features(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
     def min_distance_px(self) -> float:
@@ -1662,7 +1749,7 @@ class ImageDetectionConfig:
         Smallest distance between corners, pixels.
         """
     @min_distance_px.setter
-    def min_distance_px(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def min_distance_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def quality_level(self) -> float:
@@ -1670,7 +1757,7 @@ class ImageDetectionConfig:
         Relative corner strength threshold, (0, 1].
         """
     @quality_level.setter
-    def quality_level(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def quality_level(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def subpixel(self) -> bool:
@@ -1678,7 +1765,7 @@ class ImageDetectionConfig:
         Subpixel refinement (Förstner's operator) on/off.
         """
     @subpixel.setter
-    def subpixel(self, arg0: bool) -> None:
+    def subpixel(self, arg1: bool) -> None:
         ...
 class ImageNoiseConfig:
     """
@@ -1688,7 +1775,7 @@ class ImageNoiseConfig:
         ...
     def __init__(self, *, read_noise_dn: typing.SupportsFloat | typing.SupportsIndex = 2.0) -> None:
         """
-        Parameters (keyword only; checked by apply_image_effects)
+        Parameters (keyword only)
         ----------
         read_noise_dn : float
             Standard deviation of the Gaussian read noise, grey levels (>= 0; 0 adds none).
@@ -1697,18 +1784,24 @@ class ImageNoiseConfig:
         ...
     def __setstate__(self, arg0: tuple) -> None:
         ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError for a bad read noise.
+        """
     @property
     def read_noise_dn(self) -> float:
         """
         Read-noise standard deviation, grey levels.
         """
     @read_noise_dn.setter
-    def read_noise_dn(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def read_noise_dn(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class RecoveryConfig:
     """
     How the pipeline recovers when the motion outruns the EKF.
     """
+    def __getstate__(self) -> tuple[float, int, float]:
+        ...
     def __init__(self, gate_px: typing.SupportsFloat | typing.SupportsIndex = 30.0, max_rejections: typing.SupportsInt | typing.SupportsIndex = 2, reset_rate_sigma: typing.SupportsFloat | typing.SupportsIndex = 0.3) -> None:
         """
         Parameters
@@ -1720,6 +1813,8 @@ class RecoveryConfig:
         reset_rate_sigma : float
             Standard deviation (rad/s) of the body rate after a restart.
         """
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
     @property
     def gate_px(self) -> float:
         """
@@ -1739,9 +1834,17 @@ class PipelineConfig:
     """
     Settings of every stage of the perception pipeline.
     """
+    def __getstate__(self) -> tuple[GeometricDetectionConfig, AssociationConfig, PnpConfig, EkfConfig, ImageDetectionConfig, RecoveryConfig]:
+        ...
     def __init__(self, detection: GeometricDetectionConfig = ..., association: AssociationConfig = ..., pnp: PnpConfig = ..., ekf: EkfConfig = ..., image: ImageDetectionConfig = ..., recovery: RecoveryConfig = ...) -> None:
         """
         Each stage's config; the detection config's view angle and gain also shape the association.
+        """
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the stage's bad field.
         """
     @property
     def association(self) -> AssociationConfig:
@@ -1928,6 +2031,10 @@ class BandwidthRule:
         ...
     def __index__(self) -> int:
         ...
+    @typing.overload
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
     def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     def __int__(self) -> int:
@@ -1940,6 +2047,10 @@ class BandwidthRule:
         ...
     def __repr__(self) -> str:
         ...
+    @typing.overload
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
     def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     def __str__(self) -> str:
@@ -1975,6 +2086,10 @@ class DensityModel:
         ...
     def __index__(self) -> int:
         ...
+    @typing.overload
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
     def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     def __int__(self) -> int:
@@ -1987,6 +2102,10 @@ class DensityModel:
         ...
     def __repr__(self) -> str:
         ...
+    @typing.overload
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
     def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     def __str__(self) -> str:
@@ -2159,6 +2278,8 @@ class InformationConfig:
     """
     How the information metrics are estimated.
     """
+    def __getstate__(self) -> tuple[DensityModel, int, float]:
+        ...
     def __init__(self, model: DensityModel = ..., kl_draws: typing.SupportsInt | typing.SupportsIndex = 200, regularization: typing.SupportsFloat | typing.SupportsIndex = 1e-06) -> None:
         """
         Parameters
@@ -2170,13 +2291,19 @@ class InformationConfig:
         regularization : float
             Added to every fitted covariance's diagonal.
         """
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
     @property
     def kl_draws(self) -> int:
         """
         Monte Carlo draws per KL.
         """
     @kl_draws.setter
-    def kl_draws(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+    def kl_draws(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
     def model(self) -> DensityModel:
@@ -2184,7 +2311,7 @@ class InformationConfig:
         DensityModel.
         """
     @model.setter
-    def model(self, arg0: DensityModel) -> None:
+    def model(self, arg1: DensityModel) -> None:
         ...
     @property
     def regularization(self) -> float:
@@ -2192,7 +2319,7 @@ class InformationConfig:
         Covariance regularisation.
         """
     @regularization.setter
-    def regularization(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def regularization(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class InformationMetrics:
     """
@@ -2245,6 +2372,8 @@ class CounterfactualConfig:
     """
     Draws, frame timing and the hypotheses' severity prior of the counterfactual sampler.
     """
+    def __getstate__(self) -> tuple[int, int, float, float, float]:
+        ...
     def __init__(self, samples: typing.SupportsInt | typing.SupportsIndex = 30, steps_per_frame: typing.SupportsInt | typing.SupportsIndex = 5, dt: typing.SupportsFloat | typing.SupportsIndex = 0.02, severity_low: typing.SupportsFloat | typing.SupportsIndex = 0.35, severity_high: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
         """
         Parameters
@@ -2260,6 +2389,8 @@ class CounterfactualConfig:
             severity_high > 0; by default from MILD_SEVERITY to 1. Equal ends fix the severity.
         """
     def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
         ...
     def validate(self) -> None:
         """
@@ -2323,7 +2454,7 @@ class CounterfactualSampler:
     Landmarks that no draw can detect (facing away from every sampled position, or darker than the
     healthy window) are set aside first, which changes no number; the registry's tests see this
     candidate map in their context. The sampler reuses its buffers across calls: use one sampler
-    per thread.
+    per thread (a call while another thread's call runs raises CffdiError).
     """
     def __init__(self, map: LandmarkMap, camera: PinholeCamera, dynamics: Dynamics, pipeline: PipelineConfig, registry: ReliabilityRegistry, healthy: IlluminationWindow, config: CounterfactualConfig = ..., caster: MeshRayCaster = None) -> None:
         """
@@ -2461,6 +2592,8 @@ class PassiveFdiConfig:
     """
     Threshold, weight floor and latching of the passive FDI.
     """
+    def __getstate__(self) -> tuple[float, float, int]:
+        ...
     def __init__(self, tau: typing.SupportsFloat | typing.SupportsIndex = 100.0, weight_floor: typing.SupportsFloat | typing.SupportsIndex = 1e-06, clear_after: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
         """
         Parameters
@@ -2474,13 +2607,19 @@ class PassiveFdiConfig:
         """
     def __repr__(self) -> str:
         ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
     @property
     def clear_after(self) -> int:
         """
         Steps below tau that clear a declaration (0: latch).
         """
     @clear_after.setter
-    def clear_after(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+    def clear_after(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
     def log_tau(self) -> float:
@@ -2493,7 +2632,7 @@ class PassiveFdiConfig:
     @property
     def log_weight_floor(self) -> float:
         """
-        log of the lowest weight.
+        log of the lowest weight (< 0).
         """
     @log_weight_floor.setter
     def log_weight_floor(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -2623,6 +2762,8 @@ class ThresholdBaselineConfig:
     """
     Thresholds of the baseline FB (the paper's 0.3, 0.5, 0.02).
     """
+    def __getstate__(self) -> tuple[float, float, float]:
+        ...
     def __init__(self, r6: typing.SupportsFloat | typing.SupportsIndex = 0.3, r2: typing.SupportsFloat | typing.SupportsIndex = 0.5, r1: typing.SupportsFloat | typing.SupportsIndex = 0.02) -> None:
         """
         Parameters
@@ -2630,6 +2771,8 @@ class ThresholdBaselineConfig:
         r6, r2, r1 : float
             dynamic_scene above r6, else sensor_damage above r2, else visually_deprived above r1.
         """
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
     @property
     def r1(self) -> float:
         """
@@ -2810,7 +2953,8 @@ class Diagnoser:
     belief and the applied torque; the densities fitted to the draws weigh the observed r' and
     the EKF's verdict into likelihood ratios against delta_0 (detection) and Bayes weights over the
     faults (isolation); the weighted EI of the applied torque is measured against the effect
-    distribution over the admissible torques. Not thread-safe: one Diagnoser per thread.
+    distribution over the admissible torques. Not thread-safe: one Diagnoser per thread (a call
+    while another thread's step runs raises CffdiError).
     """
     def __init__(self, sampler: CounterfactualSampler, hypotheses: typing.Any, config: DiagnoserConfig = ...) -> None:
         """
@@ -3542,6 +3686,9 @@ def weighted_ei(ei: numpy.typing.ArrayLike, weights: numpy.typing.ArrayLike) -> 
     """
 DEFAULT_REGULARIZATION: float = 1e-06
 FAULT_KIND_COUNT: int = 4
+MAX_BLOCK_SIZE: int = 63
+MAX_CORNER_DISTANCE_PX: float = 32768.0
+MAX_SPURIOUS_RATE: float = 10000.0
 MILD_SEVERITY: float = 0.35
 SEVERE_SPIN_RATE: float = 0.5
 SEVERE_SPURIOUS_RATE: float = 25.0

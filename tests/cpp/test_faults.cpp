@@ -218,3 +218,30 @@ TEST(FaultsTorque, DynamicSceneDrivesTheSpinAboutZ) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(FaultsValidate, SpuriousRateIsBoundedAndWindowsMustBeOpen) {
+  FaultScenario f;
+  EXPECT_NO_THROW(f.validate());
+  f.spurious_rate = cffdi::kMaxSpuriousRate;
+  EXPECT_NO_THROW(f.validate());
+  f.spurious_rate = 1e9;  // took a minute a frame
+  EXPECT_THROW(f.validate(), cffdi::InvalidArgument);
+  f.spurious_rate = 0.0;
+  f.kind = static_cast<FaultKind>(99);
+  EXPECT_THROW(f.validate(), cffdi::InvalidArgument);
+  f.kind = FaultKind::None;
+  f.window.low = 0.99;  // above high: detects nothing, silently
+  EXPECT_THROW(f.validate(), cffdi::InvalidArgument);
+  EXPECT_THROW((IlluminationWindow{0.5, 0.5}.validate()), cffdi::InvalidArgument);
+  EXPECT_NO_THROW(IlluminationWindow{}.validate());
+  std::mt19937_64 rng(1);
+  for (int k = 0; k < cffdi::kFaultKindCount; ++k) {
+    EXPECT_NO_THROW(cffdi::sample_fault_scenario(static_cast<FaultKind>(k), 1.0, test_camera(),
+                                                 IlluminationWindow{}, rng)
+                        .validate());
+  }
+}
+
+}  // namespace

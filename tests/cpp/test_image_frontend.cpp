@@ -413,3 +413,21 @@ TEST(ImageFrontendEffects, RejectsBadArgumentsWithoutTouchingTheImage) {
 
 }  // namespace
 }  // namespace cffdi
+
+namespace {
+
+TEST(ImageFrontendValidate, MinimumDistanceIsBoundedBeforeOpenCvSeesIt) {
+  std::vector<std::uint8_t> image(64 * 64);
+  std::mt19937_64 rng(0);
+  for (auto& p : image) p = static_cast<std::uint8_t>(rng() % 256);
+  cffdi::ImageDetectionConfig config;
+  config.min_distance_px = cffdi::kMaxCornerDistancePx;
+  EXPECT_GT(cffdi::detect_corners(image.data(), 64, 64, config).rows(), 0);
+  config.min_distance_px = 2.5e9;  // overflowed OpenCV's int grid and crashed
+  EXPECT_THROW(cffdi::detect_corners(image.data(), 64, 64, config), cffdi::InvalidArgument);
+  config = {};
+  config.block_size = cffdi::kMaxBlockSize + 1;
+  EXPECT_THROW(config.validate(), cffdi::InvalidArgument);
+}
+
+}  // namespace

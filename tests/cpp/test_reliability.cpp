@@ -3,6 +3,8 @@
 #include <cmath>
 #include <memory>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "cffdi/error.h"
 #include "cffdi/reliability.h"
@@ -328,6 +330,47 @@ TEST_F(ReliabilityTests, RegistryErrors) {
   EXPECT_THROW(registry.evaluate({&f, &f}, {nullptr, &camera}), cffdi::InvalidArgument);
   EXPECT_THROW(registry.evaluate({&f, &f}, {&map, nullptr}), cffdi::InvalidArgument);
   EXPECT_NO_THROW(registry.evaluate({&f, &f}, context));
+}
+
+}  // namespace
+
+namespace {
+
+class NanTest : public cffdi::ReliabilityTest {
+ public:
+  std::string name() const override { return "nan"; }
+  double statistic(const std::vector<const cffdi::FrameRecord*>&,
+                   const cffdi::ReliabilityContext&) const override {
+    return std::nan("");
+  }
+};
+
+TEST(ReliabilityOutputs, NegativeOrNanStatisticsAreRefused) {
+  const cffdi::ReliabilityRegistry paper = cffdi::ReliabilityRegistry::paper();
+  EXPECT_THROW(paper.normalise(-Eigen::VectorXd::Ones(6)), cffdi::InvalidArgument);
+  const Eigen::VectorXd r = paper.normalise(Eigen::VectorXd::Ones(6));
+  EXPECT_TRUE((r.array() >= 0.0).all() && (r.array() <= 1.0).all());
+
+  cffdi::ReliabilityRegistry registry(1);
+  registry.add(std::make_shared<NanTest>(), 1.0);
+  const cffdi::PinholeCamera camera = cffdi::PinholeCamera::from_fov(64, 64, 1.0, 0.01);
+  const cffdi::LandmarkMap map(Eigen::Matrix<double, 1, 3>::Zero(),
+                               Eigen::Matrix<double, 1, 3>(0.0, 0.0, 1.0), Eigen::VectorXd::Ones(1));
+  const cffdi::FrameRecord frame;
+  EXPECT_THROW(registry.evaluate({&frame}, {&map, &camera}), cffdi::Error);
+}
+
+TEST(ReliabilityValidate, ConfigAndFrameRecord) {
+  EXPECT_NO_THROW(cffdi::ReliabilityConfig{}.validate());
+  cffdi::ReliabilityConfig c;
+  c.interframe_weights.setZero();
+  EXPECT_THROW(c.validate(), cffdi::InvalidArgument);
+  EXPECT_THROW(cffdi::ReliabilityRegistry::paper(c), cffdi::InvalidArgument);
+  cffdi::FrameRecord f;
+  f.pixels.resize(3, 2);
+  f.pixels.setZero();
+  f.landmarks = {0, 1, 2, 3, 4};
+  EXPECT_THROW(f.validate(), cffdi::InvalidArgument);
 }
 
 }  // namespace

@@ -40,6 +40,10 @@ struct PnpConfig {
   bool refine = true;          // Ceres refinement of the RANSAC pose over its inliers
   double huber_scale_px = 1.0;  // robust loss of the refinement
   double pixel_sigma_px = 0.5;  // scales the covariance of the refined pose
+  // Throws InvalidArgument naming the field that is out of range: min_correspondences >= 4,
+  // ransac_iterations >= 1, min_inliers >= 3,
+  // positive finite threshold, Huber scale, pixel sigma and position bound, confidence in (0, 1).
+  void validate() const;
 };
 
 struct PoseEstimate {
@@ -95,6 +99,9 @@ struct EkfConfig {
   // Measurements whose squared Mahalanobis distance exceeds this (chi-square, 6 dof) are
   // rejected: 22.46 is the 0.999 quantile.
   double gate_chi2 = 22.46;
+
+  // Throws InvalidArgument for a negative or non-finite density or a non-positive gate.
+  void validate() const;
 };
 
 enum class UpdateStatus { Accepted = 0, Rejected = 1, Skipped = 2 };

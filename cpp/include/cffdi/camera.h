@@ -16,10 +16,15 @@
 
 namespace cffdi {
 
+// Largest image side, pixels. Every image-mode frame renders, copies and scans width x height
+// bytes several times; at 16384 px a side that is 268 MB a copy, beyond which a run stops being
+// finite in practice. (The scenario layer allows up to 4096 px.)
+inline constexpr int kMaxImageSide = 16384;
+
 class PinholeCamera {
  public:
   // Throws InvalidArgument unless focal lengths and exposure are positive and finite and the
-  // image is at least 1 x 1.
+  // image is at least 1 x 1 and at most kMaxImageSide a side.
   PinholeCamera(double fx, double fy, double cx, double cy, int width, int height,
                 double exposure_s);
   // Square pixels, principal point at the image centre, horizontal field of view fov_x_rad.

@@ -21,6 +21,9 @@ namespace cffdi {
 struct AttitudeGains {
   double natural_frequency_rad_s = 0.8;
   double damping_ratio = 0.9;
+
+  // Throws InvalidArgument for non-positive or non-finite gains.
+  void validate() const;
 };
 
 class NadirPointingController {

@@ -29,9 +29,12 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <cmath>
 #include <functional>
 #include <random>
 #include <vector>
+
+#include "cffdi/error.h"
 
 namespace cffdi {
 
@@ -174,6 +177,16 @@ struct InformationConfig {
   DensityModel model = DensityModel::Gaussian;
   int kl_draws = 200;  // Monte Carlo draws of each KL without a closed form
   double regularization = kDefaultRegularization;
+
+  // Throws InvalidArgument for kl_draws < 1, a negative or non-finite regularisation or an
+  // unknown model.
+  void validate() const {
+    CFFDI_CHECK(model == DensityModel::Gaussian || model == DensityModel::Kde,
+                "model must be DensityModel.Gaussian or DensityModel.Kde");
+    CFFDI_CHECK(kl_draws >= 1, "kl_draws must be >= 1, got " << kl_draws);
+    CFFDI_CHECK(std::isfinite(regularization) && regularization >= 0.0,
+                "regularization must be finite and >= 0, got " << regularization);
+  }
 };
 
 // The baseline ED: under DensityModel::Gaussian the equal-weight mixture of the Gaussians

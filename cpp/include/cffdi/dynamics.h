@@ -29,6 +29,10 @@ struct SpacecraftParams {
   Eigen::Vector3d max_torque_nm = Eigen::Vector3d::Constant(0.01);
   double srp_area_m2 = 0.3;
   double srp_reflectivity = 1.3;  // C_r: 1 absorbs everything, 2 mirrors everything
+
+  // Throws InvalidArgument for a non-positive mass, a non-symmetric or non-positive-definite
+  // inertia, non-positive torque limits, a negative SRP area or C_r outside [0, 2].
+  void validate() const;
 };
 
 struct Environment {
@@ -36,6 +40,10 @@ struct Environment {
   Eigen::Vector3d sun_direction = Eigen::Vector3d::UnitX();  // unit, in A, towards the sun
   double solar_distance_au = 1.0;
   bool solar_radiation_pressure = true;
+
+  // Throws InvalidArgument for GM <= 0, a zero or non-finite sun direction or a non-positive
+  // solar distance.
+  void validate() const;
 };
 
 // The Jacobians of one RK4 step: x' ≈ step(x0, u0) + F (x - x0) + G (u - u0), in the raw

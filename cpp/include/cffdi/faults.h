@@ -61,6 +61,11 @@ inline constexpr double kSlowestSpinFraction = 0.25;  // ω_s ~ U(this, 1) · s 
 inline constexpr double kSpinTimeConstant = 0.3;     // s
 inline constexpr double kSevereSpuriousRate = 25.0;  // features per frame
 inline constexpr int kSevereStuckCount = 30;
+// Upper bound of FaultScenario::spurious_rate. Each spurious feature is a Poisson draw's worth of
+// work (a speckle in image mode, a detection the pipeline associates in geometric mode), so the
+// cost of a frame grows linearly with the rate (1e9 took a minute a frame); 1e4, 400 times the
+// severe rate, already covers a 128 x 128 px disc with speckles and keeps a frame in milliseconds.
+inline constexpr double kMaxSpuriousRate = 1e4;
 
 // "none", "dynamic_scene", "sensor_damage", "visually_deprived" (the names of summary.json).
 std::string fault_name(FaultKind kind);
@@ -72,6 +77,10 @@ FaultKind fault_from_name(const std::string& name);
 struct IlluminationWindow {
   double low = 0.08;
   double high = 0.97;
+
+  // Throws InvalidArgument unless both ends are finite and low < high: an empty window detects
+  // nothing, silently.
+  void validate() const;
 };
 
 struct FaultScenario {
@@ -88,6 +97,12 @@ struct FaultScenario {
   double stuck_jitter_px = 0.0;
   // δ3
   IlluminationWindow window;
+
+  // Throws InvalidArgument naming the field that is out of range: a FaultKind outside δ0..δ3, a
+  // severity outside [0, 1], a spin axis that is not unit (1e-6), a lens region that is not
+  // finite, a spurious rate outside [0, kMaxSpuriousRate], non-finite stuck pixels, a negative
+  // jitter or an invalid window.
+  void validate() const;
 
   bool in_lens(const Eigen::Vector2d& pixel) const {
     // A zero radius is "no lens region" (severity 0), not a single broken point.

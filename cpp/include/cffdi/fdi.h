@@ -42,6 +42,10 @@ struct PassiveFdiConfig {
   double log_weight_floor = std::log(1e-6);
   // Consecutive steps below τ that clear a declared fault; 0 latches the declaration.
   int clear_after = 0;
+
+  // Throws InvalidArgument for a non-finite log τ or floor, a floor >= 0 (a weight of 1 or more)
+  // or clear_after < 0. M · floor < 1 depends on M and is PassiveFdi's check.
+  void validate() const;
 };
 
 struct PassiveFdiResult {
@@ -92,6 +96,9 @@ struct ThresholdBaselineConfig {
   double r6 = 0.3;   // δ1 above
   double r2 = 0.5;   // δ2 above
   double r1 = 0.02;  // δ3 above
+
+  // Throws InvalidArgument for a non-finite threshold.
+  void validate() const;
 };
 
 // FB on r = [r1..r6] (size 6, finite; throws InvalidArgument otherwise).

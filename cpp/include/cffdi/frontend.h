@@ -45,6 +45,10 @@ struct GeometricDetectionConfig {
   double max_view_angle_rad = 1.2;  // about 69 degrees off the normal
   double gain = 550.0;              // the renderer's gain, for the brightness b_i
   double blur_scale_px = 1.0;       // δ1: loss probability 1 - exp(-streak / blur_scale_px)
+
+  // Throws InvalidArgument for a negative noise, a view angle outside (0, π], or a non-positive
+  // gain or blur scale (any of them not finite).
+  void validate() const;
 };
 
 // Per-landmark answers of the mesh (raycast.h); empty vectors mean "use the fast approximation"
@@ -58,6 +62,9 @@ struct Detections {
   Eigen::Matrix<double, Eigen::Dynamic, 2> pixels;
   // Truth only, for diagnostics and tests; the pipeline never reads it.
   std::vector<int> truth_landmark;
+
+  // Throws InvalidArgument unless there is one truth id (>= -1) per finite pixel row.
+  void validate() const;
 };
 
 // Noise-free part of the detection model: indices of the landmarks in Q(x, e) before the
@@ -96,6 +103,9 @@ Detections detect_projected(const ProjectedLandmarks& projected, const PinholeCa
 
 struct AssociationConfig {
   double gate_px = 6.0;  // a detection further than this from a predicted landmark is unmatched
+
+  // Throws InvalidArgument for a non-positive or non-finite gate.
+  void validate() const;
 };
 
 // Matches detections to landmarks through the predicted state: each landmark that is in the

@@ -41,16 +41,31 @@
 
 namespace cffdi {
 
+// Upper bounds of ImageDetectionConfig. OpenCV rounds the minimum distance to an int cell size
+// of its grid (min_distance_px >= 2^31 overflowed it and crashed); no two corners of an image
+// the camera allows (kMaxImageSide) are further apart than its diagonal, so a larger distance
+// means nothing more. The structure tensor's box filter costs block_size^2 per pixel.
+inline constexpr double kMaxCornerDistancePx = 2.0 * kMaxImageSide;
+inline constexpr int kMaxBlockSize = 63;
+
 struct ImageDetectionConfig {
   int max_features = 1500;
   double quality_level = 0.01;
   double min_distance_px = 4.0;
   int block_size = 5;
   bool subpixel = true;
+
+  // Throws InvalidArgument naming the field that is out of range: max_features > 0,
+  // quality_level in (0, 1], min_distance_px in (0, kMaxCornerDistancePx], block_size in
+  // [1, kMaxBlockSize].
+  void validate() const;
 };
 
 struct ImageNoiseConfig {
   double read_noise_dn = 2.0;
+
+  // Throws InvalidArgument for a negative or non-finite read noise.
+  void validate() const;
 };
 
 // Detected corners (N x 2, (u, v)) of a grey 8-bit image given as a row-major buffer of

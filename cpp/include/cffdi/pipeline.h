@@ -38,6 +38,9 @@ struct RecoveryConfig {
   double gate_px = 30.0;
   int max_rejections = 2;
   double reset_rate_sigma = 0.3;  // rad/s
+
+  // Throws InvalidArgument for a non-positive gate or rate sigma, or max_rejections < 1.
+  void validate() const;
 };
 
 struct PipelineConfig {
@@ -47,6 +50,9 @@ struct PipelineConfig {
   EkfConfig ekf;
   ImageDetectionConfig image;
   RecoveryConfig recovery;
+
+  // Validates every stage's config.
+  void validate() const;
 };
 
 struct FrameResult {

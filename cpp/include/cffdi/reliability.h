@@ -47,6 +47,10 @@ struct FrameRecord {
   Eigen::Matrix<double, Eigen::Dynamic, 2> pixels;  // every detection of the frame
   std::vector<int> landmarks;                       // per detection: landmark index or -1
   PoseStatus pose_status = PoseStatus::Ok;
+
+  // Throws InvalidArgument for a non-finite time, estimate or pixel, a landmark id < -1, ids
+  // that are not one per pixel row, or an unknown pose status.
+  void validate() const;
 };
 
 struct ReliabilityContext {
@@ -71,6 +75,10 @@ struct ReliabilityConfig {
       (Eigen::Matrix<double, 6, 1>() << 15.0, 5.0, 20.0, 1.0, 2.0, 0.02).finished();
   double stationary_tolerance_px = 1e-3;
   Eigen::Vector4d interframe_weights = Eigen::Vector4d(0.01, 1.0, 1.0, 0.1);
+
+  // Throws InvalidArgument for a non-positive scale, a negative tolerance or interframe weights
+  // that are negative or all zero.
+  void validate() const;
 };
 
 // The six tests of the paper, as registry entries (exposed so users can reuse them).
