@@ -171,6 +171,25 @@ Eigen::Matrix<int, Eigen::Dynamic, 3> index_triples_arg(const py::handle& obj, c
   return out;
 }
 
+std::vector<int> landmark_ids_arg(const py::handle& obj, const char* name) {
+  const py::array raw = py::array::ensure(obj);
+  const bool integer = raw && (raw.dtype().kind() == 'i' || raw.dtype().kind() == 'u');
+  if (!raw || raw.ndim() != 1 || (!integer && raw.size() > 0)) {
+    throw InvalidArgument(std::string("argument '") + name + "': expected a 1-D integer array");
+  }
+  const auto a = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(raw);
+  std::vector<int> out(static_cast<std::size_t>(a.shape(0)));
+  for (py::ssize_t i = 0; i < a.shape(0); ++i) {
+    const std::int64_t id = a.data()[i];
+    if (id < -1 || id > std::numeric_limits<int>::max()) {
+      throw InvalidArgument(std::string("argument '") + name +
+                            "': ids must be >= -1 (-1: no landmark), got " + std::to_string(id));
+    }
+    out[static_cast<std::size_t>(i)] = static_cast<int>(id);
+  }
+  return out;
+}
+
 py::array_t<std::int64_t> index_array(const std::vector<int>& v) {
   py::array_t<std::int64_t> out(static_cast<py::ssize_t>(v.size()));
   auto o = out.mutable_unchecked<1>();

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -78,6 +79,10 @@ ImageArray image_arg(const py::handle& obj, const char* name);
 // An (N, 3) integer array of vertex indices, any N, e.g. a mesh's faces. Float arrays are
 // refused rather than truncated; whether the indices fit the vertices is the library's check.
 Eigen::Matrix<int, Eigen::Dynamic, 3> index_triples_arg(const py::handle& obj, const char* name);
+
+// A 1-D array of landmark ids (>= -1; -1: none); an empty array of any dtype is accepted, as
+// np.array([]) is float64. Whether they fit a map is the library's check.
+std::vector<int> landmark_ids_arg(const py::handle& obj, const char* name);
 
 // Landmark indices (-1: none) as a 1-D int64 array.
 py::array_t<std::int64_t> index_array(const std::vector<int>& v);
@@ -196,6 +201,23 @@ class BusyGuard {
  private:
   const void* object_;
 };
+
+// An accessor whose call takes the object's BusyGuard first; the result is a copy.
+template <class Class, class Result>
+auto guarded(Result (Class::*accessor)() const, const char* type_name) {
+  return [accessor, type_name](const Class& self) {
+    const BusyGuard busy(&self, type_name);
+    return std::decay_t<Result>((self.*accessor)());
+  };
+}
+
+template <class Class>
+auto guarded(void (Class::*method)(), const char* type_name) {
+  return [method, type_name](Class& self) {
+    const BusyGuard busy(&self, type_name);
+    (self.*method)();
+  };
+}
 
 // Makes every class of the module refuse an instance that was made with Class.__new__ and never
 // initialised: pybind11 would hand its methods unconstructed memory.

@@ -104,6 +104,7 @@ skipped: the pose was not ok or carried no usable information (state unchanged).
   m.def("update_status_name", &cffdi::update_status_name, py::arg("status"),
         "The name of an UpdateStatus: 'accepted', 'rejected' or 'skipped'.");
 
+  m.attr("MAX_RANSAC_ITERATIONS") = cffdi::kMaxRansacIterations;
   const PnpConfig pnp_default{};
   py::class_<PnpConfig> pnp(m, "PnpConfig", "Settings of the PnP RANSAC and its Ceres refinement.");
   pnp
@@ -127,7 +128,7 @@ skipped: the pose was not ok or carried no usable information (state unchanged).
 min_correspondences : int
     Fewer correspondences give too_few_correspondences (>= 4).
 ransac_iterations : int
-    Most RANSAC samples drawn (>= 1); fewer when the confidence is reached.
+    Most RANSAC samples drawn, in [1, MAX_RANSAC_ITERATIONS]; fewer when the confidence is reached.
 ransac_threshold_px : float
     Reprojection error (pixels, Euclidean) below which a correspondence is an inlier.
 ransac_confidence : float

@@ -15,10 +15,8 @@ namespace py = pybind11;
 using cffdi::CounterfactualConfig;
 using cffdi::CounterfactualSampler;
 using cffdi::FaultKind;
-using cffdi::InvalidArgument;
 using cffdi::bindings::ArrayLike;
 using cffdi::bindings::BusyGuard;
-using cffdi::bindings::finite_arg;
 using cffdi::bindings::matrix_arg;
 using cffdi::bindings::validated_setter;
 using cffdi::bindings::vector_arg;
@@ -265,10 +263,8 @@ tuple of (13,) ndarray and (12, 12) ndarray
 )doc")
       .def_property_readonly(
           "last_update_statuses",
-          [](const CounterfactualSampler& s) {
-            const BusyGuard busy(&s, "CounterfactualSampler");
-            return s.last_update_statuses();
-          },
+          cffdi::bindings::guarded(&CounterfactualSampler::last_update_statuses,
+                                   "CounterfactualSampler"),
           R"doc(The EKF's verdict on each draw's pose at frame k in the last sample or sample_all call.
 
 A list with one (N,) int array per hypothesis, values of UpdateStatus (accepted 0, rejected 1,

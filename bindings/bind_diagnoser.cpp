@@ -23,6 +23,7 @@ using cffdi::bindings::ArrayLike;
 using cffdi::bindings::BusyGuard;
 using cffdi::bindings::dynamic_vector_arg;
 using cffdi::bindings::fault_kinds_arg;
+using cffdi::bindings::guarded;
 using cffdi::bindings::matrix_arg;
 using cffdi::bindings::rows_arg;
 using cffdi::bindings::validated_setter;
@@ -291,13 +292,8 @@ config : DiagnoserConfig
           py::arg("sun_direction"), py::arg("rng"), py::arg("consecutive_rejections") = 0,
           py::arg("update_status") = py::none(), kStepDoc)
       // Everything that step() writes with the GIL released is read or reset under the guard.
-      .def(
-          "reset",
-          [](Diagnoser& d) {
-            const BusyGuard busy(&d, "Diagnoser");
-            d.reset();
-          },
-          "Uniform weights, nothing declared (a new episode).")
+      .def("reset", guarded(&Diagnoser::reset, "Diagnoser"),
+           "Uniform weights, nothing declared (a new episode).")
       .def_property_readonly(
           "config", [](const Diagnoser& d) { return d.config(); }, "The DiagnoserConfig (a copy).")
       .def_property_readonly(
@@ -305,25 +301,13 @@ config : DiagnoserConfig
           "delta_0..delta_M, a list of FaultKind.")
       .def_property_readonly("fault_count", &Diagnoser::fault_count, "M, the faults.")
       .def_property_readonly(
-          "sampler",
-          [](const Diagnoser& d) {
-            const BusyGuard busy(&d, "Diagnoser");
-            return d.sampler();
-          },
+          "sampler", guarded(&Diagnoser::sampler, "Diagnoser"),
           "The CounterfactualSampler (a copy).")
       .def_property_readonly(
-          "passive",
-          [](const Diagnoser& d) {
-            const BusyGuard busy(&d, "Diagnoser");
-            return d.passive();
-          },
+          "passive", guarded(&Diagnoser::passive, "Diagnoser"),
           "The PassiveFdi with its weights (a copy).")
       .def_property_readonly(
-          "effect_distribution",
-          [](const Diagnoser& d) {
-            const BusyGuard busy(&d, "Diagnoser");
-            return d.effect_distribution();
-          },
+          "effect_distribution", guarded(&Diagnoser::effect_distribution, "Diagnoser"),
           "The last step's EffectDistribution, in units of test_noise (a copy).")
       .def("__repr__", [](const Diagnoser& d) {
         std::ostringstream o;

@@ -7,15 +7,12 @@
 #include "cffdi/faults.h"
 
 namespace py = pybind11;
-using cffdi::bindings::non_negative_arg;
-using cffdi::bindings::positive_arg;
 using cffdi::bindings::severity_arg;
 using cffdi::FaultKind;
 using cffdi::FaultScenario;
 using cffdi::IlluminationWindow;
 using cffdi::InvalidArgument;
 using cffdi::bindings::ArrayLike;
-using cffdi::bindings::finite_arg;
 using cffdi::bindings::rows_arg;
 using cffdi::bindings::vector_arg;
 using cffdi::bindings::matrix_arg;
@@ -23,7 +20,6 @@ using cffdi::bindings::checked_enum;
 using cffdi::bindings::checked_field;
 using cffdi::bindings::checked_pickle;
 using cffdi::bindings::validated;
-using cffdi::bindings::validated_setter;
 
 namespace {
 

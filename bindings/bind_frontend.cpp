@@ -24,7 +24,7 @@ using cffdi::MeshVisibility;
 using cffdi::PinholeCamera;
 using cffdi::bindings::ArrayLike;
 using cffdi::bindings::dynamic_vector_arg;
-using cffdi::bindings::finite_arg;
+using cffdi::bindings::landmark_ids_arg;
 using cffdi::bindings::rows_arg;
 using cffdi::bindings::vector_arg;
 
@@ -56,27 +56,6 @@ py::array_t<bool> bool_array(const std::vector<bool>& v) {
   py::array_t<bool> out(static_cast<py::ssize_t>(v.size()));
   auto o = out.mutable_unchecked<1>();
   for (std::size_t i = 0; i < v.size(); ++i) o(static_cast<py::ssize_t>(i)) = v[i];
-  return out;
-}
-
-// A 1-D array of landmark ids (>= -1); an empty array of any dtype is accepted, as np.array([])
-// is float64.
-std::vector<int> index_vector_arg(const py::handle& obj, const char* name) {
-  const py::array raw = py::array::ensure(obj);
-  const bool integer = raw && (raw.dtype().kind() == 'i' || raw.dtype().kind() == 'u');
-  if (!raw || raw.ndim() != 1 || (!integer && raw.size() > 0)) {
-    throw InvalidArgument(std::string("argument '") + name + "': expected a 1-D integer array");
-  }
-  const auto a = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(raw);
-  std::vector<int> out(static_cast<std::size_t>(a.shape(0)));
-  for (py::ssize_t i = 0; i < a.shape(0); ++i) {
-    const std::int64_t id = a.data()[i];
-    if (id < -1 || id > std::numeric_limits<int>::max()) {
-      throw InvalidArgument(std::string("argument '") + name + "': ids must be >= -1, got " +
-                            std::to_string(id));
-    }
-    out[static_cast<std::size_t>(i)] = static_cast<int>(id);
-  }
   return out;
 }
 
@@ -211,7 +190,7 @@ shadowed : (N,) array_like of bool, optional
   py::class_<Detections>(m, "Detections", "The detected features of one frame.")
       .def(py::init([](const ArrayLike& pixels, const ArrayLike& truth) {
              return validated(
-                 Detections{rows_arg<2>(pixels, "pixels"), index_vector_arg(truth, "truth_landmark")});
+                 Detections{rows_arg<2>(pixels, "pixels"), landmark_ids_arg(truth, "truth_landmark")});
            }),
            py::arg("pixels"), py::arg("truth_landmark"),
            R"doc(Parameters
@@ -238,7 +217,7 @@ truth_landmark : (N,) array_like of int
           [](const py::tuple& t) {
             if (t.size() != 2) throw InvalidArgument("argument 'state': not a pickled Detections");
             return validated(
-                Detections{rows_arg<2>(t[0], "pixels"), index_vector_arg(t[1], "truth_landmark")});
+                Detections{rows_arg<2>(t[0], "pixels"), landmark_ids_arg(t[1], "truth_landmark")});
           }));
 
   py::class_<AssociationConfig> association(m, "AssociationConfig", "Parameters of the association.");

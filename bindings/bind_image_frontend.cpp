@@ -13,7 +13,6 @@ using cffdi::bindings::image_arg;
 using cffdi::FaultScenario;
 using cffdi::ImageDetectionConfig;
 using cffdi::ImageNoiseConfig;
-using cffdi::InvalidArgument;
 using cffdi::bindings::ArrayLike;
 using cffdi::bindings::checked_field;
 using cffdi::bindings::checked_pickle;

@@ -10,6 +10,7 @@ using cffdi::PipelineConfig;
 using cffdi::bindings::ArrayLike;
 using cffdi::bindings::BusyGuard;
 using cffdi::bindings::checked_pickle;
+using cffdi::bindings::guarded;
 using cffdi::bindings::validated;
 using cffdi::bindings::finite_arg;
 using cffdi::bindings::matrix_arg;
@@ -17,6 +18,7 @@ using cffdi::bindings::rows_arg;
 using cffdi::bindings::vector_arg;
 
 void bind_pipeline(py::module_& m) {
+  static constexpr const char* kName = "PerceptionPipeline";
   py::class_<cffdi::RecoveryConfig>(m, "RecoveryConfig",
                                     "How the pipeline recovers when the motion outruns the EKF.")
       .def(py::init([](double gate_px, int max_rejections, double reset_rate_sigma) {
@@ -100,7 +102,7 @@ the commanded torques, then process() (detected pixels) or process_image() (an 8
       .def(
           "initialize",
           [](PerceptionPipeline& p, const ArrayLike& x0, const ArrayLike& p0) {
-            const BusyGuard busy(&p, "PerceptionPipeline");
+            const BusyGuard busy(&p, kName);
             p.initialize(vector_arg<13>(x0, "x0"), matrix_arg<12, 12>(p0, "p0"));
           },
           py::arg("x0"), py::arg("p0"),
@@ -108,7 +110,7 @@ the commanded torques, then process() (detected pixels) or process_image() (an 8
       .def(
           "predict",
           [](PerceptionPipeline& p, const ArrayLike& torque, double dt) {
-            const BusyGuard busy(&p, "PerceptionPipeline");
+            const BusyGuard busy(&p, kName);
             p.predict(vector_arg<3>(torque, "torque"), finite_arg(dt, "dt"));
           },
           py::arg("torque"), py::arg("dt"), "Propagate the EKF over dt (s) under the commanded torque (3,).")
@@ -116,7 +118,7 @@ the commanded torques, then process() (detected pixels) or process_image() (an 8
           "process",
           [](PerceptionPipeline& p, const ArrayLike& pixels, double time_s) {
             const auto px = rows_arg<2>(pixels, "pixels");
-            const BusyGuard busy(&p, "PerceptionPipeline");
+            const BusyGuard busy(&p, kName);
             py::gil_scoped_release release;
             return p.process(px, time_s);
           },
@@ -139,34 +141,20 @@ FrameResult
             const cffdi::bindings::ImageArray c = cffdi::bindings::image_arg(image, "image");
             const int h = static_cast<int>(c.shape(0));
             const int w = static_cast<int>(c.shape(1));
-            const BusyGuard busy(&p, "PerceptionPipeline");
+            const BusyGuard busy(&p, kName);
             py::gil_scoped_release release;
             return p.process_image(c.data(), h, w, time_s);
           },
           py::arg("image"), py::arg("time_s"),
           "Detect corners on a (H, W) uint8 image, then run the frame; returns a FrameResult.")
       // Readers of state that process() writes with the GIL released take the guard too.
-      .def_property_readonly(
-          "estimate",
-          [](const PerceptionPipeline& p) {
-            const BusyGuard busy(&p, "PerceptionPipeline");
-            return cffdi::State(p.estimate());
-          },
-          "EKF state (13,).")
-      .def_property_readonly(
-          "consecutive_rejections",
-          [](const PerceptionPipeline& p) {
-            const BusyGuard busy(&p, "PerceptionPipeline");
-            return p.consecutive_rejections();
-          },
-          "Poses the EKF's gate rejected in a row up to the last frame.")
-      .def_property_readonly(
-          "covariance",
-          [](const PerceptionPipeline& p) {
-            const BusyGuard busy(&p, "PerceptionPipeline");
-            return Eigen::Matrix<double, 12, 12>(p.covariance());
-          },
-          "EKF covariance (12, 12).")
+      .def_property_readonly("estimate", guarded(&PerceptionPipeline::estimate, kName),
+                             "EKF state (13,).")
+      .def_property_readonly("consecutive_rejections",
+                             guarded(&PerceptionPipeline::consecutive_rejections, kName),
+                             "Poses the EKF's gate rejected in a row up to the last frame.")
+      .def_property_readonly("covariance", guarded(&PerceptionPipeline::covariance, kName),
+                             "EKF covariance (12, 12).")
       .def_property_readonly("registry", &PerceptionPipeline::registry, "The ReliabilityRegistry.")
       .def_property_readonly("camera", &PerceptionPipeline::camera, "The PinholeCamera.");
 }

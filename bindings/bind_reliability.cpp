@@ -160,24 +160,10 @@ class PyReliabilityTest : public ReliabilityTest, public py::trampoline_self_lif
   }
 };
 
+// Landmark ids; None gives -1 for each of `rows` detections.
 std::vector<int> landmark_ids_arg(const py::handle& obj, std::size_t rows) {
   if (obj.is_none()) return std::vector<int>(rows, -1);
-  const py::array raw = py::array::ensure(obj);
-  const bool integer = raw && (raw.dtype().kind() == 'i' || raw.dtype().kind() == 'u');
-  if (!raw || raw.ndim() != 1 || (!integer && raw.size() > 0)) {
-    throw InvalidArgument("argument 'landmarks': expected a 1-D integer array");
-  }
-  const auto a = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(raw);
-  std::vector<int> out(static_cast<std::size_t>(a.shape(0)));
-  for (py::ssize_t i = 0; i < a.shape(0); ++i) {
-    const std::int64_t id = a.data()[i];
-    if (id < -1 || id > std::numeric_limits<int>::max()) {
-      throw InvalidArgument("argument 'landmarks': ids must be >= -1 (-1: no landmark), got " +
-                            std::to_string(id));
-    }
-    out[static_cast<std::size_t>(i)] = static_cast<int>(id);
-  }
-  return out;
+  return cffdi::bindings::landmark_ids_arg(obj, "landmarks");
 }
 
 FrameRecord make_record(double time_s, const ArrayLike& estimate, const ArrayLike& pixels,

@@ -321,7 +321,9 @@ void PnpConfig::validate() const {
   CFFDI_CHECK(min_correspondences >= 4,
               "min_correspondences must be >= 4 (PnP needs 4 points), got " << min_correspondences);
   CFFDI_CHECK(min_inliers >= 3, "min_inliers must be >= 3 (6 pose parameters), got " << min_inliers);
-  CFFDI_CHECK(ransac_iterations >= 1, "ransac_iterations must be >= 1, got " << ransac_iterations);
+  CFFDI_CHECK(ransac_iterations >= 1 && ransac_iterations <= kMaxRansacIterations,
+              "ransac_iterations must lie in [1, " << kMaxRansacIterations << "], got "
+                                                  << ransac_iterations);
   CFFDI_CHECK(std::isfinite(ransac_threshold_px) && ransac_threshold_px > 0.0,
               "ransac_threshold_px must be positive, got " << ransac_threshold_px);
   CFFDI_CHECK(std::isfinite(ransac_confidence) && ransac_confidence > 0.0 && ransac_confidence < 1.0,

@@ -44,14 +44,17 @@ void GeometricDetectionConfig::validate() const {
               "blur_scale_px must be positive and finite, got " << blur_scale_px);
 }
 
+void check_landmark_ids(const std::vector<int>& ids, Eigen::Index rows, const char* name) {
+  CFFDI_CHECK(ids.size() == static_cast<std::size_t>(rows),
+              name << ": expected one id per pixel row (" << rows << "), got " << ids.size());
+  for (const int id : ids) {
+    CFFDI_CHECK(id >= -1, name << ": ids must be >= -1 (-1: no landmark), got " << id);
+  }
+}
+
 void Detections::validate() const {
   CFFDI_CHECK(pixels.allFinite(), "pixels contain NaN or infinity");
-  CFFDI_CHECK(truth_landmark.size() == static_cast<std::size_t>(pixels.rows()),
-              "truth_landmark: expected one id per pixel row (" << pixels.rows() << "), got "
-                                                                << truth_landmark.size());
-  for (const int id : truth_landmark) {
-    CFFDI_CHECK(id >= -1, "truth_landmark: ids must be >= -1, got " << id);
-  }
+  check_landmark_ids(truth_landmark, pixels.rows(), "truth_landmark");
 }
 
 void AssociationConfig::validate() const {

@@ -13,6 +13,10 @@ void RecoveryConfig::validate() const {
               "reset_rate_sigma must be positive, got " << reset_rate_sigma);
 }
 
+bool supported_by_associations(int inliers, int associated) {
+  return static_cast<double>(inliers) >= kMinInlierFraction * static_cast<double>(associated);
+}
+
 void PipelineConfig::validate() const {
   detection.validate();
   association.validate();
@@ -63,6 +67,10 @@ void PerceptionPipeline::associate_and_solve(
   out.associated = static_cast<int>(n);
   out.pose = estimate_pose(points_.topRows(n), matched_.topRows(n), camera_, config_.pnp,
                            &out.prior);
+  if (out.pose.ok() &&
+      !supported_by_associations(static_cast<int>(out.pose.inliers.size()), static_cast<int>(n))) {
+    out.pose.status = PoseStatus::RansacFailed;
+  }
 }
 
 void PerceptionPipeline::reset_filter(const PoseEstimate& pose) {

@@ -240,12 +240,7 @@ void FrameRecord::validate() const {
   CFFDI_CHECK(std::isfinite(time_s), "time_s must be finite, got " << time_s);
   CFFDI_CHECK(estimate.allFinite(), "estimate contains NaN or infinity");
   CFFDI_CHECK(pixels.allFinite(), "pixels contain NaN or infinity");
-  CFFDI_CHECK(landmarks.size() == static_cast<std::size_t>(pixels.rows()),
-              "landmarks: expected one id per pixel row (" << pixels.rows() << "), got "
-                                                           << landmarks.size());
-  for (const int id : landmarks) {
-    CFFDI_CHECK(id >= -1, "landmarks: ids must be >= -1 (-1: no landmark), got " << id);
-  }
+  check_landmark_ids(landmarks, pixels.rows(), "landmarks");
   const int status = static_cast<int>(pose_status);
   CFFDI_CHECK(status >= static_cast<int>(PoseStatus::Ok) &&
                   status <= static_cast<int>(PoseStatus::NonFinite),

@@ -137,3 +137,15 @@ TEST(Pipeline, NeedsInitialisation) {
 
 }  // namespace
 }  // namespace cffdi
+
+namespace {
+
+TEST(PipelineSupport, AMinorityConsensusOfTheAssociationsIsNoPose) {
+  EXPECT_FALSE(cffdi::supported_by_associations(7, 33));  // image mode at 128 px
+  EXPECT_FALSE(cffdi::supported_by_associations(6, 35));  // image mode under severe δ3
+  EXPECT_TRUE(cffdi::supported_by_associations(15, 34));  // image mode under severe δ2
+  EXPECT_TRUE(cffdi::supported_by_associations(6, 6));
+  EXPECT_TRUE(cffdi::supported_by_associations(0, 0));
+}
+
+}  // namespace

@@ -194,8 +194,12 @@ def test_one_sampler_from_four_threads_errors_instead_of_crashing(
         for _ in range(5):
             try:
                 sampler.sample_all(
-                    sim.initial_state, np.zeros((12, 12)), np.zeros(3), list(FAULT_KINDS),
-                    sim.sun_direction, rng,
+                    sim.initial_state,
+                    np.zeros((12, 12)),
+                    np.zeros(3),
+                    list(FAULT_KINDS),
+                    sim.sun_direction,
+                    rng,
                 )
                 done.append(seed)
             except CffdiError as e:
@@ -229,3 +233,9 @@ threads = [threading.Thread(target=work) for _ in range(4)]
 assert all("Rng is in use by another thread" in e for e in errors), errors
 """
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
+
+def test_ransac_iterations_are_bounded() -> None:
+    core.PnpConfig(ransac_iterations=core.MAX_RANSAC_ITERATIONS)
+    with pytest.raises(CffdiError, match="ransac_iterations"):
+        core.PnpConfig(ransac_iterations=2**31 - 1)

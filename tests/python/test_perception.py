@@ -105,3 +105,22 @@ def test_each_severe_fault_moves_the_tests_the_paper_says(
             assert cohen[j - 1] > MIN_COHEN_D, (kind, f"r{j}", cohen)
         for j in unmoved:
             assert abs(diff[j - 1]) < UNMOVED, (kind, f"r{j}", diff)
+
+
+def test_image_mode_at_128_px_reports_no_pose_it_cannot_support(
+    default_scenario: Scenario, default_simulation: Simulation
+) -> None:
+    # At 128 x 128 px RANSAC's consensus was 6-10 of 20-40 associations, on poses 150-320 m off
+    # that the status called ok and the filter, after two rejections, restarted at.
+    overrides = {
+        "mode": "image",
+        "camera.width": 128,
+        "camera.height": 128,
+        "simulation.duration_s": 2.0,
+    }
+    run = _run(default_scenario, default_simulation, overrides, seed=0)
+    ok = run.column("pose_status") == 0
+    inliers, associated = run.column("inliers"), run.column("associated")
+    assert (inliers[ok] >= 0.4 * associated[ok]).all()
+    assert run.summary["pnp_success_rate"] < 0.5
+    assert run.summary["position_error_rms_m"] < 0.01 * run.summary["mean_range_m"]

@@ -31,6 +31,11 @@ enum class PoseStatus {
 };
 std::string pose_status_name(PoseStatus status);
 
+// Upper bound of PnpConfig::ransac_iterations. RANSAC stops early only once its confidence is
+// reached, which a frame without a consensus never does, so the bound is the frame's cost:
+// 25 us an iteration on 100 correspondences (measured), 2.5 s a frame at the bound.
+inline constexpr int kMaxRansacIterations = 100000;
+
 struct PnpConfig {
   int min_correspondences = 6;
   int ransac_iterations = 100;
@@ -41,7 +46,7 @@ struct PnpConfig {
   double huber_scale_px = 1.0;  // robust loss of the refinement
   double pixel_sigma_px = 0.5;  // scales the covariance of the refined pose
   // Throws InvalidArgument naming the field that is out of range: min_correspondences >= 4,
-  // ransac_iterations >= 1, min_inliers >= 3,
+  // ransac_iterations in [1, kMaxRansacIterations], min_inliers >= 3,
   // positive finite threshold, Huber scale, pixel sigma and position bound, confidence in (0, 1).
   void validate() const;
 };

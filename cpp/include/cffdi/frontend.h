@@ -58,6 +58,10 @@ struct MeshVisibility {
   std::vector<bool> shadowed;  // in a cast shadow
 };
 
+// Throws InvalidArgument, naming `name`, unless `ids` holds one landmark id >= -1 (-1: none)
+// per pixel row.
+void check_landmark_ids(const std::vector<int>& ids, Eigen::Index rows, const char* name);
+
 struct Detections {
   Eigen::Matrix<double, Eigen::Dynamic, 2> pixels;
   // Truth only, for diagnostics and tests; the pipeline never reads it.

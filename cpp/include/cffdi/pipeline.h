@@ -55,6 +55,22 @@ struct PipelineConfig {
   void validate() const;
 };
 
+// Whether an Ok pose is supported by the associations it was solved from: its inliers must be
+// at least kMinInlierFraction of them, or the pipeline reports the pose as RansacFailed. The
+// associations come through the predicted pose's gate, so wrong ones sit near their landmarks'
+// predictions, and a wrong pose near the prediction agrees with a part of them; RANSAC's best
+// consensus over mostly wrong associations is such a chance agreement. Measured: image mode at
+// 128 x 128 px (its corners are not accurate to the 1 px threshold) gave consensus of 6-10 of
+// 20-40 associations (0.17-0.36) on poses 150-320 m off, whose covariance claimed 5-14 m
+// (0.6-1.9 % of the range), so no bound on the pose covariance separates them; so did image
+// mode under severe δ3 (6 of 13-35, up to 0.46, 100-160 m off). Accurate poses reach 0.73 or
+// more in the default image and geometric runs and 0.69 under δ1 in image mode; under δ2 in
+// image mode the stuck and spurious pixels take part of the associations and accurate poses
+// reach 0.44. (A binomial test against chance agreement within the gate disc, (1 px / 6 px)^2
+// a pair, was tried first: it accepts every one of those poses.)
+inline constexpr double kMinInlierFraction = 0.4;
+bool supported_by_associations(int inliers, int associated);
+
 struct FrameResult {
   double time_s = 0.0;
   int detections = 0;
