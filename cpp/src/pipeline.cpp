@@ -7,6 +7,26 @@
 
 namespace cffdi {
 
+void RecoveryConfig::validate() const {
+  CFFDI_CHECK(std::isfinite(gate_px) && gate_px > 0.0, "gate_px must be positive, got " << gate_px);
+  CFFDI_CHECK(max_rejections >= 1, "max_rejections must be at least 1, got " << max_rejections);
+  CFFDI_CHECK(std::isfinite(reset_rate_sigma) && reset_rate_sigma > 0.0,
+              "reset_rate_sigma must be positive, got " << reset_rate_sigma);
+}
+
+bool supported_by_associations(int inliers, int associated) {
+  return static_cast<double>(inliers) >= kMinInlierFraction * static_cast<double>(associated);
+}
+
+void PipelineConfig::validate() const {
+  detection.validate();
+  association.validate();
+  pnp.validate();
+  ekf.validate();
+  image.validate();
+  recovery.validate();
+}
+
 PerceptionPipeline::PerceptionPipeline(LandmarkMap map, const PinholeCamera& camera,
                                        const Dynamics& dynamics, const PipelineConfig& config,
                                        ReliabilityRegistry registry)
@@ -15,6 +35,7 @@ PerceptionPipeline::PerceptionPipeline(LandmarkMap map, const PinholeCamera& cam
       config_(config),
       registry_(std::move(registry)),
       ekf_(dynamics, config.ekf) {
+  config_.validate();
   CFFDI_CHECK(map_.size() >= 4, "the landmark map needs at least 4 landmarks, got " << map_.size());
   points_.resize(map_.size(), 3);
   matched_.resize(map_.size(), 2);
@@ -55,6 +76,10 @@ void PerceptionPipeline::associate_and_solve(
   out.associated = static_cast<int>(n);
   out.pose = estimate_pose(points_.topRows(n), matched_.topRows(n), camera_, config_.pnp,
                            &out.prior);
+  if (out.pose.ok() &&
+      !supported_by_associations(static_cast<int>(out.pose.inliers.size()), static_cast<int>(n))) {
+    out.pose.status = PoseStatus::RansacFailed;
+  }
 }
 
 void PerceptionPipeline::reset_filter(const PoseEstimate& pose) {

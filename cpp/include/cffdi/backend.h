@@ -31,6 +31,11 @@ enum class PoseStatus {
 };
 std::string pose_status_name(PoseStatus status);
 
+// Upper bound of PnpConfig::ransac_iterations. RANSAC stops early only once its confidence is
+// reached, which a frame without a consensus never does, so the bound is the frame's cost:
+// 25 us an iteration on 100 correspondences (measured), 2.5 s a frame at the bound.
+inline constexpr int kMaxRansacIterations = 100000;
+
 struct PnpConfig {
   int min_correspondences = 6;
   int ransac_iterations = 100;
@@ -40,6 +45,10 @@ struct PnpConfig {
   bool refine = true;          // Ceres refinement of the RANSAC pose over its inliers
   double huber_scale_px = 1.0;  // robust loss of the refinement
   double pixel_sigma_px = 0.5;  // scales the covariance of the refined pose
+  // Throws InvalidArgument naming the field that is out of range: min_correspondences >= 4,
+  // ransac_iterations in [1, kMaxRansacIterations], min_inliers >= 3,
+  // positive finite threshold, Huber scale, pixel sigma and position bound, confidence in (0, 1).
+  void validate() const;
 };
 
 struct PoseEstimate {
@@ -95,6 +104,9 @@ struct EkfConfig {
   // Measurements whose squared Mahalanobis distance exceeds this (chi-square, 6 dof) are
   // rejected: 22.46 is the 0.999 quantile.
   double gate_chi2 = 22.46;
+
+  // Throws InvalidArgument for a negative or non-finite density or a non-positive gate.
+  void validate() const;
 };
 
 enum class UpdateStatus { Accepted = 0, Rejected = 1, Skipped = 2 };
