@@ -78,7 +78,13 @@ def main() -> None:
             def step(diagnoser: Diagnoser = diagnoser) -> object:
                 s, v = next_step()
                 return diagnoser.step(
-                    s.belief, s.covariance, s.torque, s.r, sun, rng, s.consecutive_rejections,
+                    s.belief,
+                    s.covariance,
+                    s.torque,
+                    s.r,
+                    sun,
+                    rng,
+                    s.consecutive_rejections,
                     update_status=v,
                 )
 

@@ -24,10 +24,10 @@ from numpy.typing import NDArray
 from tqdm import tqdm
 
 from cffdi._core import CounterfactualSampler, Rng, fault_name
-from cffdi.sampler import FAULT_KINDS, diagnosis_sampler
 from cffdi.episode import TESTS, FdiStepInput, run_episode
 from cffdi.errors import CffdiError
 from cffdi.pit import NOMINAL_COVERAGE, PIT_BINS, coverage, draws_pit, predictive_pit, uniformity
+from cffdi.sampler import FAULT_KINDS, diagnosis_sampler
 from cffdi.scenario import Scenario
 from cffdi.simulation import Simulation, build_simulation
 

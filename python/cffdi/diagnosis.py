@@ -24,8 +24,8 @@ from cffdi._core import (
     Rng,
     threshold_baseline,
 )
-from cffdi.sampler import diagnosis_sampler
 from cffdi.errors import CffdiError
+from cffdi.sampler import diagnosis_sampler
 from cffdi.scenario.perception import FdiConfig
 from cffdi.scm import fault_hypotheses
 from cffdi.simulation import Simulation

@@ -16,7 +16,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cffdi._core import FaultKind, Rng, fault_name
-
 from cffdi.sampler import FAULT_KINDS, make_sampler
 from cffdi.simulation import Simulation
 
