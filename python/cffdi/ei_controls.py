@@ -103,6 +103,12 @@ def sweep(
                             f"ei_{f}": float(v)
                             for f, v in zip(FAULTS, ei.mean(axis=0), strict=True)
                         },
+                        **{
+                            f"ei_{f}_sd": float(v) if repeats > 1 else 0.0
+                            for f, v in zip(
+                                FAULTS, ei.std(axis=0, ddof=min(1, repeats - 1)), strict=True
+                            )
+                        },
                     }
                 )
     return rows
@@ -117,29 +123,46 @@ def write_csv(rows: Sequence[dict[str, object]], path: Path) -> Path:
 
 
 def plot(rows: Sequence[dict[str, object]], path: Path) -> Path:
-    """One panel per case: EI_w (equal weights) per control, a bar per horizon, with ±1 sd."""
+    """A panel per case and horizon: EI(u | δ_j) of each fault per control, ±1 sd, log scale.
+
+    Per fault rather than EI_w: with the measured test noise the stuck pixels' term is orders
+    of magnitude above the others and would hide how the controls move them."""
     frames = sorted({int(r["frames"]) for r in rows})
     names = list(dict.fromkeys(str(r["control"]) for r in rows))
-    fig, axes = plt.subplots(1, len(CASES), figsize=(3.6 * len(CASES), 3.3), dpi=110, sharey=True)
-    width = 0.8 / len(frames)
-    for ax, case in zip(axes, CASES, strict=True):
-        for i, k in enumerate(frames):
+    fig, axes = plt.subplots(
+        len(frames),
+        len(CASES),
+        figsize=(3.6 * len(CASES), 2.9 * len(frames)),
+        dpi=110,
+        sharey=True,
+        squeeze=False,
+    )
+    width = 0.8 / len(FAULTS)
+    for row_axes, k in zip(axes, frames, strict=True):
+        for ax, case in zip(row_axes, CASES, strict=True):
             mine = [r for r in rows if r["case"] == case and r["frames"] == k]
-            x = np.arange(len(mine)) + (i - (len(frames) - 1) / 2) * width
-            ax.bar(
-                x,
-                [float(r["ei_w"]) for r in mine],
-                width,
-                yerr=[float(r["ei_w_sd"]) for r in mine],
-                label=f"held {k} frame{'s' if k > 1 else ''}",
-                capsize=2,
+            for j, fault in enumerate(FAULTS):
+                x = np.arange(len(mine)) + (j - (len(FAULTS) - 1) / 2) * width
+                ax.bar(
+                    x,
+                    [float(r[f"ei_{fault}"]) for r in mine],
+                    width,
+                    yerr=[float(r[f"ei_{fault}_sd"]) for r in mine],
+                    label=f"EI(u | {fault})",
+                    capsize=2,
+                )
+            ax.set_yscale("log")
+            ax.set_xticks(range(len(names)), names)
+            ax.set_title(
+                f"{case.replace('_severe', '').replace('_', ' ')}, held {k} frame"
+                f"{'s' if k > 1 else ''}",
+                fontsize=9,
             )
-        ax.set_xticks(range(len(names)), names)
+            ax.grid(alpha=0.3, axis="y")
+        row_axes[0].set_ylabel("EI [nats]")
+    for ax in axes[-1]:
         ax.set_xlabel("control (torque about the camera axis)")
-        ax.set_title(case.replace("_severe", "").replace("_", " "), fontsize=9)
-        ax.grid(alpha=0.3, axis="y")
-    axes[0].set_ylabel("EI_w, equal weights [nats]")
-    axes[0].legend(fontsize=8)
+    axes[0][0].legend(fontsize=7)
     fig.suptitle("Effective Information of the admissible controls at a state of each flight")
     fig.tight_layout()
     fig.savefig(path)

@@ -55,8 +55,12 @@ def test_a_torque_about_the_optical_axis_separates_a_mild_dynamic_scene(
 
 
 def test_figure(tmp_path: Path) -> None:
+    per_fault = {f"ei_{f}": 100.0 * (j + 1) for j, f in enumerate(FAULTS)}
+    spread = {f"ei_{f}_sd": 3.0 for f in FAULTS}
     rows = [
         {"case": c, "control": n, "frames": k, "ei_w": 100.0 + k, "ei_w_sd": 3.0}
+        | per_fault
+        | spread
         for c in CASES
         for n in controls(0.01)
         for k in (1, 5)
