@@ -90,8 +90,9 @@ def python_sample_all(
 ) -> tuple[list[Array], list[NDArray[np.int_]]]:
     """counterfactual.h's model from the bound pieces: N belief draws shared by the hypotheses,
     the filter's prediction once, the mesh's answers once at the mean positions; per draw a
-    severity from the prior, a fault scenario, under δ1 the learned or building spin, two
-    detections, the EKF's update with a Cramér-Rao pose and the tests. Returns r and the gate's
+    stratified severity from the prior, a fault scenario, under δ1 the learned or building spin,
+    two detections, the EKF's update with a Cramér-Rao pose and the tests. Without association
+    clutter, which the geometric benchmark flight does not have. Returns r and the gate's
     verdicts per hypothesis.
     """
     config = sim.pipeline_config
@@ -125,15 +126,22 @@ def python_sample_all(
         r = np.empty((samples, registry.size))
         v = np.empty(samples, dtype=np.int_)
         for i in range(samples):
-            severity = 0.0 if kind == FaultKind.none else np_rng.uniform(low, high)
+            # Stratified over the draws: draw i in the i-th of N slices of the prior.
+            severity = (
+                0.0
+                if kind == FaultKind.none
+                else low + (high - low) * (i + np_rng.uniform()) / samples
+            )
             fault = sample_fault_scenario(kind, severity, camera, sim.healthy_window, rng)
             truth = (beliefs[i], healthy_next[i])
             if fault.kind == FaultKind.dynamic_scene and fault.severity > 0.0:
                 spun = beliefs[i].copy()
                 believed = spun[12]
                 drive = copy.copy(fault)
-                slowest = SLOWEST_SPIN_FRACTION * fault.severity * SEVERE_SPIN_RATE
-                if abs(believed) >= slowest and np_rng.uniform() < SPIN_LEARNED_PROBABILITY:
+                # The spins the fault can drive over the whole severity prior.
+                slowest = SLOWEST_SPIN_FRACTION * low * SEVERE_SPIN_RATE
+                drivable = slowest <= abs(believed) <= high * SEVERE_SPIN_RATE
+                if drivable and np_rng.uniform() < SPIN_LEARNED_PROBABILITY:
                     drive.spin_rate_rad_s = believed
                 else:
                     spun[12] = believed + np_rng.uniform() * (fault.spin_rate_rad_s - believed)
