@@ -187,17 +187,11 @@ cffdi::LandmarkMap sample_landmarks(const Mesh& m, int count, std::mt19937_64& r
   return cffdi::LandmarkMap(points, normals, marks);
 }
 
-// The default scenario's pipeline: detector, association gate, PnP and EKF noise.
+// The default scenario's pipeline: the structs' defaults, with the PnP covariance scaled by
+// the detector's 0.2 px noise.
 cffdi::PipelineConfig pipeline_config() {
   cffdi::PipelineConfig c;
-  c.detection.pixel_noise_px = 0.2;
-  c.detection.max_view_angle_rad = 69.0 * M_PI / 180.0;
-  c.detection.gain = 550.0;
-  c.association.gate_px = 6.0;
-  c.pnp.ransac_threshold_px = 1.0;
-  c.pnp.pixel_sigma_px = 0.2;
-  c.ekf.process_noise_density << Eigen::Vector3d::Constant(1e-4), Eigen::Vector3d::Constant(2e-4),
-      Eigen::Vector3d::Constant(2e-4), Eigen::Vector3d::Constant(5e-3);
+  c.pnp.pixel_sigma_px = c.detection.pixel_noise_px;
   return c;
 }
 

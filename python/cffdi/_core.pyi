@@ -812,7 +812,7 @@ class GeometricDetectionConfig:
     """
     def __getstate__(self) -> tuple[float, float, float, float]:
         ...
-    def __init__(self, pixel_noise_px: typing.SupportsFloat | typing.SupportsIndex = 0.2, max_view_angle_rad: typing.SupportsFloat | typing.SupportsIndex = 1.2, gain: typing.SupportsFloat | typing.SupportsIndex = 550.0, blur_scale_px: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
+    def __init__(self, pixel_noise_px: typing.SupportsFloat | typing.SupportsIndex = 0.2, max_view_angle_rad: typing.SupportsFloat | typing.SupportsIndex = 1.2042771838760873, gain: typing.SupportsFloat | typing.SupportsIndex = 550.0, blur_scale_px: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
         """
         Parameters
         ----------
@@ -1170,7 +1170,7 @@ class PnpConfig:
     """
     def __getstate__(self) -> tuple[int, int, float, float, int, bool, float, float]:
         ...
-    def __init__(self, min_correspondences: typing.SupportsInt | typing.SupportsIndex = 6, ransac_iterations: typing.SupportsInt | typing.SupportsIndex = 100, ransac_threshold_px: typing.SupportsFloat | typing.SupportsIndex = 3.0, ransac_confidence: typing.SupportsFloat | typing.SupportsIndex = 0.999, min_inliers: typing.SupportsInt | typing.SupportsIndex = 6, refine: bool = True, huber_scale_px: typing.SupportsFloat | typing.SupportsIndex = 1.0, pixel_sigma_px: typing.SupportsFloat | typing.SupportsIndex = 0.5) -> None:
+    def __init__(self, min_correspondences: typing.SupportsInt | typing.SupportsIndex = 6, ransac_iterations: typing.SupportsInt | typing.SupportsIndex = 100, ransac_threshold_px: typing.SupportsFloat | typing.SupportsIndex = 1.0, ransac_confidence: typing.SupportsFloat | typing.SupportsIndex = 0.999, min_inliers: typing.SupportsInt | typing.SupportsIndex = 6, refine: bool = True, huber_scale_px: typing.SupportsFloat | typing.SupportsIndex = 1.0, pixel_sigma_px: typing.SupportsFloat | typing.SupportsIndex = 0.5) -> None:
         """
         Parameters
         ----------

@@ -26,6 +26,14 @@ constexpr double kGm = 3.5;  // the default 340 m body at 2.6 g/cm^3
 // The camera of the default scenario.
 PinholeCamera make_camera() { return PinholeCamera::from_fov(512, 512, 30.0 * kPi / 180.0, 0.05); }
 
+// The PnP of the scenes with 0.5 px pixel noise: a RANSAC threshold of 6 sigma of that noise.
+// The default (1 px) is 5 sigma of the scenarios' 0.2 px and would cut these scenes' tails.
+PnpConfig half_pixel_pnp() {
+  PnpConfig c;
+  c.ransac_threshold_px = 3.0;
+  return c;
+}
+
 struct Scene {
   Points points;
   Pixels pixels;
@@ -141,7 +149,7 @@ TEST(BackendPnp, IsAccurateWithHalfPixelNoise) {
   std::vector<double> dp, dq;
   for (int trial = 0; trial < 30; ++trial) {
     const Scene s = make_scene(rng, 150, 0.5);
-    const PoseEstimate e = estimate_pose(s.points, s.pixels, camera, PnpConfig{});
+    const PoseEstimate e = estimate_pose(s.points, s.pixels, camera, half_pixel_pnp());
     ASSERT_TRUE(e.ok()) << pose_status_name(e.status);
     dp.push_back(position_error(e, s));
     dq.push_back(attitude_error(e, s));
@@ -165,7 +173,7 @@ TEST(BackendPnp, RansacAndHuberBeatSolvePnpWith30PercentOutliers) {
   for (int trial = 0; trial < 20; ++trial) {
     Scene s = make_scene(rng, 150, 0.5);
     const std::vector<int> outliers = add_outliers(&s, 0.3, rng);
-    const PoseEstimate e = estimate_pose(s.points, s.pixels, camera, PnpConfig{});
+    const PoseEstimate e = estimate_pose(s.points, s.pixels, camera, half_pixel_pnp());
     ASSERT_TRUE(e.ok()) << pose_status_name(e.status);
     ours_p.push_back(position_error(e, s));
     ours_q.push_back(attitude_error(e, s));
@@ -212,7 +220,7 @@ TEST(BackendPnp, FewerInliersThanTheMinimumIsRansacFailed) {
   const PinholeCamera camera = make_camera();
   Scene s = make_scene(rng, 40, 0.5);
   add_outliers(&s, 0.9, rng);
-  const PoseEstimate e = estimate_pose(s.points, s.pixels, camera, PnpConfig{});
+  const PoseEstimate e = estimate_pose(s.points, s.pixels, camera, half_pixel_pnp());
   EXPECT_EQ(e.status, PoseStatus::RansacFailed);
   EXPECT_TRUE(e.inliers.empty());
 }
@@ -285,7 +293,7 @@ TEST(BackendPnp, DegenerateConfigurationsAreNotOk) {
 TEST(BackendPnp, PriorRescuesAStarvedRansacAndCannotSpoilAGoodOne) {
   std::mt19937_64 rng(9);
   const PinholeCamera camera = make_camera();
-  PnpConfig starved;
+  PnpConfig starved = half_pixel_pnp();
   starved.ransac_iterations = 1;
   int rescued = 0;
   for (int trial = 0; trial < 10; ++trial) {
@@ -309,8 +317,8 @@ TEST(BackendPnp, PriorRescuesAStarvedRansacAndCannotSpoilAGoodOne) {
                                  Eigen::Vector3d::Zero(),
                                  quat_multiply(s.attitude, quat_exp(Eigen::Vector3d(0, 0.09, 0))),
                                  Eigen::Vector3d::Zero());
-  const PoseEstimate a = estimate_pose(s.points, s.pixels, camera, PnpConfig{});
-  const PoseEstimate b = estimate_pose(s.points, s.pixels, camera, PnpConfig{}, &wrong);
+  const PoseEstimate a = estimate_pose(s.points, s.pixels, camera, half_pixel_pnp());
+  const PoseEstimate b = estimate_pose(s.points, s.pixels, camera, half_pixel_pnp(), &wrong);
   ASSERT_TRUE(a.ok() && b.ok());
   EXPECT_EQ(a.inliers, b.inliers);
   EXPECT_LT((a.position - b.position).norm(), 1e-9);
@@ -319,13 +327,13 @@ TEST(BackendPnp, PriorRescuesAStarvedRansacAndCannotSpoilAGoodOne) {
 TEST(BackendPnp, WithoutRefinementTheRansacPoseIsReturned) {
   std::mt19937_64 rng(10);
   const PinholeCamera camera = make_camera();
-  PnpConfig raw;
+  PnpConfig raw = half_pixel_pnp();
   raw.refine = false;
   std::vector<double> raw_p, refined_p;
   for (int trial = 0; trial < 20; ++trial) {
     const Scene s = make_scene(rng, 150, 0.5);
     const PoseEstimate a = estimate_pose(s.points, s.pixels, camera, raw);
-    const PoseEstimate b = estimate_pose(s.points, s.pixels, camera, PnpConfig{});
+    const PoseEstimate b = estimate_pose(s.points, s.pixels, camera, half_pixel_pnp());
     ASSERT_TRUE(a.ok() && b.ok());
     raw_p.push_back(position_error(a, s));
     refined_p.push_back(position_error(b, s));
@@ -351,7 +359,7 @@ TEST(BackendPnp, OpencvOnlyRecoversTheExactPoseWithoutNoise) {
 TEST(BackendPnp, CovarianceIsConsistent) {
   std::mt19937_64 rng(12);
   const PinholeCamera camera = make_camera();
-  PnpConfig config;
+  PnpConfig config = half_pixel_pnp();
   config.pixel_sigma_px = 0.5;
   double sum = 0.0;
   const int trials = 200;

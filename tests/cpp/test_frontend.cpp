@@ -118,7 +118,7 @@ TEST(FrontendDetectable, OutsideTheFieldOfViewIsNotDetected) {
 TEST(FrontendDetectable, FacingAwayIsNotDetected) {
   const auto away = single({0.0, 0.0, 1000.0}, {0.0, 0.0, 1.0}, 0.3);
   EXPECT_TRUE(detect(away, origin_state()).empty());
-  // 80 degrees off the line of sight exceeds max_view_angle_rad = 1.2 (68.8 degrees).
+  // 80 degrees off the line of sight exceeds the default max_view_angle_rad (69 degrees).
   const double a = 80.0 * M_PI / 180.0;
   const auto grazing = single({0.0, 0.0, 1000.0}, {std::sin(a), 0.0, -std::cos(a)}, 0.9);
   cffdi::FaultScenario wide;

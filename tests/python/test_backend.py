@@ -51,6 +51,11 @@ def look_at(position: Array) -> Array:
     return rotation_to_quat(np.column_stack([x, y, z]))
 
 
+# The PnP of the scenes with 0.5 px pixel noise: a RANSAC threshold of 6 sigma of that noise.
+# The default (1 px) is 5 sigma of the scenarios' 0.2 px and would cut these scenes' tails.
+HALF_PIXEL_PNP = PnpConfig(ransac_threshold_px=3.0)
+
+
 def scene(
     camera: PinholeCamera, seed: int, n: int = 150, noise_px: float = 0.0
 ) -> tuple[Array, Array, Array, Array]:
@@ -112,7 +117,7 @@ def test_configs_take_keywords_validate_and_pickle() -> None:
 
 def test_estimate_pose_returns_a_pose_estimate(camera: PinholeCamera) -> None:
     points, pixels, position, attitude = scene(camera, 1, noise_px=0.5)
-    est = estimate_pose(points, pixels, camera)
+    est = estimate_pose(points, pixels, camera, HALF_PIXEL_PNP)
     assert est.ok and est.status == PoseStatus.ok
     assert est.position.shape == (3,) and est.attitude.shape == (4,)
     assert est.covariance.shape == (6, 6)
@@ -123,7 +128,7 @@ def test_estimate_pose_returns_a_pose_estimate(camera: PinholeCamera) -> None:
     assert np.linalg.norm(est.position - position) < 5.0
     assert quat_angle_between(est.attitude, attitude) < 5e-3
     prior = make_state(position, np.zeros(3), attitude, np.zeros(3))
-    seeded = estimate_pose(points, pixels, camera, PnpConfig(), prior)
+    seeded = estimate_pose(points, pixels, camera, HALF_PIXEL_PNP, prior)
     np.testing.assert_allclose(seeded.position, est.position, atol=1e-9)
     assert pickle.loads(pickle.dumps(est)).inliers == est.inliers
 
@@ -259,7 +264,7 @@ def test_ekf_fuses_estimate_pose_on_a_simulated_flight(camera: PinholeCamera) ->
         facing = np.einsum("ij,ij->i", u, truth[0:3] - landmarks) > 0.0
         visible = facing & camera.in_fov(pc)
         pixels = camera.project(pc[visible]) + rng.normal(0.0, 0.5, (int(visible.sum()), 2))
-        est = estimate_pose(landmarks[visible], pixels, camera, PnpConfig(), ekf.state)
+        est = estimate_pose(landmarks[visible], pixels, camera, HALF_PIXEL_PNP, ekf.state)
         assert est.ok
         assert ekf.update_pose(est) != UpdateStatus.skipped
         if frame >= 100:

@@ -37,14 +37,21 @@ FROM_CORE = {
     "mismatch.stuck_jitter_px": _core.FaultVariant().stuck_jitter_px,
     "mismatch.stuck_cluster_px": _core.FaultVariant().stuck_cluster_px,
     "mismatch.window_shape": _core.FaultVariant().window_shape.name,
+    "perception.max_view_angle_deg": math.degrees(
+        _core.GeometricDetectionConfig().max_view_angle_rad
+    ),
     "perception.illumination_low": _core.IlluminationWindow().low,
     "perception.illumination_high": _core.IlluminationWindow().high,
     "perception.blur_scale_px": _core.GeometricDetectionConfig().blur_scale_px,
     "perception.association_gate_px": _core.AssociationConfig().gate_px,
+    "perception.ransac_threshold_px": _core.PnpConfig().ransac_threshold_px,
     "perception.ransac_iterations": _core.PnpConfig().ransac_iterations,
     "perception.min_inliers": _core.PnpConfig().min_inliers,
     "perception.huber_scale_px": _core.PnpConfig().huber_scale_px,
     "perception.ekf_position_noise": _EKF[0],
+    "perception.ekf_velocity_noise": _EKF[3],
+    "perception.ekf_attitude_noise": _EKF[6],
+    "perception.ekf_rate_noise": _EKF[9],
     "perception.read_noise_dn": _core.ImageNoiseConfig().read_noise_dn,
     "reliability.scales": _core.ReliabilityConfig().scales,
     "reliability.interframe_weights": _core.ReliabilityConfig().interframe_weights,
@@ -56,18 +63,6 @@ FROM_CORE = {
     "fdi.weight_floor": _core.DiagnoserConfig().weight_floor,
     "fdi.outlier_weight": _core.DiagnoserConfig().outlier_weight,
     "fdi.severity_prior": (_CF.severity_low, _CF.severity_high),
-}
-
-# Keys that set a C++ field but whose scenario default is another, measured value (the reason
-# is in the key's doc); each should become its struct's default.
-TUNED_IN_THE_SCENARIO = {
-    "perception.max_view_angle_deg": math.degrees(
-        _core.GeometricDetectionConfig().max_view_angle_rad
-    ),
-    "perception.ransac_threshold_px": _core.PnpConfig().ransac_threshold_px,
-    "perception.ekf_velocity_noise": _EKF[3],
-    "perception.ekf_attitude_noise": _EKF[6],
-    "perception.ekf_rate_noise": _EKF[9],
 }
 
 # Keys with no C++ default: the scenario's own (the world, the orbit, the truth's noise and
@@ -106,18 +101,10 @@ def test_the_default_is_the_core_struct_default(key: str) -> None:
         assert np.array_equal(np.asarray(value, dtype=float), np.asarray(expected, dtype=float))
 
 
-def test_every_key_is_read_from_the_core_tuned_or_the_scenario_own() -> None:
+def test_every_key_is_read_from_the_core_or_the_scenario_own() -> None:
     keys = set(_defaults())
-    groups = (set(FROM_CORE), set(TUNED_IN_THE_SCENARIO), SCENARIO_ONLY)
-    assert set().union(*groups) == keys
-    assert sum(len(g) for g in groups) == len(keys), "a key is in two groups"
-
-
-@pytest.mark.parametrize("key", sorted(TUNED_IN_THE_SCENARIO))
-def test_a_tuned_key_differs_from_its_struct(key: str) -> None:
-    # When a struct adopts the tuned value, the key moves to FROM_CORE.
-    value, core = _defaults()[key], TUNED_IN_THE_SCENARIO[key]
-    assert not np.array_equal(np.asarray(value, dtype=float), np.asarray(core, dtype=float))
+    assert set(FROM_CORE) | SCENARIO_ONLY == keys
+    assert not set(FROM_CORE) & SCENARIO_ONLY, "a key is in both groups"
 
 
 def test_the_renderer_gain_is_the_detection_model_gain() -> None:

@@ -39,7 +39,10 @@ inline constexpr int kMaxRansacIterations = 100000;
 struct PnpConfig {
   int min_correspondences = 6;
   int ransac_iterations = 100;
-  double ransac_threshold_px = 3.0;
+  // Reprojection error of an inlier: 5 sigma of the 0.2 px keypoint noise. Wider, the broken
+  // lens's spurious features next to a lost landmark's prediction pass as inliers and bias the
+  // pose by metres.
+  double ransac_threshold_px = 1.0;
   double ransac_confidence = 0.999;
   int min_inliers = 6;
   bool refine = true;          // Ceres refinement of the RANSAC pose over its inliers
@@ -96,10 +99,14 @@ bool pose_covariance(const Eigen::Matrix<double, 6, 6>& information,
 
 struct EkfConfig {
   // Per-second process noise densities of the tangent blocks [p, v, θ, ω]: Q = diag(σ^2) dt.
+  // The rate's is the truth's (1e-5 rad/s per 0.02 s step), which makes the filter consistent:
+  // the rate block's fault-free NEES is about 3 for its 3 dimensions, where 5e-3 gave 0.5 and
+  // counterfactual draws of so wide a rate blurred and moved more than the pipeline's. Velocity
+  // and attitude: twice the position's, the values the scenarios were run and measured with.
   Eigen::Matrix<double, 12, 1> process_noise_density =
       (Eigen::Matrix<double, 12, 1>() << Eigen::Vector3d::Constant(1e-4),
-       Eigen::Vector3d::Constant(1e-4), Eigen::Vector3d::Constant(1e-4),
-       Eigen::Vector3d::Constant(1e-3))
+       Eigen::Vector3d::Constant(2e-4), Eigen::Vector3d::Constant(2e-4),
+       Eigen::Vector3d::Constant(7e-5))
           .finished();
   // Measurements whose squared Mahalanobis distance exceeds this (chi-square, 6 dof) are
   // rejected: 22.46 is the 0.999 quantile.

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -42,9 +43,11 @@ struct LandmarkMap {
 
 struct GeometricDetectionConfig {
   double pixel_noise_px = 0.2;
-  double max_view_angle_rad = 1.2;  // about 69 degrees off the normal
-  double gain = 550.0;              // the renderer's gain, for the brightness b_i
-  double blur_scale_px = 1.0;       // δ1: loss probability 1 - exp(-streak / blur_scale_px)
+  // 69 degrees off the normal, the value the scenarios' runs and measurements were made with
+  // (exactly the scenario's 69 deg in radians, so a scenario run equals a default-built one).
+  double max_view_angle_rad = 69.0 * M_PI / 180.0;
+  double gain = 550.0;         // the renderer's gain, for the brightness b_i
+  double blur_scale_px = 1.0;  // δ1: loss probability 1 - exp(-streak / blur_scale_px)
 
   // Throws InvalidArgument for a negative noise, a view angle outside (0, π], or a non-positive
   // gain or blur scale (any of them not finite).

@@ -3,7 +3,7 @@
 DESIGN.md: a config's defaults live in its C++ struct and every other layer reads them from
 there. The sections take each such key's default from the instances below instead of
 restating the number; tests/python/test_scenario_defaults.py checks every key against
-``cffdi._core`` and lists the few keys whose scenario default is deliberately another value.
+``cffdi._core``.
 """
 
 from __future__ import annotations

@@ -56,7 +56,7 @@ class PerceptionConfig:
     """The front-end and back-end: detection, association, PnP with refinement, the EKF."""
 
     max_view_angle_deg: float = setting(
-        69.0,
+        math.degrees(DETECTION.max_view_angle_rad),
         "Landmarks seen further than this from their normal are not detected.",
         unit="deg",
         gt=0.0,
@@ -84,7 +84,7 @@ class PerceptionConfig:
         gt=0.0,
     )
     ransac_threshold_px: float = setting(
-        1.0,
+        PNP.ransac_threshold_px,
         "Reprojection error of a RANSAC inlier: 5 sigma of the 0.2 px keypoint noise. Wider, the"
         " broken lens's spurious features next to a lost landmark's prediction pass as inliers"
         " and bias the pose by metres.",
@@ -110,13 +110,19 @@ class PerceptionConfig:
         gt=0.0,
     )
     ekf_velocity_noise: float = setting(
-        2e-4, "EKF process noise density of the velocity.", unit="m/s/sqrt(s)", gt=0.0
+        float(EKF.process_noise_density[3]),
+        "EKF process noise density of the velocity.",
+        unit="m/s/sqrt(s)",
+        gt=0.0,
     )
     ekf_attitude_noise: float = setting(
-        2e-4, "EKF process noise density of the attitude.", unit="rad/sqrt(s)", gt=0.0
+        float(EKF.process_noise_density[6]),
+        "EKF process noise density of the attitude.",
+        unit="rad/sqrt(s)",
+        gt=0.0,
     )
     ekf_rate_noise: float = setting(
-        7e-5,
+        float(EKF.process_noise_density[9]),
         "EKF process noise density of the body rate: the truth's, 1e-5 rad/s per 0.02 s step"
         " (noise.process_rate_rad_s), which makes the filter consistent (fault-free NEES of the"
         " rate block about 3 for its 3 dimensions; 5e-3 gave 0.5, and the counterfactual draws"
