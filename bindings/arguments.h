@@ -139,24 +139,36 @@ Config validated(Config config) {
   return config;
 }
 
+// Pickling by `get` (the object to a tuple) and `set` (a tuple of `size` entries back to the
+// object, which checks the values): a state of another size, or an entry that does not cast to
+// its field's type, is refused as a bad argument 'state' naming the type, not as pybind11's
+// RuntimeError "Unable to cast".
+template <class Get, class Set>
+auto checked_state_pickle(const char* type_name, std::size_t size, Get get, Set set) {
+  return py::pickle(std::move(get), [type_name, size, set](const py::tuple& t) {
+    if (t.size() != size) {
+      throw InvalidArgument(std::string("argument 'state': not a pickled ") + type_name);
+    }
+    try {
+      return set(t);
+    } catch (const py::cast_error&) {
+      throw InvalidArgument(std::string("argument 'state': an entry of a pickled ") + type_name +
+                            " has the wrong type");
+    }
+  });
+}
+
 // Pickling of a config as the tuple of its fields, in the given order; unpickling casts each
 // entry back, then runs validate(), so a tampered state is refused like a bad argument.
 template <class Config, class... Values>
 auto checked_pickle(const char* type_name, Values Config::*... fields) {
-  return py::pickle(
+  return checked_state_pickle(
+      type_name, sizeof...(fields),
       [fields...](const Config& c) { return py::make_tuple(c.*fields...); },
-      [type_name, fields...](const py::tuple& t) {
-        if (t.size() != sizeof...(fields)) {
-          throw InvalidArgument(std::string("argument 'state': not a pickled ") + type_name);
-        }
+      [fields...](const py::tuple& t) {
         Config c;
         std::size_t i = 0;
-        try {
-          ((c.*fields = t[i++].template cast<Values>()), ...);
-        } catch (const py::cast_error&) {
-          throw InvalidArgument(std::string("argument 'state': entry ") + std::to_string(i - 1) +
-                                " of a pickled " + type_name + " has the wrong type");
-        }
+        ((c.*fields = t[i++].template cast<Values>()), ...);
         c.validate();
         return c;
       });

@@ -12,6 +12,7 @@ namespace py = pybind11;
 using cffdi::bindings::checked_enum;
 using cffdi::bindings::checked_field;
 using cffdi::bindings::checked_pickle;
+using cffdi::bindings::checked_state_pickle;
 using cffdi::bindings::positive_arg;
 using cffdi::bindings::validated;
 using cffdi::Ekf;
@@ -176,7 +177,7 @@ pixel_sigma_px : float
 ----------
 process_noise_density : (12,) array_like, optional
     Per-second noise densities of the tangent blocks [p, v, theta, omega]: Q = diag(d^2) dt.
-    None keeps the defaults (1e-4 for p, v and theta, 1e-3 for omega).
+    None keeps the defaults (backend.h: 1e-4 for p, 2e-4 for v and theta, 7e-5 for omega).
 gate_chi2 : float
     Pose updates whose squared Mahalanobis innovation exceeds this are rejected (6 dof;
     22.46 is the 0.999 quantile).
@@ -258,13 +259,13 @@ rms_reprojection_px : float
                << e.rms_reprojection_px << ")";
              return s.str();
            })
-      .def(py::pickle(
+      .def(checked_state_pickle(
+          "PoseEstimate", 6,
           [](const PoseEstimate& e) {
             return py::make_tuple(e.status, e.position, e.attitude, e.covariance, e.inliers,
                                   e.rms_reprojection_px);
           },
           [](const py::tuple& t) {
-            if (t.size() != 6) throw InvalidArgument("argument 'state': not a pickled PoseEstimate");
             PoseEstimate e;
             e.status = t[0].cast<PoseStatus>();
             e.position = t[1].cast<Eigen::Vector3d>();

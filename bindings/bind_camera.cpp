@@ -146,7 +146,8 @@ Returns
                << ", exposure_s=" << c.exposure_s() << ")";
              return s.str();
            })
-      .def(py::pickle(
+      .def(cffdi::bindings::checked_state_pickle(
+          "PinholeCamera", 7,
           [](const PinholeCamera& c) {
             return py::make_tuple(c.fx(), c.fy(), c.cx(), c.cy(), c.width(), c.height(),
                                   c.exposure_s());

@@ -133,11 +133,18 @@ per thread (a call while another thread's call runs raises CffdiError).
       .def(py::init([](cffdi::LandmarkMap map, const cffdi::PinholeCamera& camera,
                        const cffdi::Dynamics& dynamics, const cffdi::PipelineConfig& pipeline,
                        cffdi::ReliabilityRegistry registry, const cffdi::IlluminationWindow& healthy,
-                       const CounterfactualConfig& config,
-                       std::shared_ptr<cffdi::MeshRayCaster> caster) {
+                       const CounterfactualConfig& config, const cffdi::MeshRayCaster* caster) {
+             // Taken by pointer, not by its shared_ptr holder: pybind11 casts an instance made
+             // by __new__ to a holder with a RuntimeError, but to a pointer through the
+             // refusal of uninitialised instances (arguments.h). The holder is the instance's.
+             std::shared_ptr<cffdi::MeshRayCaster> shared;
+             if (caster != nullptr) {
+               shared = py::cast(caster, py::return_value_policy::reference)
+                            .cast<std::shared_ptr<cffdi::MeshRayCaster>>();
+             }
              return std::make_unique<CounterfactualSampler>(std::move(map), camera, dynamics,
                                                             pipeline, std::move(registry),
-                                                            healthy, config, std::move(caster));
+                                                            healthy, config, std::move(shared));
            }),
            py::arg("map"), py::arg("camera"), py::arg("dynamics"), py::arg("pipeline"),
            py::arg("registry"), py::arg("healthy"),

@@ -138,7 +138,8 @@ Returns
 -------
 (count, D) ndarray
 )doc")
-      .def(py::pickle(
+      .def(cffdi::bindings::checked_state_pickle(
+          "GaussianModel", 2,
           [](const GaussianModel& g) { return py::make_tuple(g.mean, g.covariance); },
           [](const py::tuple& t) {
             return cffdi::make_gaussian(t[0].cast<Eigen::VectorXd>(),

@@ -58,7 +58,6 @@ py::tuple config_state(const DiagnoserConfig& c) {
 }
 
 DiagnoserConfig config_from_state(const py::tuple& t) {
-  if (t.size() != 8) throw InvalidArgument("argument 'state': not a pickled DiagnoserConfig");
   DiagnoserConfig c;
   c.tau = t[0].cast<double>();
   c.weight_floor = t[1].cast<double>();
@@ -185,7 +184,8 @@ admissible_torques : (K, 3) array_like, optional
           "The admissible torques of the ED, (K, 3), N m; K = 0: the applied torque.")
       .def("validate", &DiagnoserConfig::validate,
            "Raise CffdiError naming the field that is out of range.")
-      .def(py::pickle(&config_state, &config_from_state))
+      .def(cffdi::bindings::checked_state_pickle("DiagnoserConfig", 8, &config_state,
+                                                 &config_from_state))
       .def("__repr__", [](const DiagnoserConfig& c) {
         std::ostringstream s;
         s << "DiagnoserConfig(tau=" << c.tau << ", weight_floor=" << c.weight_floor

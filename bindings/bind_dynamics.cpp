@@ -214,10 +214,12 @@ Returns
           py::arg("x"), "Specific orbital energy v^2/2 - GM/|p|, J/kg.")
       .def("solar_radiation_acceleration", &Dynamics::solar_radiation_acceleration,
            "a_srp (3,), asteroid frame, m s^-2.")
-      .def(py::pickle([](const Dynamics& d) { return py::make_tuple(d.spacecraft(), d.environment()); },
-                      [](const py::tuple& t) {
-                        return Dynamics(t[0].cast<SpacecraftParams>(), t[1].cast<Environment>());
-                      }));
+      .def(cffdi::bindings::checked_state_pickle(
+          "Dynamics", 2,
+          [](const Dynamics& d) { return py::make_tuple(d.spacecraft(), d.environment()); },
+          [](const py::tuple& t) {
+            return Dynamics(t[0].cast<SpacecraftParams>(), t[1].cast<Environment>());
+          }));
 
   py::class_<AttitudeGains>(m, "AttitudeGains", "Gains of the nadir-pointing controller.")
       .def(py::init([](double wn, double zeta) {

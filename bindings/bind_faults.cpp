@@ -19,6 +19,7 @@ using cffdi::bindings::matrix_arg;
 using cffdi::bindings::checked_enum;
 using cffdi::bindings::checked_field;
 using cffdi::bindings::checked_pickle;
+using cffdi::bindings::checked_state_pickle;
 using cffdi::bindings::validated;
 
 namespace {
@@ -72,7 +73,6 @@ py::tuple scenario_state(const FaultScenario& f) {
 }
 
 FaultScenario scenario_from_state(const py::tuple& t) {
-  if (t.size() != 11) throw InvalidArgument("argument 'state': not a pickled FaultScenario");
   FaultScenario f;
   f.kind = static_cast<FaultKind>(t[0].cast<int>());
   f.severity = t[1].cast<double>();
@@ -124,16 +124,16 @@ seed : int
       .def(
           "discard",
           [](std::mt19937_64& r, long long n) {
-            // discard() is linear in n (about a nanosecond an output) and C++ does not see
-            // Ctrl-C, so n is bounded to keep a call under a few seconds.
-            constexpr long long kMaxDiscard = 1LL << 32;
+            // discard() is linear in n (5 ns an output measured on one core, so 2**32 took
+            // 22 s) and C++ does not see Ctrl-C, so n is bounded to keep a call near a second.
+            constexpr long long kMaxDiscard = 1LL << 28;
             if (n < 0 || n > kMaxDiscard) {
-              throw InvalidArgument("argument 'n': must lie in [0, 2**32], got " +
+              throw InvalidArgument("argument 'n': must lie in [0, 2**28], got " +
                                     std::to_string(n));
             }
             r.discard(static_cast<unsigned long long>(n));
           },
-          py::arg("n"), "Advance the generator by n raw outputs, 0 <= n <= 2**32 (linear in n).")
+          py::arg("n"), "Advance the generator by n raw outputs, 0 <= n <= 2**28 (linear in n).")
       .def(
           "copy", [](const std::mt19937_64& r) { return std::mt19937_64(r); },
           "An independent generator in the same state.")
@@ -147,11 +147,9 @@ seed : int
             return py::isinstance<std::mt19937_64>(b) && a == b.cast<const std::mt19937_64&>();
           },
           py::arg("other"), "True when both generators are in the same state.")
-      .def(py::pickle([](const std::mt19937_64& r) { return py::make_tuple(rng_state(r)); },
-                      [](const py::tuple& t) {
-                        if (t.size() != 1) throw InvalidArgument("argument 'state': not a pickled Rng");
-                        return rng_from_state(t[0].cast<std::string>());
-                      }))
+      .def(checked_state_pickle(
+          "Rng", 1, [](const std::mt19937_64& r) { return py::make_tuple(rng_state(r)); },
+          [](const py::tuple& t) { return rng_from_state(t[0].cast<std::string>()); }))
       .def("__repr__", [](const std::mt19937_64&) { return std::string("Rng(<mt19937_64 state>)"); });
 
   py::enum_<FaultKind> fault_kind(m, "FaultKind", R"doc(The fault hypotheses δ0..δ3 (faults.h).
@@ -273,7 +271,7 @@ bool or (N,) ndarray of bool
              s << ", window=[" << f.window.low << ", " << f.window.high << "])";
              return s.str();
            })
-      .def(py::pickle(&scenario_state, &scenario_from_state));
+      .def(checked_state_pickle("FaultScenario", 11, &scenario_state, &scenario_from_state));
 
   py::enum_<cffdi::WindowShape> window_shape(
       m, "WindowShape", "How a variant of δ3 narrows the window of detectable brightness.");

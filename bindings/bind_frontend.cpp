@@ -13,6 +13,7 @@ namespace py = pybind11;
 using cffdi::bindings::index_array;
 using cffdi::bindings::checked_field;
 using cffdi::bindings::checked_pickle;
+using cffdi::bindings::checked_state_pickle;
 using cffdi::bindings::validated;
 using cffdi::AssociationConfig;
 using cffdi::Detections;
@@ -106,14 +107,14 @@ albedo : (N,) array_like
       .def("__len__", &LandmarkMap::size)
       .def("__repr__",
            [](const LandmarkMap& map) { return "LandmarkMap(" + std::to_string(map.size()) + " landmarks)"; })
-      .def(py::pickle(
+      .def(checked_state_pickle(
+          "LandmarkMap", 3,
           [](const LandmarkMap& map) {
             return py::make_tuple(Eigen::Matrix<double, Eigen::Dynamic, 3>(map.points),
                                   Eigen::Matrix<double, Eigen::Dynamic, 3>(map.normals),
                                   Eigen::VectorXd(map.albedo));
           },
           [](const py::tuple& t) {
-            if (t.size() != 3) throw InvalidArgument("argument 'state': not a pickled LandmarkMap");
             return LandmarkMap(rows_arg<3>(t[0], "points"), rows_arg<3>(t[1], "normals"),
                                dynamic_vector_arg(t[2], "albedo"));
           }));
@@ -209,13 +210,13 @@ truth_landmark : (N,) array_like of int
       .def("__len__", [](const Detections& d) { return d.pixels.rows(); })
       .def("__repr__",
            [](const Detections& d) { return "Detections(" + std::to_string(d.pixels.rows()) + ")"; })
-      .def(py::pickle(
+      .def(checked_state_pickle(
+          "Detections", 2,
           [](const Detections& d) {
             return py::make_tuple(Eigen::Matrix<double, Eigen::Dynamic, 2>(d.pixels),
                                   index_array(d.truth_landmark));
           },
           [](const py::tuple& t) {
-            if (t.size() != 2) throw InvalidArgument("argument 'state': not a pickled Detections");
             return validated(
                 Detections{rows_arg<2>(t[0], "pixels"), landmark_ids_arg(t[1], "truth_landmark")});
           }));

@@ -24,6 +24,7 @@ using cffdi::bindings::ArrayLike;
 using cffdi::bindings::dynamic_vector_arg;
 using cffdi::bindings::checked_field;
 using cffdi::bindings::checked_pickle;
+using cffdi::bindings::checked_state_pickle;
 using cffdi::bindings::finite_arg;
 using cffdi::bindings::validated;
 using cffdi::bindings::rows_arg;
@@ -249,14 +250,14 @@ pose_status : PoseStatus, optional
              s << "FrameRecord(time_s=" << f.time_s << ", detections=" << f.pixels.rows() << ")";
              return s.str();
            })
-      .def(py::pickle(
+      .def(checked_state_pickle(
+          "FrameRecord", 5,
           [](const FrameRecord& f) {
             return py::make_tuple(f.time_s, cffdi::State(f.estimate),
                                   Eigen::Matrix<double, Eigen::Dynamic, 2>(f.pixels),
                                   index_array(f.landmarks), static_cast<int>(f.pose_status));
           },
           [](const py::tuple& t) {
-            if (t.size() != 5) throw InvalidArgument("argument 'state': not a pickled FrameRecord");
             FrameRecord f;
             f.time_s = t[0].cast<double>();
             f.estimate = estimate_arg(t[1]);

@@ -50,7 +50,7 @@ if [ "$(cat "$STAMP" 2>/dev/null)" != "$DEPS_HASH" ]; then
   "$VENV/bin/python" -m pip install -q --upgrade pip
   "$VENV/bin/python" -m pip install -q -c "$ROOT/requirements/constraints.txt" \
     scikit-build-core pybind11 cmake ninja numpy scipy trimesh embreex matplotlib tqdm \
-    pytest ruff pybind11-stubgen opencv-python-headless scikit-learn dask distributed
+    pytest hypothesis ruff pybind11-stubgen opencv-python-headless scikit-learn dask distributed
   echo "$DEPS_HASH" > "$STAMP"
 fi
 

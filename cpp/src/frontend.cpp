@@ -26,8 +26,10 @@ LandmarkMap::LandmarkMap(Eigen::Matrix<double, Eigen::Dynamic, 3> points_in,
     CFFDI_CHECK(std::abs(norm - 1.0) <= 1e-6,
                 "landmark map: normal " << i << " must be a unit vector (within 1e-6), its norm is "
                                         << norm);
-    // Stored exactly unit, so that the facing and brightness tests need no division.
-    normals.row(i) /= norm;
+    // Stored unit to round-off, so that the facing and brightness tests need no division. A
+    // normal within a few ulp of unit is kept as it is: dividing it again would move it by an
+    // ulp, and a map rebuilt from a map's arrays (its pickle) would not equal the map.
+    if (std::abs(norm - 1.0) > 8.0 * std::numeric_limits<double>::epsilon()) normals.row(i) /= norm;
     CFFDI_CHECK(albedo[i] > 0.0 && albedo[i] <= 1.0,
                 "landmark map: albedo " << i << " must lie in (0, 1], got " << albedo[i]);
   }

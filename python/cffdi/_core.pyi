@@ -412,7 +412,7 @@ class Rng:
         """
     def discard(self, n: typing.SupportsInt | typing.SupportsIndex) -> None:
         """
-        Advance the generator by n raw outputs, 0 <= n <= 2**32 (linear in n).
+        Advance the generator by n raw outputs, 0 <= n <= 2**28 (linear in n).
         """
     def next_uint64(self) -> int:
         """
@@ -1275,7 +1275,7 @@ class EkfConfig:
         ----------
         process_noise_density : (12,) array_like, optional
             Per-second noise densities of the tangent blocks [p, v, theta, omega]: Q = diag(d^2) dt.
-            None keeps the defaults (1e-4 for p, v and theta, 1e-3 for omega).
+            None keeps the defaults (backend.h: 1e-4 for p, 2e-4 for v and theta, 7e-5 for omega).
         gate_chi2 : float
             Pose updates whose squared Mahalanobis innovation exceeds this are rejected (6 dof;
             22.46 is the 0.999 quantile).

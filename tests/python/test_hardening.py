@@ -239,3 +239,77 @@ def test_ransac_iterations_are_bounded() -> None:
     core.PnpConfig(ransac_iterations=core.MAX_RANSAC_ITERATIONS)
     with pytest.raises(CffdiError, match="ransac_iterations"):
         core.PnpConfig(ransac_iterations=2**31 - 1)
+
+
+def _pickled_by_hand() -> list[object]:
+    """One valid instance of each class whose pickle is written out in its bind file."""
+    camera = core.PinholeCamera.from_fov(64, 64, 0.5, 0.01)
+    points = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    return [
+        Rng(3),
+        core.GaussianModel(np.zeros(2), np.eye(2)),
+        camera,
+        core.PoseEstimate(),
+        core.DiagnoserConfig(),
+        core.Dynamics(SpacecraftParams(), Environment(1.0)),
+        FaultScenario(),
+        core.LandmarkMap(points, points, np.full(3, 0.5)),
+        Detections(np.zeros((2, 2)), np.array([0, -1])),
+        FrameRecord(),
+    ]
+
+
+@pytest.mark.parametrize("obj", _pickled_by_hand(), ids=lambda o: type(o).__name__)
+def test_a_pickled_state_entry_of_the_wrong_type_is_a_clean_error(obj: object) -> None:
+    # Found by scripts/fuzz_bindings.py: pybind11's RuntimeError "Unable to cast Python instance
+    # of type <class 'float'> to C++ type '?'", e.g. for Rng.__setstate__((1e12,)).
+    cls = type(obj)
+    state = obj.__getstate__()  # type: ignore[attr-defined]
+    for i in range(len(state)):
+        tampered = (*state[:i], object(), *state[i + 1 :])
+        with pytest.raises(CffdiError, match=r"argument '\w+'"):
+            cls.__new__(cls).__setstate__(tampered)  # type: ignore[call-overload]
+    with pytest.raises(CffdiError, match=f"argument 'state': not a pickled {cls.__name__}"):
+        cls.__new__(cls).__setstate__((*state, 0))  # type: ignore[call-overload]
+
+
+def test_the_fuzzed_pickled_rng_names_its_state() -> None:
+    with pytest.raises(CffdiError, match="an entry of a pickled Rng has the wrong type"):
+        Rng.__new__(Rng).__setstate__((1e12,))
+
+
+def test_a_landmark_map_pickles_to_an_equal_map(default_simulation: Simulation) -> None:
+    # Found by the fuzzing: the constructor divided every normal by its norm again, so the
+    # unpickled map's normals differed from the map's by an ulp.
+    m = default_simulation.landmark_map
+    copy = pickle.loads(pickle.dumps(m))
+    for a, b in zip(m.__getstate__(), copy.__getstate__(), strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_rng_discard_is_bounded_to_about_a_second() -> None:
+    # Found by the fuzzing: discard(2**31) ran for more than 10 s (5 ns an output).
+    with pytest.raises(CffdiError, match=r"argument 'n': must lie in \[0, 2\*\*28\]"):
+        Rng(0).discard(2**28 + 1)
+
+
+def test_an_uninitialised_ray_caster_is_refused_by_the_sampler(
+    default_simulation: Simulation,
+) -> None:
+    # Found by the fuzzing: the shared_ptr argument gave pybind11's RuntimeError "Unable to cast
+    # from non-held to held instance".
+    sim = default_simulation
+    args = (
+        sim.landmark_map,
+        sim.camera,
+        sim.dynamics,
+        sim.pipeline_config,
+        sim.make_pipeline().registry,
+        sim.healthy_window,
+    )
+    uninitialised = core.MeshRayCaster.__new__(core.MeshRayCaster)
+    with pytest.raises(TypeError, match="MeshRayCaster is not initialised"):
+        CounterfactualSampler(*args, caster=uninitialised)
+    sampler = CounterfactualSampler(*args, caster=sim.ray_caster)
+    assert sampler.caster is sim.ray_caster
+    assert CounterfactualSampler(*args).caster is None
