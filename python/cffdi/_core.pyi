@@ -412,7 +412,7 @@ class Rng:
         """
     def discard(self, n: typing.SupportsInt | typing.SupportsIndex) -> None:
         """
-        Advance the generator by n raw outputs, 0 <= n <= 2**32 (linear in n).
+        Advance the generator by n raw outputs, 0 <= n <= 2**28 (linear in n).
         """
     def next_uint64(self) -> int:
         """
@@ -812,7 +812,7 @@ class GeometricDetectionConfig:
     """
     def __getstate__(self) -> tuple[float, float, float, float]:
         ...
-    def __init__(self, pixel_noise_px: typing.SupportsFloat | typing.SupportsIndex = 0.2, max_view_angle_rad: typing.SupportsFloat | typing.SupportsIndex = 1.2, gain: typing.SupportsFloat | typing.SupportsIndex = 550.0, blur_scale_px: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
+    def __init__(self, pixel_noise_px: typing.SupportsFloat | typing.SupportsIndex = 0.2, max_view_angle_rad: typing.SupportsFloat | typing.SupportsIndex = 1.2042771838760873, gain: typing.SupportsFloat | typing.SupportsIndex = 550.0, blur_scale_px: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
         """
         Parameters
         ----------
@@ -1170,7 +1170,7 @@ class PnpConfig:
     """
     def __getstate__(self) -> tuple[int, int, float, float, int, bool, float, float]:
         ...
-    def __init__(self, min_correspondences: typing.SupportsInt | typing.SupportsIndex = 6, ransac_iterations: typing.SupportsInt | typing.SupportsIndex = 100, ransac_threshold_px: typing.SupportsFloat | typing.SupportsIndex = 3.0, ransac_confidence: typing.SupportsFloat | typing.SupportsIndex = 0.999, min_inliers: typing.SupportsInt | typing.SupportsIndex = 6, refine: bool = True, huber_scale_px: typing.SupportsFloat | typing.SupportsIndex = 1.0, pixel_sigma_px: typing.SupportsFloat | typing.SupportsIndex = 0.5) -> None:
+    def __init__(self, min_correspondences: typing.SupportsInt | typing.SupportsIndex = 6, ransac_iterations: typing.SupportsInt | typing.SupportsIndex = 100, ransac_threshold_px: typing.SupportsFloat | typing.SupportsIndex = 1.0, ransac_confidence: typing.SupportsFloat | typing.SupportsIndex = 0.999, min_inliers: typing.SupportsInt | typing.SupportsIndex = 6, refine: bool = True, huber_scale_px: typing.SupportsFloat | typing.SupportsIndex = 1.0, pixel_sigma_px: typing.SupportsFloat | typing.SupportsIndex = 0.5) -> None:
         """
         Parameters
         ----------
@@ -1275,7 +1275,7 @@ class EkfConfig:
         ----------
         process_noise_density : (12,) array_like, optional
             Per-second noise densities of the tangent blocks [p, v, theta, omega]: Q = diag(d^2) dt.
-            None keeps the defaults (1e-4 for p, v and theta, 1e-3 for omega).
+            None keeps the defaults (backend.h: 1e-4 for p, 2e-4 for v and theta, 7e-5 for omega).
         gate_chi2 : float
             Pose updates whose squared Mahalanobis innovation exceeds this are rejected (6 dof;
             22.46 is the 0.999 quantile).
