@@ -13,26 +13,14 @@ from cffdi._core import (
     CounterfactualSampler,
     Ekf,
     FaultKind,
-    FaultScenario,
-    FrameRecord,
-    PoseEstimate,
-    PoseStatus,
     ReliabilityRegistry,
     ReliabilityTest,
     Rng,
     UpdateStatus,
-    correct_with_pose,
-    detect_geometric,
-    dynamic_scene_torque,
-    pose_covariance,
-    pose_information,
-    quat_exp,
-    quat_multiply,
-    quat_to_dcm,
-    sample_fault_scenario,
 )
 from cffdi.distributions import fault_distributions, sample_reliability
 from cffdi.errors import CffdiError
+from cffdi.reference_model import sample_all_in_python
 from cffdi.sampler import FAULT_KINDS, make_sampler
 from cffdi.simulation import Simulation
 
@@ -186,90 +174,26 @@ def test_python_test_in_the_registry_runs_with_the_gil_released(
     np.testing.assert_allclose(out[0][:, 6], np.tanh(0.5))
 
 
-def _python_model(
-    sim: Simulation, kind: FaultKind, severity: float, samples: int, seed: int
-) -> np.ndarray:
-    """The counterfactual model of counterfactual.h written out in Python from the bound pieces,
-    at a point belief without torque: the fault scenario, under δ1 the spin built up a fraction
-    h ~ U(0, 1) of the way to ω_s (a healthy belief's rate is no spin the fault drives, so the
-    filter cannot have learned it), detections with the mesh's visibility, and the estimate at k
-    from the EKF's prediction corrected with a pose of the Cramér-Rao noise of the detected
-    landmarks through the filter's gate."""
-    rng = Rng(seed)
-    normal = np.random.default_rng(seed)
-    registry = sim.make_pipeline().registry
-    config = sim.pipeline_config
-    inertia = sim.dynamics.spacecraft.inertia_kg_m2
-    x0 = np.array(sim.initial_state)
-    dt, steps = sim.dynamics_dt_s, sim.steps_per_frame
-
-    def propagate(x: np.ndarray, fault: FaultScenario | None) -> np.ndarray:
-        for _ in range(steps):
-            tau = (
-                np.zeros(3)
-                if fault is None
-                else dynamic_scene_torque(fault, x[10:13], ZERO_U, inertia)
-            )
-            x = sim.dynamics.step(x, ZERO_U, dt, np.zeros(12), tau)
-        return x
-
-    ekf = Ekf(sim.dynamics, config.ekf)
-    ekf.initialize(x0, np.eye(12) * 1e-12)
-    for _ in range(steps):
-        ekf.predict(ZERO_U, dt)
-    prior, prior_p = np.array(ekf.state), np.array(ekf.covariance)
-    x1 = propagate(x0, None)
-    seen = [
-        sim.ray_caster.landmark_visibility(
-            sim.landmark_map.points, sim.landmark_map.normals, x[0:3], sim.sun_direction
-        )
-        for x in (x0, x1)
-    ]
-    out = np.empty((samples, registry.size))
-    for i in range(samples):
-        fault = sample_fault_scenario(kind, severity, sim.camera, sim.healthy_window, rng)
-        truth = (x0, x1)
-        if kind == FaultKind.dynamic_scene:
-            a = x0.copy()
-            a[12] += normal.uniform() * (fault.spin_rate_rad_s - a[12])
-            truth = (a, propagate(a, fault))
-        dets = [
-            detect_geometric(
-                sim.landmark_map, sim.camera, x, sim.sun_direction, config.detection, fault, rng, v
-            )
-            for x, v in zip(truth, seen, strict=True)
-        ]
-        estimate = prior
-        b = truth[1]
-        ids = [j for j in dets[1].truth_landmark if j >= 0]
-        dcm = quat_to_dcm(b[6:10])
-        pc = (np.asarray(sim.landmark_map.points)[ids] - b[0:3]) @ dcm.T
-        covariance = None
-        if len(ids) >= config.pnp.min_inliers:
-            info = pose_information(pc, dcm, sim.camera, config.pnp.pixel_sigma_px)
-            covariance = pose_covariance(info, pc)
-        if covariance is not None:
-            ratio = config.detection.pixel_noise_px / config.pnp.pixel_sigma_px
-            e = ratio * np.linalg.cholesky(covariance) @ normal.standard_normal(6)
-            pose = PoseEstimate(
-                PoseStatus.ok, b[0:3] + e[:3], quat_multiply(b[6:10], quat_exp(e[3:])), covariance
-            )
-            estimate = correct_with_pose(prior, prior_p, pose, config.ekf.gate_chi2).state
-        frames = [
-            FrameRecord(time_s=t, estimate=e, pixels=d.pixels, landmarks=d.truth_landmark)
-            for t, e, d in zip((0.0, 0.1), (x0, estimate), dets, strict=True)
-        ]
-        out[i] = registry.evaluate(frames, sim.landmark_map, sim.camera)
-    return out
-
-
 @pytest.mark.parametrize("kind", FAULT_KINDS)
 def test_distributions_follow_the_model_written_in_python(
     default_simulation: Simulation, kind: FaultKind
 ) -> None:
     sim = default_simulation
     new = sample_reliability(sim, sim.initial_state, kind, MILD_SEVERITY, 60, 4)
-    reference = _python_model(sim, kind, MILD_SEVERITY, 60, 4)
+    # cffdi.reference_model at a point belief without torque and a prior of one severity.
+    draws, _ = sample_all_in_python(
+        sim,
+        sim.make_pipeline().registry,
+        sim.initial_state,
+        np.zeros((12, 12)),
+        ZERO_U,
+        [kind],
+        60,
+        (MILD_SEVERITY, MILD_SEVERITY),
+        Rng(4),
+        np.random.default_rng(4),
+    )
+    reference = draws[0]
     assert new.shape == reference.shape == (60, 6)
     # The same model, other random numbers: the means agree to a few standard errors.
     se = np.sqrt((new.var(axis=0) + reference.var(axis=0)) / 60.0)
