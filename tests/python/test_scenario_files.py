@@ -9,12 +9,19 @@ import pytest
 from cffdi.scenario import load_scenario, validate_file
 
 SCENARIOS = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.toml"))
+NESTED = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*/*.toml"))
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
 def test_scenario_file_is_valid(path: Path) -> None:
     assert validate_file(path) == []
     assert load_scenario(path).name == path.stem or path.stem == "default"
+
+
+@pytest.mark.parametrize("path", NESTED, ids=[f"{p.parent.name}/{p.stem}" for p in NESTED])
+def test_nested_scenario_file_is_valid(path: Path) -> None:
+    assert validate_file(path) == []
+    assert load_scenario(path).name == path.stem
 
 
 def test_the_papers_cases_are_all_there() -> None:
