@@ -16,7 +16,6 @@ other seeds give the Monte Carlo spread. Writes ``OUT/ei_controls.csv`` and
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -33,6 +32,7 @@ from cffdi._core import Rng
 from cffdi.diagnosis import make_diagnoser
 from cffdi.episode import FdiStepInput, run_episode
 from cffdi.errors import CffdiError
+from cffdi.outputs import write_rows
 from cffdi.scenario import load_scenario
 from cffdi.simulation import Simulation, build_simulation
 
@@ -114,14 +114,6 @@ def sweep(
     return rows
 
 
-def write_csv(rows: Sequence[dict[str, object]], path: Path) -> Path:
-    with path.open("w", newline="", encoding="utf-8") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    return path
-
-
 def plot(rows: Sequence[dict[str, object]], path: Path) -> Path:
     """A panel per case and horizon: EI(u | δ_j) of each fault per control, ±1 sd, log scale.
 
@@ -192,7 +184,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"EI_w {row['ei_w']:7.1f} +- {row['ei_w_sd']:5.1f}"
         )
     for written in (
-        write_csv(rows, args.out / "ei_controls.csv"),
+        write_rows(rows, args.out / "ei_controls.csv"),
         plot(rows, args.out / "ei_controls.png"),
     ):
         print(f"  wrote {written}")

@@ -13,7 +13,6 @@ share whose final isolated fault is the true one.
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -27,6 +26,7 @@ import matplotlib.pyplot as plt
 
 from cffdi.campaign import run_campaign
 from cffdi.errors import CffdiError
+from cffdi.outputs import write_rows
 from cffdi.scenario import load_scenario
 from cffdi.scenario.docs import to_toml
 from cffdi.scenario.load import with_overrides
@@ -121,14 +121,6 @@ def sweep(
     return rows
 
 
-def write_csv(rows: Sequence[dict[str, object]], path: Path) -> Path:
-    with path.open("w", newline="", encoding="utf-8") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    return path
-
-
 def plot(rows: Sequence[dict[str, object]], path: Path) -> Path:
     """One panel per knob: the two shares against the knob's values, the model's value first."""
     fig, axes = plt.subplots(1, len(KNOBS), figsize=(3.6 * len(KNOBS), 3.2), dpi=110, sharey=True)
@@ -174,7 +166,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{row['knob']:>20} = {row['value']!s:>6}: within 0.4 s {row['within_0_4_s']:.2f}, "
             f"correct at the end {row['correct_at_end']:.2f} ({row['flights']} flights)"
         )
-    for path in (write_csv(rows, args.out / "mismatch.csv"), plot(rows, args.out / "mismatch.png")):
+    for path in (
+        write_rows(rows, args.out / "mismatch.csv"),
+        plot(rows, args.out / "mismatch.png"),
+    ):
         print(f"  wrote {path}")
     return 0
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,15 @@ from cffdi.episode import EpisodeResult
 def _cell(value: float) -> str:
     # Empty cells for "not yet defined" (the reliability tests before the window fills).
     return "" if math.isnan(value) else repr(float(value))
+
+
+def write_rows(rows: Sequence[Mapping[str, object]], path: Path) -> Path:
+    """A CSV of one row per mapping, the first one's keys as the header."""
+    with path.open("w", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    return path
 
 
 def write_outputs(result: EpisodeResult, out_dir: Path) -> list[Path]:

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "cffdi/dynamics.h"
 #include "cffdi/frontend.h"
 #include "cffdi/geometry.h"
 
@@ -110,6 +111,14 @@ inline State nadir_state_on_x(double range, double gm) {
   rot.col(1) = rot.col(2).cross(rot.col(0));
   const double v = std::sqrt(gm / range);
   return make_state({range, 0, 0}, {0, v, 0}, rotation_to_quat(rot), {0, 0, 0});
+}
+
+// The default spacecraft about a body of parameter gm, with a fixed sun off every axis.
+inline Dynamics small_body_dynamics(double gm) {
+  Environment env;
+  env.gm_m3_s2 = gm;
+  env.sun_direction = Eigen::Vector3d(1.0, 0.5, 0.3).normalized();
+  return Dynamics(SpacecraftParams{}, env);
 }
 
 }  // namespace cffdi::testing

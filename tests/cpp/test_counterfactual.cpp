@@ -26,13 +26,6 @@ using Points = Eigen::Matrix<double, Eigen::Dynamic, 3>;
 constexpr double kRadius = 250.0;
 constexpr double kGm = 8.7;  // a 250 m body of density 2000 kg/m^3
 
-cffdi::Dynamics test_dynamics() {
-  cffdi::Environment env;
-  env.gm_m3_s2 = kGm;
-  env.sun_direction = Eigen::Vector3d(1.0, 0.5, 0.3).normalized();
-  return cffdi::Dynamics(cffdi::SpacecraftParams{}, env);
-}
-
 Covariance belief_covariance() {
   Eigen::Matrix<double, 12, 1> sigma;
   sigma << Eigen::Vector3d::Constant(5.0), Eigen::Vector3d::Constant(0.01),
@@ -52,7 +45,7 @@ class CounterfactualTests : public ::testing::Test {
   cffdi::LandmarkMap map = cffdi::testing::fibonacci_sphere_map(600, kRadius);
   cffdi::PipelineConfig pipeline;
   cffdi::PinholeCamera camera = cffdi::PinholeCamera::from_fov(512, 512, 30.0 * M_PI / 180.0, 0.04);
-  cffdi::Dynamics dynamics = test_dynamics();
+  cffdi::Dynamics dynamics = cffdi::testing::small_body_dynamics(kGm);
   Eigen::Vector3d sun = dynamics.environment().sun_direction;
   State x = cffdi::testing::nadir_state_on_x(1000.0, kGm);
   Covariance point = Covariance::Zero();

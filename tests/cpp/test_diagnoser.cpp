@@ -29,13 +29,6 @@ constexpr double kGm = 8.7;  // a 250 m body of density 2000 kg/m^3
 const std::vector<FaultKind> kAll = {FaultKind::None, FaultKind::DynamicScene,
                                      FaultKind::SensorDamage, FaultKind::VisuallyDeprived};
 
-cffdi::Dynamics test_dynamics() {
-  cffdi::Environment env;
-  env.gm_m3_s2 = kGm;
-  env.sun_direction = Eigen::Vector3d(1.0, 0.5, 0.3).normalized();
-  return cffdi::Dynamics(cffdi::SpacecraftParams{}, env);
-}
-
 // A converged filter: decimetres, a milliradian, a tenth of a milliradian per second.
 Covariance belief_covariance() {
   Eigen::Matrix<double, 12, 1> sigma;
@@ -95,7 +88,7 @@ class DiagnoserTests : public ::testing::Test {
   cffdi::PipelineConfig pipeline;
   cffdi::PinholeCamera camera =
       cffdi::PinholeCamera::from_fov(512, 512, 30.0 * M_PI / 180.0, 0.04);
-  cffdi::Dynamics dynamics = test_dynamics();
+  cffdi::Dynamics dynamics = cffdi::testing::small_body_dynamics(kGm);
   Eigen::Vector3d sun = dynamics.environment().sun_direction;
   State x = cffdi::testing::nadir_state_on_x(1000.0, kGm);
   Covariance covariance = belief_covariance();

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from cffdi.mismatch import KNOBS, main, plot, write_csv, write_scenarios
+from cffdi.mismatch import KNOBS, main, plot, write_scenarios
+from cffdi.outputs import write_rows
 from cffdi.scenario import load_scenario
 
 
@@ -33,7 +34,7 @@ def test_table_and_figure(tmp_path: Path) -> None:
         for k in KNOBS
         for i, v in enumerate(k.values)
     ]
-    assert write_csv(rows, tmp_path / "m.csv").read_text().startswith("knob,value,case")
+    assert write_rows(rows, tmp_path / "m.csv").read_text().startswith("knob,value,case")
     assert plot(rows, tmp_path / "m.png").stat().st_size > 10_000
 
 
