@@ -159,11 +159,6 @@ Diagnoser::Diagnoser(CounterfactualSampler sampler, std::vector<FaultKind> hypot
   kde_config_.kl_draws = config_.kl_draws;
   kde_config_.regularization = 1.0 / (bandwidth_ * bandwidth_);
   const auto controls = static_cast<int>(config_.admissible_torques.rows());
-  pooled_config_ = kde_config_;
-  if (controls > 0) {
-    const double pooled = scott_factor(controls * draws, tests);
-    pooled_config_.regularization = 1.0 / (pooled * pooled);
-  }
 
   const std::size_t h = hypotheses_.size();
   samples_.samples.reserve(h);
@@ -193,11 +188,9 @@ DiagnosisStep Diagnoser::step(const State& belief, const Eigen::Matrix<double, 1
   }
 
   const std::mt19937_64 common = rng;
-  samples_.samples = sampler_.sample_all(belief, covariance, torque, hypotheses_, sun, rng,
-                                         history);
-  for (auto& s : samples_.samples) scale(s);
+  sample_hypotheses(belief, covariance, torque, sun, rng, history);
   const Eigen::VectorXd point = (observed.array() * inverse_noise_).matrix();
-  fit_densities(point);
+  weigh(point);
 
   if (observed_update.has_value() && config_.weigh_update_status) {
     const int verdict = static_cast<int>(*observed_update);
@@ -213,35 +206,71 @@ DiagnosisStep Diagnoser::step(const State& belief, const Eigen::Matrix<double, 1
   }
 
   // After the verdicts are read: the candidates' sampler calls replace them.
-  fit_effect_distribution(belief, covariance, sun, common, history);
+  if (config_.admissible_torques.rows() == 0) {
+    if (config_.density == DensityModel::Gaussian) {
+      ed_.model = DensityModel::Gaussian;
+      ed_.mixture = mixture_of({models_.front()});
+    } else {
+      ed_ = cffdi::effect_distribution({samples_.samples.front()}, kde_config_);
+    }
+  } else {
+    fit_effect_distribution(belief, covariance, config_.admissible_torques, sun, common, history);
+  }
 
   PassiveFdiResult result = passive_.step(log_likelihoods_);
   if (!result.declared) passive_.reset();
 
-  const InformationMetrics metrics =
-      config_.density == DensityModel::Gaussian
-          ? information_metrics(models_, ed_.mixture, config_.kl_draws, rng)
-          : information_metrics(samples_, ed_, kde_config_, rng);
-
   DiagnosisStep out;
+  out.fault_ei = fault_information(rng);
   out.declared = result.declared;
   out.isolated = result.isolated;
   out.max_log_likelihood_ratio = result.max_log_likelihood_ratio;
-  out.ei = weighted_ei(metrics.ei, result.weights);
-  out.fault_ei = metrics.ei;
+  out.ei = weighted_ei(out.fault_ei, result.weights);
   out.weights = std::move(result.weights);
   out.log_likelihoods = log_likelihoods_;
   return out;
 }
 
-void Diagnoser::fit_densities(const Eigen::VectorXd& observed) {
-  const std::size_t h = samples_.samples.size();
+ControlScore Diagnoser::score_control(const State& belief,
+                                      const Eigen::Matrix<double, 12, 12>& covariance,
+                                      const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
+                                      std::mt19937_64& rng, const PipelineHistory& history,
+                                      const std::optional<Eigen::VectorXd>& weights) {
+  if (ed_.dimension() == 0) {
+    throw Error(
+        "score_control: no effect distribution yet; run a step or fit_effect_distribution first");
+  }
+  if (weights.has_value()) {
+    CFFDI_CHECK(weights->size() == fault_count(),
+                "weights: expected " << fault_count() << " values (one per fault), got "
+                                     << weights->size());
+  }
+  sample_hypotheses(belief, covariance, torque, sun, rng, history);
+  ControlScore out;
+  out.fault_ei = fault_information(rng);
+  out.ei = weighted_ei(out.fault_ei, weights.has_value() ? *weights : passive_.weights());
+  return out;
+}
+
+void Diagnoser::sample_hypotheses(const State& belief,
+                                  const Eigen::Matrix<double, 12, 12>& covariance,
+                                  const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
+                                  std::mt19937_64& rng, const PipelineHistory& history) {
+  samples_.samples = sampler_.sample_all(belief, covariance, torque, hypotheses_, sun, rng,
+                                         history);
+  for (auto& s : samples_.samples) scale(s);
   if (config_.density == DensityModel::Gaussian) {
     models_.clear();
+    for (const auto& s : samples_.samples) models_.push_back(diagonal_gaussian(s));
+  }
+}
+
+void Diagnoser::weigh(const Eigen::VectorXd& observed) {
+  const std::size_t h = samples_.samples.size();
+  if (config_.density == DensityModel::Gaussian) {
     for (std::size_t j = 0; j < h; ++j) {
-      models_.push_back(diagonal_gaussian(samples_.samples[j]));
       log_likelihoods_[static_cast<Eigen::Index>(j)] = predictive_log_density(
-          models_.back(), static_cast<int>(samples_.samples[j].rows()), observed);
+          models_[j], static_cast<int>(samples_.samples[j].rows()), observed);
     }
     return;
   }
@@ -253,37 +282,44 @@ void Diagnoser::fit_densities(const Eigen::VectorXd& observed) {
   }
 }
 
+Eigen::VectorXd Diagnoser::fault_information(std::mt19937_64& rng) {
+  return config_.density == DensityModel::Gaussian
+             ? information_metrics(models_, ed_.mixture, config_.kl_draws, rng).ei
+             : information_metrics(samples_, ed_, kde_config_, rng).ei;
+}
+
 void Diagnoser::fit_effect_distribution(const State& belief,
                                         const Eigen::Matrix<double, 12, 12>& covariance,
+                                        const Eigen::Matrix<double, Eigen::Dynamic, 3>& torques,
                                         const Eigen::Vector3d& sun,
-                                        const std::mt19937_64& common,
+                                        const std::mt19937_64& rng,
                                         const PipelineHistory& history) {
-  const Eigen::Index controls = config_.admissible_torques.rows();
-  const bool gaussian = config_.density == DensityModel::Gaussian;
-  if (controls == 0) {
-    if (gaussian) {
-      ed_.model = DensityModel::Gaussian;
-      ed_.mixture = mixture_of({models_.front()});
-    } else {
-      ed_ = cffdi::effect_distribution({samples_.samples.front()}, kde_config_);
-    }
-    return;
-  }
+  const Eigen::Index controls = torques.rows();
+  CFFDI_CHECK(controls >= 1, "torques: the ED needs at least one admissible torque, got none");
   for (Eigen::Index k = 0; k < controls; ++k) {
-    std::mt19937_64 restart = common;
-    const Eigen::Vector3d u = config_.admissible_torques.row(k).transpose();
+    CFFDI_CHECK(torques.row(k).allFinite(), "torques[" << k << "] must be finite");
+  }
+  candidates_.resize(static_cast<std::size_t>(controls));
+  for (Eigen::Index k = 0; k < controls; ++k) {
+    std::mt19937_64 restart = rng;
+    const Eigen::Vector3d u = torques.row(k).transpose();
     Eigen::MatrixXd& draws = candidates_[static_cast<std::size_t>(k)];
-    draws = sampler_.sample(belief, covariance, u, FaultKind::None, sun, restart,
-                            history);
+    draws = sampler_.sample(belief, covariance, u, FaultKind::None, sun, restart, history);
     scale(draws);
   }
-  if (gaussian) {
+  if (config_.density == DensityModel::Gaussian) {
     candidate_models_.clear();
     for (const auto& draws : candidates_) candidate_models_.push_back(diagonal_gaussian(draws));
     ed_.model = DensityModel::Gaussian;
     ed_.mixture = mixture_of(candidate_models_);
   } else {
-    ed_ = cffdi::effect_distribution(candidates_, pooled_config_);
+    // Kernels h_KN² Σ + I for the K N pooled draws, so they carry the unit noise as the
+    // hypotheses' kernels do.
+    InformationConfig pooled = kde_config_;
+    const double h = scott_factor(static_cast<int>(controls) * sampler_.config().samples,
+                                  sampler_.registry().size());
+    pooled.regularization = 1.0 / (h * h);
+    ed_ = cffdi::effect_distribution(candidates_, pooled);
   }
 }
 

@@ -32,6 +32,8 @@ class NadirPointingController {
   NadirPointingController(const Dynamics& dynamics, const AttitudeGains& gains);
 
   const AttitudeGains& gains() const { return gains_; }
+  // The dynamics whose wheel limits saturate the torque.
+  const Dynamics& dynamics() const { return dynamics_; }
   // Attitude of the desired frame D for a spacecraft at p with velocity v (both in A).
   Quaternion desired_attitude(const Eigen::Vector3d& position,
                               const Eigen::Vector3d& velocity) const;

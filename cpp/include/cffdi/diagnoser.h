@@ -45,6 +45,11 @@
 //               torques the ED is δ_0 at the applied torque. The ED is fitted once per step;
 //               EI_w(u) = Σ_i w_i (D_detect^i + D_isolate^i) of the applied torque is measured
 //               against it with this step's weights (density.h's information_metrics).
+// Scoring a control without a step (score_control): the same draws, fits and information
+// metrics as the step's EI, at any belief and torque, with the current weights (or given ones)
+// and against the ED last fitted, by a step or by fit_effect_distribution for a belief. The MCTS
+// planner (planner.h) fits the ED once per plan at the root and scores every tree edge so;
+// step() computes its own EI through the same code.
 // Random draws, in order: sample_all, then the detection KLs' draws against a Gaussian ED of
 // more than one component (information_metrics); the candidates' draws come from copies.
 //
@@ -121,6 +126,12 @@ struct DiagnosisStep {
   Eigen::VectorXd fault_ei;  // EI(u | δ_j) of the applied torque, j = 1..M (before weighting)
 };
 
+// The EI of one control, scored without updating the weights.
+struct ControlScore {
+  Eigen::VectorXd fault_ei;  // EI(u | δ_j), j = 1..M
+  double ei = 0.0;           // EI_w = Σ_j w_j EI(u | δ_j) with the weights it was scored with
+};
+
 class Diagnoser {
  public:
   // `hypotheses` are δ_0..δ_M: FaultKind::None first, then at least one fault, no duplicates.
@@ -141,6 +152,28 @@ class Diagnoser {
                      const PipelineHistory& history = {},
                      std::optional<UpdateStatus> observed_update = std::nullopt);
 
+  // Fits the ED of eq. (ED) for a belief without a step, as step() does: the δ0 draws at each of
+  // `torques` (K x 3, K >= 1, body frame, N m), each from a copy of `rng` (so every torque sees
+  // the same belief draws, and the caller's generator does not advance). The result replaces
+  // effect_distribution() and is what score_control measures against. Throws InvalidArgument
+  // for no torques or a torque that is not finite; the sampler's checks apply to the rest.
+  void fit_effect_distribution(const State& belief,
+                               const Eigen::Matrix<double, 12, 12>& covariance,
+                               const Eigen::Matrix<double, Eigen::Dynamic, 3>& torques,
+                               const Eigen::Vector3d& sun, const std::mt19937_64& rng,
+                               const PipelineHistory& history = {});
+
+  // EI(u | δ_j) and EI_w of holding `torque` over the frame from the belief (x̂, P), against the
+  // ED last fitted, without touching the weights or the detection. `weights` (M values, >= 0,
+  // summing to 1) replace the current weights passive().weights() in EI_w. Draws, in order:
+  // sample_all, then the KL draws, as the step's. Throws Error before any ED is fitted, and
+  // InvalidArgument for bad weights; the sampler's checks apply to the belief, torque, sun and
+  // history.
+  ControlScore score_control(const State& belief, const Eigen::Matrix<double, 12, 12>& covariance,
+                             const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
+                             std::mt19937_64& rng, const PipelineHistory& history = {},
+                             const std::optional<Eigen::VectorXd>& weights = std::nullopt);
+
   // Uniform weights, nothing declared (a new episode).
   void reset() { passive_.reset(); }
 
@@ -151,15 +184,18 @@ class Diagnoser {
   // admissible torques.
   const CounterfactualSampler& sampler() const { return sampler_; }
   const PassiveFdi& passive() const { return passive_; }
-  // The last step's ED, in units of eps_r; empty before the first step.
+  // The last fitted ED (by a step or fit_effect_distribution), in units of eps_r; empty before.
   const EffectDistribution& effect_distribution() const { return ed_; }
 
  private:
-  void fit_densities(const Eigen::VectorXd& observed);
-  void fit_effect_distribution(const State& belief,
-                               const Eigen::Matrix<double, 12, 12>& covariance,
-                               const Eigen::Vector3d& sun, const std::mt19937_64& common,
-                               const PipelineHistory& history);
+  // sample_all at (belief, torque) into samples_, in units of eps_r, and the Gaussian fits.
+  void sample_hypotheses(const State& belief, const Eigen::Matrix<double, 12, 12>& covariance,
+                         const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
+                         std::mt19937_64& rng, const PipelineHistory& history);
+  // ℓ_j of the observation (in units of eps_r) under samples_ (the Kde fits happen here).
+  void weigh(const Eigen::VectorXd& observed);
+  // EI(u | δ_j) of samples_ against ed_.
+  Eigen::VectorXd fault_information(std::mt19937_64& rng);
   void scale(Eigen::MatrixXd& samples) const;
 
   CounterfactualSampler sampler_;
@@ -170,7 +206,6 @@ class Diagnoser {
   double log_outlier_ = 0.0;  // log ε + Σ log eps_r
   double bandwidth_ = 1.0;    // Scott's factor for N draws
   InformationConfig kde_config_;
-  InformationConfig pooled_config_;  // the Kde ED of K N pooled draws
 
   // Reused buffers.
   Eigen::ArrayXd inverse_noise_;
