@@ -14,6 +14,7 @@ add_library(cffdi_core STATIC
   src/geometry.cpp
   src/image_frontend.cpp
   src/pipeline.cpp
+  src/planner.cpp
   src/raycast.cpp
   src/reliability.cpp
 )
