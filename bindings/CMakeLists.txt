@@ -16,6 +16,7 @@ pybind11_add_module(_core MODULE
   bind_geometry.cpp
   bind_image_frontend.cpp
   bind_pipeline.cpp
+  bind_planner.cpp
   bind_raycast.cpp
   bind_reliability.cpp
 )

@@ -12,6 +12,7 @@
 #include "cffdi/diagnoser.h"
 
 namespace py = pybind11;
+using cffdi::ControlScore;
 using cffdi::DensityModel;
 using cffdi::Diagnoser;
 using cffdi::DiagnoserConfig;
@@ -101,6 +102,56 @@ update_status : UpdateStatus or int, optional
 Returns
 -------
 DiagnosisStep
+)doc";
+
+constexpr const char* kScoreDoc = R"doc(EI of one control without an FDI step; releases the GIL.
+
+Samples every hypothesis at the belief under the torque and measures EI(u | delta_j) and EI_w
+against the ED last fitted (by a step or fit_effect_distribution), with the current weights or
+the given ones. The weights and the detection are left as they are (diagnoser.h).
+
+Parameters
+----------
+x_estimate : (13,) array_like
+    The belief's estimate at the frame before the scored one, [p, v, q, omega].
+covariance : (12, 12) array_like
+    Its covariance over the tangent space.
+torque : (3,) array_like
+    The torque held over the scored frame, body frame, N m.
+sun_direction : (3,) array_like
+    Towards the sun, asteroid frame.
+rng : Rng
+    Advanced by the hypotheses' draws and the KL draws.
+consecutive_rejections : int
+    Poses the pipeline's EKF gate rejected in a row up to the belief's frame.
+clutter_density_per_px2 : float
+    Detections the association left unmatched, per square pixel.
+weights : (M,) array_like, optional
+    Weights of the faults (>= 0, summing to 1); None takes passive.weights.
+
+Returns
+-------
+ControlScore
+)doc";
+
+constexpr const char* kFitEdDoc = R"doc(Fit the ED for a belief without a step; releases the GIL.
+
+The fault-free draws at each torque, each from a copy of rng (common belief draws; rng does not
+advance), mixed as a step mixes them; the result replaces effect_distribution and is what
+score_control measures against.
+
+Parameters
+----------
+x_estimate : (13,) array_like
+covariance : (12, 12) array_like
+sun_direction : (3,) array_like
+rng : Rng
+    Copied, not advanced.
+torques : (K, 3) array_like, optional
+    The admissible torques, K >= 1; None takes config.admissible_torques (which must not be
+    empty).
+consecutive_rejections : int
+clutter_density_per_px2 : float
 )doc";
 
 }  // namespace
@@ -248,6 +299,16 @@ ei : float
         return o.str();
       });
 
+  py::class_<ControlScore>(m, "ControlScore", "The EI of one control, scored without an FDI step.")
+      .def_readonly("fault_ei", &ControlScore::fault_ei,
+                    "EI(u | delta_j) for j = 1..M, (M,), nats.")
+      .def_readonly("ei", &ControlScore::ei, "EI_w with the weights it was scored with, nats.")
+      .def("__repr__", [](const ControlScore& s) {
+        std::ostringstream o;
+        o << "ControlScore(ei=" << s.ei << ", faults=" << s.fault_ei.size() << ")";
+        return o.str();
+      });
+
   py::class_<Diagnoser>(m, "Diagnoser", R"doc(Passive FDI (PF), one step per camera frame (diagnoser.h).
 
 The counterfactual sampler predicts r under every hypothesis delta_0..delta_M from the EKF
@@ -296,6 +357,50 @@ config : DiagnoserConfig
           py::arg("sun_direction"), py::arg("rng"), py::arg("consecutive_rejections") = 0,
           py::arg("clutter_density_per_px2") = 0.0,
           py::arg("update_status") = py::none(), kStepDoc)
+      .def(
+          "score_control",
+          [](Diagnoser& d, const ArrayLike& x, const ArrayLike& covariance, const ArrayLike& torque,
+             const ArrayLike& sun, std::mt19937_64& rng, int consecutive_rejections,
+             double clutter_density_per_px2, const py::object& weights) {
+            const cffdi::State belief = vector_arg<13>(x, "x_estimate");
+            const Eigen::Matrix<double, 12, 12> p = matrix_arg<12, 12>(covariance, "covariance");
+            const Eigen::Vector3d u = vector_arg<3>(torque, "torque");
+            const Eigen::Vector3d s = vector_arg<3>(sun, "sun_direction");
+            std::optional<Eigen::VectorXd> w;
+            if (!weights.is_none()) w = dynamic_vector_arg(weights, "weights");
+            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2};
+            const BusyGuard busy(&d, "Diagnoser");
+            const BusyGuard busy_rng(&rng, "Rng");
+            py::gil_scoped_release release;
+            return d.score_control(belief, p, u, s, rng, history, w);
+          },
+          py::arg("x_estimate"), py::arg("covariance"), py::arg("torque"),
+          py::arg("sun_direction"), py::arg("rng"), py::arg("consecutive_rejections") = 0,
+          py::arg("clutter_density_per_px2") = 0.0, py::arg("weights") = py::none(), kScoreDoc)
+      .def(
+          "fit_effect_distribution",
+          [](Diagnoser& d, const ArrayLike& x, const ArrayLike& covariance, const ArrayLike& sun,
+             const std::mt19937_64& rng, const py::object& torques, int consecutive_rejections,
+             double clutter_density_per_px2) {
+            const cffdi::State belief = vector_arg<13>(x, "x_estimate");
+            const Eigen::Matrix<double, 12, 12> p = matrix_arg<12, 12>(covariance, "covariance");
+            const Eigen::Vector3d s = vector_arg<3>(sun, "sun_direction");
+            const Torques u = torques.is_none() ? d.config().admissible_torques
+                                                : rows_arg<3>(torques, "torques");
+            if (u.rows() == 0) {
+              throw InvalidArgument(
+                  "argument 'torques': the ED needs at least one admissible torque; none given "
+                  "and config.admissible_torques is empty");
+            }
+            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2};
+            const BusyGuard busy(&d, "Diagnoser");
+            const BusyGuard busy_rng(&rng, "Rng");
+            py::gil_scoped_release release;
+            d.fit_effect_distribution(belief, p, u, s, rng, history);
+          },
+          py::arg("x_estimate"), py::arg("covariance"), py::arg("sun_direction"), py::arg("rng"),
+          py::arg("torques") = py::none(), py::arg("consecutive_rejections") = 0,
+          py::arg("clutter_density_per_px2") = 0.0, kFitEdDoc)
       // Everything that step() writes with the GIL released is read or reset under the guard.
       .def("reset", guarded(&Diagnoser::reset, "Diagnoser"),
            "Uniform weights, nothing declared (a new episode).")

@@ -21,6 +21,7 @@ void bind_density(py::module_& m);
 void bind_counterfactual(py::module_& m);
 void bind_fdi(py::module_& m);
 void bind_diagnoser(py::module_& m);
+void bind_planner(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "cffdi's C++ core (see the cffdi package and the headers in cpp/include/cffdi).";
@@ -55,6 +56,7 @@ PYBIND11_MODULE(_core, m) {
   bind_counterfactual(m);
   bind_fdi(m);
   bind_diagnoser(m);
+  bind_planner(m);
 
   cffdi::bindings::refuse_uninitialised_instances(m);
 }

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'BandwidthRule', 'CounterfactualConfig', 'CounterfactualSampler', 'DEFAULT_REGULARIZATION', 'DensityModel', 'Detections', 'Diagnoser', 'DiagnoserConfig', 'DiagnosisStep', 'Dynamics', 'EffectDistribution', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FaultVariant', 'FrameRecord', 'FrameResult', 'GaussianMixture', 'GaussianModel', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'InformationConfig', 'InformationMetrics', 'KernelDensity', 'LandmarkMap', 'MAX_BLOCK_SIZE', 'MAX_CORNER_DISTANCE_PX', 'MAX_RANSAC_ITERATIONS', 'MAX_SPURIOUS_RATE', 'MILD_SEVERITY', 'MeshRayCaster', 'MeshVisibility', 'NadirPointingController', 'PassiveFdi', 'PassiveFdiConfig', 'PassiveFdiResult', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'PnpConfig', 'PoseCorrection', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SLOWEST_SPIN_FRACTION', 'SPIN_LEARNED_PROBABILITY', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'ThresholdBaselineConfig', 'UpdateStatus', 'WindowShape', 'apply_image_effects', 'associate', 'correct_with_pose', 'detect_corners', 'detect_geometric', 'detectability', 'detectable_landmarks', 'dynamic_scene_torque', 'ed_mixture', 'effect_distribution', 'effective_information', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'fit_gaussian', 'fit_kde', 'information_metrics', 'isolability', 'kl', 'kl_estimate', 'kl_gaussian', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'mixture_of', 'pose_covariance', 'pose_information', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'scott_factor', 'silverman_factor', 'skew', 'state_difference', 'state_plus', 'threshold_baseline', 'update_status_name', 'weighted_ei']
+__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'BandwidthRule', 'ControlScore', 'CounterfactualConfig', 'CounterfactualSampler', 'DEFAULT_REGULARIZATION', 'DensityModel', 'Detections', 'Diagnoser', 'DiagnoserConfig', 'DiagnosisStep', 'Dynamics', 'EffectDistribution', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FaultVariant', 'FrameRecord', 'FrameResult', 'GaussianMixture', 'GaussianModel', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'InformationConfig', 'InformationMetrics', 'KernelDensity', 'LandmarkMap', 'MAX_BLOCK_SIZE', 'MAX_CORNER_DISTANCE_PX', 'MAX_RANSAC_ITERATIONS', 'MAX_SPURIOUS_RATE', 'MILD_SEVERITY', 'MctsPlanner', 'MeshRayCaster', 'MeshVisibility', 'NadirPointingController', 'PassiveFdi', 'PassiveFdiConfig', 'PassiveFdiResult', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'Plan', 'PlanNode', 'PlannerConfig', 'PnpConfig', 'PoseCorrection', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SLOWEST_SPIN_FRACTION', 'SPIN_LEARNED_PROBABILITY', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'ThresholdBaselineConfig', 'UpdateStatus', 'WindowShape', 'admissible_perturbations', 'apply_image_effects', 'associate', 'correct_with_pose', 'detect_corners', 'detect_geometric', 'detectability', 'detectable_landmarks', 'dynamic_scene_torque', 'ed_mixture', 'effect_distribution', 'effective_information', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'fit_gaussian', 'fit_kde', 'information_metrics', 'isolability', 'kl', 'kl_estimate', 'kl_gaussian', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'mixture_of', 'pose_covariance', 'pose_information', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'scott_factor', 'silverman_factor', 'skew', 'state_difference', 'state_plus', 'threshold_baseline', 'update_status_name', 'weighted_ei']
 class PinholeCamera:
     """
     Pinhole camera without distortion.
@@ -2955,6 +2955,22 @@ class DiagnosisStep:
         """
         w_1..w_M after the update, (M,).
         """
+class ControlScore:
+    """
+    The EI of one control, scored without an FDI step.
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def ei(self) -> float:
+        """
+        EI_w with the weights it was scored with, nats.
+        """
+    @property
+    def fault_ei(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        EI(u | delta_j) for j = 1..M, (M,), nats.
+        """
 class Diagnoser:
     """
     Passive FDI (PF), one step per camera frame (diagnoser.h).
@@ -2980,9 +2996,61 @@ class Diagnoser:
         """
     def __repr__(self) -> str:
         ...
+    def fit_effect_distribution(self, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, torques: typing.Any = None, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Fit the ED for a belief without a step; releases the GIL.
+        
+        The fault-free draws at each torque, each from a copy of rng (common belief draws; rng does not
+        advance), mixed as a step mixes them; the result replaces effect_distribution and is what
+        score_control measures against.
+        
+        Parameters
+        ----------
+        x_estimate : (13,) array_like
+        covariance : (12, 12) array_like
+        sun_direction : (3,) array_like
+        rng : Rng
+            Copied, not advanced.
+        torques : (K, 3) array_like, optional
+            The admissible torques, K >= 1; None takes config.admissible_torques (which must not be
+            empty).
+        consecutive_rejections : int
+        clutter_density_per_px2 : float
+        """
     def reset(self) -> None:
         """
         Uniform weights, nothing declared (a new episode).
+        """
+    def score_control(self, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, weights: typing.Any = None) -> ControlScore:
+        """
+        EI of one control without an FDI step; releases the GIL.
+        
+        Samples every hypothesis at the belief under the torque and measures EI(u | delta_j) and EI_w
+        against the ED last fitted (by a step or fit_effect_distribution), with the current weights or
+        the given ones. The weights and the detection are left as they are (diagnoser.h).
+        
+        Parameters
+        ----------
+        x_estimate : (13,) array_like
+            The belief's estimate at the frame before the scored one, [p, v, q, omega].
+        covariance : (12, 12) array_like
+            Its covariance over the tangent space.
+        torque : (3,) array_like
+            The torque held over the scored frame, body frame, N m.
+        sun_direction : (3,) array_like
+            Towards the sun, asteroid frame.
+        rng : Rng
+            Advanced by the hypotheses' draws and the KL draws.
+        consecutive_rejections : int
+            Poses the pipeline's EKF gate rejected in a row up to the belief's frame.
+        clutter_density_per_px2 : float
+            Detections the association left unmatched, per square pixel.
+        weights : (M,) array_like, optional
+            Weights of the faults (>= 0, summing to 1); None takes passive.weights.
+        
+        Returns
+        -------
+        ControlScore
         """
     def step(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, r: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, update_status: typing.Any = None) -> DiagnosisStep:
         """
@@ -3047,6 +3115,348 @@ class Diagnoser:
         """
         The CounterfactualSampler (a copy).
         """
+class PlannerConfig:
+    """
+    Settings of the MCTS planner (planner.h).
+    
+    Its defaults are the library's, chosen by benchmarks/bench_planner.py. Every setter and the
+    unpickling run validate(), so a refused value changes nothing.
+    """
+    def __getstate__(self) -> tuple:
+        ...
+    def __init__(self, *, depth: typing.SupportsInt | typing.SupportsIndex = 2, simulations: typing.SupportsInt | typing.SupportsIndex = 24, time_budget_ms: typing.SupportsFloat | typing.SupportsIndex = 0.0, exploration: typing.SupportsFloat | typing.SupportsIndex = 0.7, discount: typing.SupportsFloat | typing.SupportsIndex = 1.0, widening: typing.SupportsFloat | typing.SupportsIndex = 0.5, tracking_weight: typing.SupportsFloat | typing.SupportsIndex = 1000.0, tracking_tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.02, hold_frames: typing.SupportsInt | typing.SupportsIndex = 5, perturbations: typing.Any = None, seed: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
+        """
+        Parameters
+        ----------
+        depth : int
+            k, tree levels below the root (>= 1).
+        simulations : int
+            Simulations per plan (>= 1); the node pool holds simulations + 1 nodes.
+        time_budget_ms : float
+            Wall clock per plan (anytime, at least one simulation runs); 0: none.
+        exploration : float
+            c of UCB (>= 0), on Q normalised to [0, 1] by the range seen in the search.
+        discount : float
+            gamma, in (0, 1].
+        widening : float
+            alpha of progressive widening, in (0, 1]: a node gets children while fewer than ceil(N^alpha).
+        tracking_weight : float
+            lambda of the tracking penalty (>= 0), nats per unit of |x - x_d|.
+        tracking_tolerance : float
+            epsilon of the tracking penalty (>= 0).
+        hold_frames : int
+            Frames a tree edge holds its control (>= 1); the last one is scored.
+        perturbations : (K, 3) array_like, optional
+            U, added to the nominal torque (body frame, N m), K >= 1; None keeps
+            admissible_perturbations of the default wheels' limit.
+        seed : int
+            Seed of the planner's generators (>= 0).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
+    @property
+    def depth(self) -> int:
+        """
+        k, tree levels below the root (>= 1).
+        """
+    @depth.setter
+    def depth(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def discount(self) -> float:
+        """
+        gamma, in (0, 1].
+        """
+    @discount.setter
+    def discount(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def exploration(self) -> float:
+        """
+        c of UCB (>= 0).
+        """
+    @exploration.setter
+    def exploration(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def hold_frames(self) -> int:
+        """
+        Frames an edge holds its control.
+        """
+    @hold_frames.setter
+    def hold_frames(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def perturbations(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
+        """
+        U, (K, 3), N m, added to the nominal torque.
+        """
+    @perturbations.setter
+    def perturbations(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+    @property
+    def seed(self) -> int:
+        """
+        Seed of the planner's generators.
+        """
+    @seed.setter
+    def seed(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def simulations(self) -> int:
+        """
+        Simulations per plan (>= 1).
+        """
+    @simulations.setter
+    def simulations(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def time_budget_ms(self) -> float:
+        """
+        Wall clock per plan, ms; 0: none.
+        """
+    @time_budget_ms.setter
+    def time_budget_ms(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tracking_tolerance(self) -> float:
+        """
+        epsilon of the penalty (>= 0).
+        """
+    @tracking_tolerance.setter
+    def tracking_tolerance(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tracking_weight(self) -> float:
+        """
+        lambda of the penalty (>= 0).
+        """
+    @tracking_weight.setter
+    def tracking_weight(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def widening(self) -> float:
+        """
+        alpha of progressive widening, in (0, 1].
+        """
+    @widening.setter
+    def widening(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class PlanNode:
+    """
+    One node of the search tree (a copy), reached by its edge.
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def children(self) -> list[int]:
+        """
+        Indices of the child nodes, in the order they were added.
+        """
+    @property
+    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 12]"]:
+        """
+        Its covariance, (12, 12).
+        """
+    @property
+    def depth(self) -> int:
+        """
+        0 for the root.
+        """
+    @property
+    def ei(self) -> float:
+        """
+        EI_w of the edge.
+        """
+    @property
+    def estimate(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[13, 1]"]:
+        """
+        The predicted estimate after the edge, (13,).
+        """
+    @property
+    def evaluated(self) -> bool:
+        """
+        The edge's reward is computed.
+        """
+    @property
+    def expanded(self) -> bool:
+        """
+        A simulation has reached the node.
+        """
+    @property
+    def parent(self) -> int:
+        """
+        Index of the parent node; -1 for the root.
+        """
+    @property
+    def penalty(self) -> float:
+        """
+        P of the edge.
+        """
+    @property
+    def perturbation(self) -> int:
+        """
+        The edge's row of the perturbations; -1 for the root.
+        """
+    @property
+    def q(self) -> float:
+        """
+        Q(h, u), the mean discounted return through the edge.
+        """
+    @property
+    def reward(self) -> float:
+        """
+        EI_w - lambda P of the edge (cached).
+        """
+    @property
+    def rollout(self) -> float:
+        """
+        The rollout's discounted return from this node (cached).
+        """
+    @property
+    def torque(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        The torque applied over the edge's scored frame, (3,), N m.
+        """
+    @property
+    def visits(self) -> int:
+        """
+        N(h, u), simulations through the edge.
+        """
+class Plan:
+    """
+    What one plan chose.
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def best(self) -> int:
+        """
+        Row of the perturbations of u* (the root's best Q).
+        """
+    @property
+    def elapsed_ms(self) -> float:
+        """
+        Wall clock of the plan, ms.
+        """
+    @property
+    def nodes(self) -> int:
+        """
+        Nodes in the tree, the root included.
+        """
+    @property
+    def perturbation(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        u*, (3,), N m.
+        """
+    @property
+    def simulations(self) -> int:
+        """
+        Simulations run.
+        """
+    @property
+    def timed_out(self) -> bool:
+        """
+        The wall-clock budget ended the search before the simulations did.
+        """
+    @property
+    def torque(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        saturate(nominal torque at the estimate + u*), (3,), N m: the torque to apply.
+        """
+    @property
+    def value(self) -> float:
+        """
+        Q of u*.
+        """
+class MctsPlanner:
+    """
+    Active FDI (AF): MCTS-UCB over the admissible perturbations (planner.h).
+    
+    Each tree edge holds a perturbation of the nominal controller for hold_frames frames of the
+    EKF's prediction; its reward is the Diagnoser's EI_w of the last frame minus lambda times the
+    tracking penalty. Deterministic from the seed and the plan counter. Not thread-safe: one
+    planner per thread (a call while another thread's plan runs raises CffdiError).
+    """
+    def __init__(self, config: PlannerConfig, controller: NadirPointingController) -> None:
+        """
+        Parameters
+        ----------
+        config : PlannerConfig
+        controller : NadirPointingController
+            The nominal controller: its torque is the prior control, its reference the tracking target.
+        """
+    def __repr__(self) -> str:
+        ...
+    def node(self, index: typing.SupportsInt | typing.SupportsIndex) -> PlanNode:
+        """
+        A copy of node `index` of the last plan's tree (0: the root).
+        """
+    def plan(self, diagnoser: Diagnoser, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, weights: typing.Any = None) -> Plan:
+        """
+        One plan at the EKF belief; releases the GIL.
+        
+        Fits the Diagnoser's ED at the root (over its admissible torques, or over the root's applied
+        torques of the perturbations when it has none), then runs the MCTS with the reward
+        EI_w - lambda P, the Diagnoser's EI with the root's weights at every depth (planner.h).
+        Advances the plan counter of the common random numbers.
+        
+        Parameters
+        ----------
+        diagnoser : Diagnoser
+            Scores the edges; its weights are the root's unless `weights` is given. Its ED is replaced.
+        x_estimate : (13,) array_like
+            The EKF's estimate at the FDI step, [p, v, q, omega].
+        covariance : (12, 12) array_like
+            Its covariance over the tangent space.
+        sun_direction : (3,) array_like
+            Towards the sun, asteroid frame.
+        consecutive_rejections : int
+            Poses the pipeline's EKF gate rejected in a row (kept through the tree).
+        clutter_density_per_px2 : float
+            Detections the association left unmatched, per square pixel (kept through the tree).
+        weights : (M,) array_like, optional
+            Weights of the faults (>= 0, summing to 1); None takes diagnoser.passive.weights.
+        
+        Returns
+        -------
+        Plan
+            u* and the torque to apply, saturate(nominal torque + u*).
+        """
+    def reset(self) -> None:
+        """
+        Sets the plan counter back to 0, so the next plans repeat those of a new planner.
+        """
+    def tree(self) -> list[PlanNode]:
+        """
+        The last plan's tree as a list of PlanNode copies, the root first; empty before.
+        """
+    @property
+    def capacity(self) -> int:
+        """
+        Size of the node pool, simulations + 1.
+        """
+    @property
+    def config(self) -> PlannerConfig:
+        """
+        The PlannerConfig (a copy).
+        """
+    @property
+    def node_count(self) -> int:
+        """
+        Nodes in the last plan's tree; 0 before the first plan.
+        """
+    @property
+    def plans(self) -> int:
+        """
+        Plans made since construction or reset().
+        """
 def _benchmark_reliability(map: LandmarkMap, camera: PinholeCamera, x_previous: numpy.typing.ArrayLike, x: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, config: GeometricDetectionConfig, registry: ReliabilityRegistry, repeats: typing.SupportsInt | typing.SupportsIndex) -> dict:
     """
     Benchmark helper (benchmarks/bench_reliability.py), not API.
@@ -3059,6 +3469,20 @@ def _benchmark_reliability(map: LandmarkMap, camera: PinholeCamera, x_previous: 
     dict
         Mean microseconds per repeat of each part ('detectable_us', 'records_us', 'evaluate_us',
         'total_us'), the number detected and the last reliability vector.
+    """
+def admissible_perturbations(max_torque_nm: numpy.typing.ArrayLike, levels: typing.SupportsInt | typing.SupportsIndex = 2) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
+    """
+    The paper's admissible perturbations, (1 + 4 levels, 3), N m.
+    
+    0, then +-(l / levels) a_x about x_C and +-(l / levels) a_z about z_C for l = levels..1, a the
+    wheels' limit; y stays zero, kept for pointing. levels = 2 gives {0, +-a, +-a/2} on x and z.
+    
+    Parameters
+    ----------
+    max_torque_nm : (3,) array_like
+        The wheels' limit per axis (SpacecraftParams.max_torque_nm); x and z must be > 0.
+    levels : int
+        Magnitudes per direction (>= 1).
     """
 def apply_image_effects(image: numpy.typing.ArrayLike, fault: FaultScenario, noise: ImageNoiseConfig, rng: Rng) -> numpy.typing.NDArray[numpy.uint8]:
     """
