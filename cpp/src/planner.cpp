@@ -30,11 +30,11 @@ std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t plan, std::uint64_t 
 // Streams of one plan: the depths' rewards 0..k-1, and the widening order.
 constexpr std::uint64_t kWideningStream = 0xffffffffULL;
 
-// min(|U|, max(1, ceil(n^α))), with a margin so that n^α of a perfect power (4^0.5) is not
-// rounded up by the last bit of pow.
-int widening_limit(int visits, double alpha, int arms) {
-  const double allowed = std::ceil(std::pow(static_cast<double>(visits), alpha) - 1e-9);
-  return std::min(arms, std::max(1, static_cast<int>(allowed)));
+// min(|U|, ceil(n^α)), with a margin so that n^α of a perfect power (4^0.5) is not rounded up
+// by the last bit of pow.
+int widening_limit(int descents, double alpha, int arms) {
+  const double allowed = std::ceil(std::pow(static_cast<double>(descents), alpha) - 1e-9);
+  return std::min(arms, static_cast<int>(allowed));
 }
 
 PlannerConfig validated(const PlannerConfig& config) {
@@ -210,15 +210,16 @@ double MctsPlanner::simulate(int index) {
       h.rollout = rollout(h.estimate, h.covariance, h.depth);
       return h.rollout;
     }
-    // The root's visits count simulations; another node's count includes the one that
-    // expanded it, which did not descend.
+    // N(h) of the widening counts the descents from h, this one included: the root's visits
+    // count the simulations before this one, another node's include the one that expanded it,
+    // which did not descend.
+    const int descents = index == 0 ? h.visits + 1 : h.visits;
     const int arms = static_cast<int>(config_.perturbations.rows());
-    if (static_cast<int>(h.children.size()) < widening_limit(h.visits, config_.widening, arms) &&
+    if (static_cast<int>(h.children.size()) < widening_limit(descents, config_.widening, arms) &&
         node_count_ < capacity()) {
       add_child(index);
     }
   }
-  // add_child does not move the pool, so references stay valid; taken again for clarity.
   const int c = select(index);
   PlanNode& child = nodes_[static_cast<std::size_t>(c)];
   if (!child.evaluated) {

@@ -3124,7 +3124,7 @@ class PlannerConfig:
     """
     def __getstate__(self) -> tuple:
         ...
-    def __init__(self, *, depth: typing.SupportsInt | typing.SupportsIndex = 2, simulations: typing.SupportsInt | typing.SupportsIndex = 24, time_budget_ms: typing.SupportsFloat | typing.SupportsIndex = 0.0, exploration: typing.SupportsFloat | typing.SupportsIndex = 0.7, discount: typing.SupportsFloat | typing.SupportsIndex = 1.0, widening: typing.SupportsFloat | typing.SupportsIndex = 0.5, tracking_weight: typing.SupportsFloat | typing.SupportsIndex = 1000.0, tracking_tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.02, hold_frames: typing.SupportsInt | typing.SupportsIndex = 5, perturbations: typing.Any = None, seed: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
+    def __init__(self, *, depth: typing.SupportsInt | typing.SupportsIndex = 1, simulations: typing.SupportsInt | typing.SupportsIndex = 9, time_budget_ms: typing.SupportsFloat | typing.SupportsIndex = 0.0, exploration: typing.SupportsFloat | typing.SupportsIndex = 0.7, discount: typing.SupportsFloat | typing.SupportsIndex = 1.0, widening: typing.SupportsFloat | typing.SupportsIndex = 1.0, tracking_weight: typing.SupportsFloat | typing.SupportsIndex = 1000.0, tracking_tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.02, hold_frames: typing.SupportsInt | typing.SupportsIndex = 5, perturbations: typing.Any = None, seed: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
         """
         Parameters
         ----------

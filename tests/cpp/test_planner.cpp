@@ -221,13 +221,11 @@ TEST_F(PlannerTests, ProgressiveWideningCountsAndVisitsAddUp) {
       } else {
         EXPECT_TRUE(n.children.empty());
       }
-      // Widening: checked before each descent at n = visits so far.
+      // Widening: after D descents, min(|U|, ceil(D^α)) children.
       const int descents = i == 0 ? n.visits : n.visits - 1;
       int expected = 0;
       if (n.depth < c.depth && descents > 0) {
-        const int last = i == 0 ? descents - 1 : descents;  // visits before the last descent
-        expected = std::min(
-            arms, std::max(1, static_cast<int>(std::ceil(std::pow(last, alpha) - 1e-9))));
+        expected = std::min(arms, static_cast<int>(std::ceil(std::pow(descents, alpha) - 1e-9)));
       }
       EXPECT_EQ(static_cast<int>(n.children.size()), expected)
           << "node " << i << " visits " << n.visits << " alpha " << alpha;

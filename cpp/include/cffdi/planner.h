@@ -38,9 +38,10 @@
 //
 // Search (Algorithm 1, with these choices):
 //   visits   N of a node is N(parent, u) of its edge; the root's is the simulations run;
-//   widening a node visited n times before this visit gets a new child while its children
-//            number fewer than min(|U|, max(1, ceil(n^α))), drawn from U without replacement
-//            (a per-node random order); max(1, .) lets the root's first simulation choose;
+//   widening before each descent from a node, a new child is added while its children number
+//            fewer than min(|U|, ceil(N^α)), N the descents from the node this one included,
+//            drawn from U without replacement (a per-node random order); so after N descents
+//            a node has min(|U|, ceil(N^α)) children;
 //   selection argmax over children of Q̃ + c sqrt(ln n_h / N(h, u)), unvisited children first
 //            (in the order they were added); Q̃ is Q normalised to [0, 1] by the smallest and
 //            largest Q seen in this search, so that c does not depend on the scale of EI
@@ -85,15 +86,21 @@ Eigen::Matrix<double, Eigen::Dynamic, 3> admissible_perturbations(
     const Eigen::Vector3d& max_torque_nm, int levels = 2);
 
 struct PlannerConfig {
-  // The defaults are measured (benchmarks/bench_planner.py): a plan on one core within the
-  // 100 ms of an FDI step, at 30 draws per hypothesis on the default scenario, with depth 2 and
-  // edges held long enough to move EI beyond its noise.
-  int depth = 2;             // k, tree levels below the root
-  int simulations = 24;      // simulations per plan (>= 1), and the node pool's size
+  // The default budget is measured (benchmarks/bench_planner.py, one core, the default
+  // scenario's sampler at 30 draws per hypothesis): an edge costs about 7 ms (score_control
+  // 5.7 ms, its sample_all over δ0..δ3 with the mesh's visibility, and 4 frames of the EKF's
+  // prediction), the root's ED 11 ms. Within the 100 ms of an FDI step that is about a dozen
+  // edges: one level over the nine perturbations (depth 1, 9 simulations, α = 1 scores each
+  // once, about 75 ms), not two (a second level costs an edge per node and its rollout).
+  // hold_frames 5: one frame of the largest torque changes EI_w by less than its Monte Carlo
+  // noise at a mild dynamic-scene state (+1.5e3 nats, standard error 0.2-0.8e3), five frames
+  // by +2.1e4 nats at a standard error of 0.5-1.5e3; deeper trees need larger budgets.
+  int depth = 1;             // k, tree levels below the root
+  int simulations = 9;       // simulations per plan (>= 1), and the node pool's size - 1
   double time_budget_ms = 0.0;  // wall clock per plan, anytime; 0: none
   double exploration = 0.7;  // c of UCB, on Q normalised to [0, 1]
   double discount = 1.0;     // γ in (0, 1]
-  double widening = 0.5;     // α in (0, 1]: children < ceil(N^α)
+  double widening = 1.0;     // α in (0, 1]: children < ceil(N^α)
   // λ (nats per unit of |x ⊖ x_d|, rad and rad/s) and ε of the tracking penalty. A held rate of
   // 0.05 rad/s past the tolerance costs λ 0.05 = 50 nats, against the thousands of nats a
   // revealing control adds in the dynamic-scene case: the penalty breaks ties between
