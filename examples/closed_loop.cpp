@@ -4,7 +4,12 @@
 // from 1 s on. A severe sensor damage strikes at 1.5 s; the run ends with the detection and
 // isolation times and the final weights.
 //
-//   closed_loop [seconds] [seed] [shape.obj [scale]]
+//   closed_loop [--active] [seconds] [seed] [shape.obj [scale]]
+//
+// With --active the FDI is active (AF): while a fault is declared but no fault's weight has
+// reached kConfident, the MCTS planner (planner.h) plans at every FDI step and its perturbation
+// is added to the nominal torque over the next frame (a receding horizon: the plan holds each
+// edge for hold_frames frames, the loop replans at the next frame).
 //
 // Without a shape file the body is an icosphere with a few broad bumps, which hide and shadow
 // some landmarks as a real body does. A shape file (Wavefront OBJ, vertices in its units times
@@ -35,6 +40,7 @@
 #include "cffdi/faults.h"
 #include "cffdi/frontend.h"
 #include "cffdi/pipeline.h"
+#include "cffdi/planner.h"
 #include "cffdi/raycast.h"
 
 namespace {
@@ -50,6 +56,7 @@ constexpr double kFdiStart = 1.0;       // s, as in the paper
 constexpr double kOnset = 1.5;          // s
 constexpr int kLandmarks = 400;
 constexpr unsigned kBodySeed = 7;  // the body and its map are the same for every run
+constexpr double kConfident = 0.99;  // a weight that ends the active FDI's perturbations
 
 struct Mesh {
   Vertices vertices;
@@ -204,8 +211,18 @@ double median(std::vector<double> v) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const double duration_s = argc > 1 ? std::atof(argv[1]) : 10.0;
-  const unsigned long seed = argc > 2 ? std::strtoul(argv[2], nullptr, 10) : 0UL;
+  bool active = false;
+  std::vector<const char*> args;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--active") {
+      active = true;
+    } else {
+      args.push_back(argv[i]);
+    }
+  }
+  const auto arg_count = args.size();
+  const double duration_s = arg_count > 0 ? std::atof(args[0]) : 10.0;
+  const unsigned long seed = arg_count > 1 ? std::strtoul(args[1], nullptr, 10) : 0UL;
   try {
     // Independent streams from one seed: the truth's noise, the detector, the fault, the FDI.
     std::seed_seq seeds{static_cast<unsigned long long>(seed), 0x5eedULL};
@@ -214,8 +231,9 @@ int main(int argc, char** argv) {
     std::mt19937_64 world_rng(kBodySeed), noise_rng(stream[0]), sensor_rng(stream[1]),
         fault_rng(stream[2]), fdi_rng(stream[3]);
 
-    const Mesh mesh = argc > 3 ? load_obj(argv[3], argc > 4 ? std::atof(argv[4]) : 1.0)
-                               : bumpy_icosphere(150.0, 4, world_rng);
+    const Mesh mesh = arg_count > 2
+                          ? load_obj(args[2], arg_count > 3 ? std::atof(args[3]) : 1.0)
+                          : bumpy_icosphere(150.0, 4, world_rng);
     const auto caster = std::make_shared<const cffdi::MeshRayCaster>(mesh.vertices, mesh.faces);
     const cffdi::LandmarkMap map = sample_landmarks(mesh, kLandmarks, world_rng);
 
@@ -272,7 +290,11 @@ int main(int argc, char** argv) {
     Eigen::Vector3d mean_torque = Eigen::Vector3d::Zero();
     double detected_at = -1.0, isolated_at = -1.0;
     cffdi::DiagnosisStep last;
-    std::vector<double> fdi_ms;
+    std::vector<double> fdi_ms, plan_ms;
+    cffdi::PlannerConfig planning;
+    planning.seed = seed;
+    cffdi::MctsPlanner planner(planning, controller);
+    Eigen::Vector3d perturbation = Eigen::Vector3d::Zero();
 
     std::printf("%7s %12s %10s %9s %9s %26s\n", "t_s", "pointing_deg", "detections", "update",
                 "isolated", "weights (δ1 δ2 δ3)");
@@ -313,9 +335,20 @@ int main(int argc, char** argv) {
       belief_covariance = frame.covariance;
       history = pipeline.history();
 
+      perturbation.setZero();
+      const bool confident = last.weights.size() > 0 && last.weights.maxCoeff() >= kConfident;
+      if (active && last.declared && !confident) {
+        const auto t0 = std::chrono::steady_clock::now();
+        perturbation =
+            planner.plan(diagnoser, belief, belief_covariance, sun, history).perturbation;
+        plan_ms.push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      }
+
       mean_torque.setZero();
       for (int s = 0; s < kStepsPerFrame; ++s) {
-        const Eigen::Vector3d u = controller.torque(pipeline.estimate());  // saturated
+        const Eigen::Vector3d u =
+            dynamics.saturate(controller.torque(pipeline.estimate()) + perturbation);
         x = dynamics.step(x, u, dt, cffdi::sample_process_noise(process, noise_rng));
         pipeline.predict(u, dt);
         mean_torque += u / kStepsPerFrame;
@@ -324,6 +357,10 @@ int main(int argc, char** argv) {
 
     std::printf("fault:    %s, severe, from %.2f s; %zu FDI steps of %.2f ms (median)\n",
                 cffdi::fault_name(truth).c_str(), kOnset, fdi_ms.size(), median(fdi_ms));
+    if (active) {
+      std::printf("active:   %zu plans of %.2f ms (median)\n", plan_ms.size(),
+                  plan_ms.empty() ? 0.0 : median(plan_ms));
+    }
     if (detected_at >= 0.0) {
       std::printf("detected: %.2f s", detected_at);
     } else {
