@@ -161,6 +161,11 @@ TEST_F(PlannerTests, FindsTheBestArmOfAKnownBandit) {
   MctsPlanner planner(config(1, 200), controller);
   const Plan p = plan(planner, bandit(mean, 0.5));
   EXPECT_EQ(p.best, 4);
+  PlannerConfig slow = config(1, 200);
+  slow.widening = 0.5;  // ceil(200^0.5) = 15: every arm is tried
+  MctsPlanner widening(slow, controller);
+  EXPECT_EQ(plan(widening, bandit(mean, 0.5)).best, 4);
+  EXPECT_EQ(widening.node(0).children.size(), 9u);
   EXPECT_TRUE(p.perturbation.isApprox(planner.config().perturbations.row(4).transpose()));
   // Deeper: the same arm at every level is the best sequence.
   MctsPlanner deep(config(3, 400), controller);

@@ -53,8 +53,8 @@
 // Budget: `simulations` (>= 1) always, and optionally a wall-clock budget after which no new
 // simulation starts (at least one runs). The node pool holds simulations + 1 nodes, allocated
 // in the constructor (a simulation adds at most one node: a new child is unvisited and so is
-// selected at once); a plan allocates nothing in the search itself besides what the sampler's
-// calls allocate.
+// selected at once); the tree allocates nothing during a plan, and what an edge allocates is
+// the sampler's and the EI's (draw matrices, small fits).
 //
 // Cost. A new node below depth k costs its edge (hold_frames predictions, one score_control:
 // sample_all over δ0..δM) and its rollout (k - d - 1 more edges); a node at depth k its edge;
@@ -79,22 +79,23 @@
 namespace cffdi {
 
 // The paper's admissible perturbations: 0, then ±(l / levels) a_x about x_C and ±(l / levels)
-// a_z about z_C for l = 1..levels, a the wheels' limit max_torque_nm, y zero (kept for
+// a_z about z_C for l = levels..1, a the wheels' limit max_torque_nm, y zero (kept for
 // pointing): 1 + 4 levels rows. levels = 2 gives {0, ±a/2, ±a} on x and on z. Throws
 // InvalidArgument for levels < 1 or a limit that is not finite and > 0 on x and z.
 Eigen::Matrix<double, Eigen::Dynamic, 3> admissible_perturbations(
     const Eigen::Vector3d& max_torque_nm, int levels = 2);
 
 struct PlannerConfig {
-  // The default budget is measured (benchmarks/bench_planner.py, one core, the default
-  // scenario's sampler at 30 draws per hypothesis): an edge costs about 7 ms (score_control
-  // 5.7 ms, its sample_all over δ0..δ3 with the mesh's visibility, and 4 frames of the EKF's
-  // prediction), the root's ED 11 ms. Within the 100 ms of an FDI step that is about a dozen
-  // edges: one level over the nine perturbations (depth 1, 9 simulations, α = 1 scores each
-  // once, about 75 ms), not two (a second level costs an edge per node and its rollout).
-  // hold_frames 5: one frame of the largest torque changes EI_w by less than its Monte Carlo
-  // noise at a mild dynamic-scene state (+1.5e3 nats, standard error 0.2-0.8e3), five frames
-  // by +2.1e4 nats at a standard error of 0.5-1.5e3; deeper trees need larger budgets.
+  // The default budget is measured (benchmarks/bench_planner.py, one core, the mild
+  // dynamic-scene case at 30 draws per hypothesis): an edge costs 5-7 ms, almost all of it
+  // score_control's sample_all over δ0..δ3 (4.4-5.6 ms; the four frames of the EKF's
+  // prediction 0.6 ms), the root's ED over nine torques 10 ms. Within the 100 ms of an FDI
+  // step that is about a dozen edges: one level over the nine perturbations (depth 1,
+  // 9 simulations, α = 1 scores each once: 50-80 ms a plan), not two (a second level costs an
+  // edge per node and one per rollout; depth 3 with 256 simulations scores about 230 edges,
+  // 1.2-1.5 s). hold_frames 5: at that state a perturbation held one frame changes EI_w
+  // by at most 1.5e3 nats of 4.9e5 (paired standard errors 0.2-0.8e3), held five frames by up
+  // to 2.2e4 nats (standard errors 0.5-1.5e3), which the plan can tell apart.
   int depth = 1;             // k, tree levels below the root
   int simulations = 9;       // simulations per plan (>= 1), and the node pool's size - 1
   double time_budget_ms = 0.0;  // wall clock per plan, anytime; 0: none
