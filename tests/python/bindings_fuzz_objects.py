@@ -60,6 +60,30 @@ def _gaussian() -> Any:
     return _core.GaussianModel(np.zeros(6), np.eye(6))
 
 
+def _diagnoser() -> Any:
+    return _core.Diagnoser(_sampler(), [_core.FaultKind.none, _core.FaultKind.sensor_damage])
+
+
+def _scored() -> Any:
+    diagnoser = _diagnoser()
+    sun = _simulation().sun_direction
+    covariance = np.eye(12) * 1e-6
+    diagnoser.fit_effect_distribution(_state(), covariance, sun, _core.Rng(0), np.zeros((1, 3)))
+    return diagnoser.score_control(_state(), covariance, np.zeros(3), sun, _core.Rng(0))
+
+
+def _planner() -> Any:
+    config = _core.PlannerConfig(simulations=2, hold_frames=1)
+    return _core.MctsPlanner(config, _core.NadirPointingController(_simulation().dynamics))
+
+
+def _planned() -> Any:
+    planner = _planner()
+    sun = _simulation().sun_direction
+    plan = planner.plan(_diagnoser(), _state(), np.eye(12) * 1e-6, sun)
+    return planner, plan
+
+
 def _initialised_pipeline() -> Any:
     pipeline = _simulation().make_pipeline()
     pipeline.initialize(_simulation().initial_state, np.eye(12))
@@ -104,9 +128,11 @@ _BUILDERS: dict[str, Callable[[], Any]] = {
         _state(), np.eye(12), _core.PoseEstimate(), 22.46
     ),
     "CounterfactualSampler": _sampler,
-    "Diagnoser": lambda: _core.Diagnoser(
-        _sampler(), [_core.FaultKind.none, _core.FaultKind.sensor_damage]
-    ),
+    "Diagnoser": _diagnoser,
+    "ControlScore": _scored,
+    "MctsPlanner": _planner,
+    "Plan": lambda: _planned()[1],
+    "PlanNode": lambda: _planned()[0].node(0),
     "FaultKind": lambda: _core.FaultKind.sensor_damage,
     "WindowShape": lambda: _core.WindowShape(0),
     "PoseStatus": lambda: _core.PoseStatus(0),
