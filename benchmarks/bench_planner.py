@@ -8,8 +8,9 @@ Diagnoser (30 draws per hypothesis over δ0..δ3, the mesh's visibility).
 - A plan at the default budget (PlannerConfig()). Target: 100 ms, the FDI step's period.
 - A depth-3 plan of 256 simulations, widening α = 0.5, at the default hold. Target: 100 ms.
 - The same depth-3 search in plain Python (the MCTS below, calling the bound EI scoring and
-  belief prediction, the same reward and common random numbers per depth; the widening order
-  is drawn by numpy), timed in the same run, and the ratio.
+  belief prediction with planner.cpp's streams for the ED and the depths, so that an edge's
+  reward is the C++ one bit for bit; only the widening order is numpy's), timed in the same
+  run, and the ratio; the largest difference of the root edges' rewards between the two.
 
 The default budget in planner.h was chosen from these figures: an edge costs about 7 ms, almost
 all of it the sampler's, so a plan within 100 ms scores about a dozen edges, one level over the
@@ -39,6 +40,7 @@ from cffdi.simulation import Simulation, build_simulation
 
 REPO = Path(__file__).resolve().parents[1]
 MASK = (1 << 64) - 1
+WIDENING_STREAM = 0xFFFFFFFF
 Array = NDArray[np.float64]
 
 
@@ -149,10 +151,19 @@ class PythonMcts:
         self.rejections = step.consecutive_rejections
         self.weights = np.asarray(self.diagnoser.passive.weights)
         applied = np.array([self.applied(step.belief, k) for k in range(len(self.u))])
+        # The streams of planner.cpp: the depths 0..k-1, the widening order, then the ED.
+        ed_rng = Rng(stream_seed(self.c.seed, self.plans, WIDENING_STREAM + 1))
         self.diagnoser.fit_effect_distribution(
-            step.belief, step.covariance, self.sun, Rng(self.plans), torques=applied
+            step.belief,
+            step.covariance,
+            self.sun,
+            ed_rng,
+            torques=applied,
+            consecutive_rejections=self.rejections,
         )
-        self.order_rng = np.random.default_rng(stream_seed(self.c.seed, self.plans, 1 << 32))
+        self.order_rng = np.random.default_rng(
+            stream_seed(self.c.seed, self.plans, WIDENING_STREAM)
+        )
         root = Node(-1, -1, 0, step.belief, step.covariance, evaluated=True, expanded=True)
         root.order = list(self.order_rng.permutation(len(self.u)))
         self.nodes = [root]
@@ -200,10 +211,16 @@ def main() -> None:
         [sim.dynamics.saturate(sim.controller.torque(x) + u) for u in defaults.perturbations]
     )
     ed = median_ms(
-        lambda: diagnoser.fit_effect_distribution(x, p, sun, Rng(0), torques=applied), args.rounds
+        lambda: diagnoser.fit_effect_distribution(
+            x, p, sun, Rng(0), applied, step.consecutive_rejections
+        ),
+        args.rounds,
     )
     rng = Rng(1)
-    score = median_ms(lambda: diagnoser.score_control(x, p, applied[1], sun, rng), 3 * args.rounds)
+    score = median_ms(
+        lambda: diagnoser.score_control(x, p, applied[1], sun, rng, step.consecutive_rejections),
+        3 * args.rounds,
+    )
     predict = median_ms(
         lambda: diagnoser.sampler.predict_belief(x, p, applied[:1]), 10 * args.rounds
     )
@@ -241,6 +258,10 @@ def main() -> None:
         f"depth 3, 256 simulations, alpha 0.5, hold {deep.hold_frames}, Python: {ms_py:8.2f} ms, "
         f"{len(mcts.nodes)} nodes   Python / C++ = {ms_py / ms_cpp:.2f}"
     )
+    cpp = {tree[c].perturbation: tree[c].reward for c in tree[0].children}
+    python = {mcts.nodes[c].row: mcts.nodes[c].reward for c in mcts.nodes[0].children}
+    differences = [abs(cpp[k] - python[k]) for k in cpp.keys() & python.keys()]
+    print(f"root edges' rewards, C++ - Python: at most {max(differences):.3g} nats")
 
 
 if __name__ == "__main__":
