@@ -14,9 +14,9 @@
 // hold_frames - 1 frames of the EKF's prediction (CounterfactualSampler::predict_belief, the
 // nominal torque recomputed at each frame's predicted estimate) and the last frame is scored.
 // One frame is too short for a control to tell: the largest wheel torque moves the rate by
-// 2.5e-3 rad/s in a frame, which changes EI by less than its Monte Carlo noise, while a rate of
-// 0.05 rad/s held for some frames doubles it. The edge's child holds the belief after all
-// hold_frames frames.
+// 2.5e-3 rad/s in a frame, and at a mild dynamic-scene state that changes EI_w by at most 0.3%,
+// about its Monte Carlo noise, against up to 4.5% held five frames (PlannerConfig). The edge's
+// child holds the belief after all hold_frames frames.
 //
 // Reward of an edge, R = EI_w(u') - λ P(u'):
 //   EI_w    Diagnoser::score_control at the scored frame's belief and applied torque, against
@@ -44,8 +44,8 @@
 //            a node has min(|U|, ceil(N^α)) children;
 //   selection argmax over children of Q̃ + c sqrt(ln n_h / N(h, u)), unvisited children first
 //            (in the order they were added); Q̃ is Q normalised to [0, 1] by the smallest and
-//            largest Q seen in this search, so that c does not depend on the scale of EI
-//            (thousands of nats in one case, tens in another);
+//            largest Q seen in this search, so that c does not depend on the scale of EI,
+//            which varies by orders of magnitude between states and weights;
 //   new node the first simulation that reaches a node below depth k returns the rollout's
 //            discounted return from it, k - d edges of the prior control;
 //   depth k  a node at depth k is a leaf: its edge's reward counts, nothing below it;
@@ -56,9 +56,9 @@
 // selected at once); the tree allocates nothing during a plan, and what an edge allocates is
 // the sampler's and the EI's (draw matrices, small fits).
 //
-// Cost. A new node below depth k costs its edge (hold_frames predictions, one score_control:
-// sample_all over δ0..δM) and its rollout (k - d - 1 more edges); a node at depth k its edge;
-// plus the ED at the root (K sampler calls). benchmarks/bench_planner.py measures a plan.
+// Cost. A new node at depth d costs its edge (hold_frames predictions, one score_control:
+// sample_all over δ0..δM) and, below depth k, its rollout's k - d edges; plus the ED at the
+// root (K sampler calls). benchmarks/bench_planner.py measures a plan.
 // Not thread-safe: one planner (and one Diagnoser) per thread.
 #pragma once
 
@@ -91,9 +91,9 @@ struct PlannerConfig {
   // score_control's sample_all over δ0..δ3 (4.4-5.6 ms; the four frames of the EKF's
   // prediction 0.6 ms), the root's ED over nine torques 10 ms. Within the 100 ms of an FDI
   // step that is about a dozen edges: one level over the nine perturbations (depth 1,
-  // 9 simulations, α = 1 scores each once: 50-80 ms a plan), not two (a second level costs an
+  // 9 simulations, α = 1 scores each once: 40-80 ms a plan), not two (a second level costs an
   // edge per node and one per rollout; depth 3 with 256 simulations scores about 230 edges,
-  // 1.2-1.5 s). hold_frames 5: at that state a perturbation held one frame changes EI_w
+  // 1.0-1.5 s). hold_frames 5: at that state a perturbation held one frame changes EI_w
   // by at most 1.5e3 nats of 4.9e5 (paired standard errors 0.2-0.8e3), held five frames by up
   // to 2.2e4 nats (standard errors 0.5-1.5e3), which the plan can tell apart.
   int depth = 1;             // k, tree levels below the root
