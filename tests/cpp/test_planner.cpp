@@ -342,6 +342,20 @@ TEST_F(PlannerTests, TheTrackingPenaltyWeighsTheDeviationBeyondTheTolerance) {
   EXPECT_EQ(p.best, 0);
 }
 
+TEST_F(PlannerTests, AFailingRewardLeavesThePlannerUsable) {
+  MctsPlanner planner(config(2, 20), controller);
+  int calls = 0;
+  const auto failing = [&calls](const EdgeQuery&) -> double {
+    if (++calls == 3) throw cffdi::Error("the model failed");
+    return 1.0;
+  };
+  EXPECT_THROW(plan(planner, failing), cffdi::Error);
+  EXPECT_EQ(planner.plans(), 1u);
+  const Plan p = plan(planner, [](const EdgeQuery& q) { return q.perturbation == 2 ? 1.0 : 0.0; });
+  EXPECT_EQ(p.best, 2);
+  EXPECT_EQ(planner.plans(), 2u);
+}
+
 TEST_F(PlannerTests, RefusesANonFiniteBelief) {
   MctsPlanner planner(config(1, 5), controller);
   State bad = x;

@@ -5,6 +5,7 @@ scene apart better than the null one."""
 from __future__ import annotations
 
 import pickle
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -259,6 +260,21 @@ def test_a_wall_clock_budget_stops_the_search(
         default_simulation, diagnoser, step, depth=3, simulations=10_000, time_budget_ms=30.0
     )
     assert plan.timed_out and 1 <= plan.simulations < 10_000
+
+
+def test_a_plan_releases_the_gil(
+    default_simulation: Simulation, diagnoser: Diagnoser, step: FdiStepInput
+) -> None:
+    planner = MctsPlanner(PlannerConfig(depth=3, simulations=40), default_simulation.controller)
+    args = (diagnoser, step.belief, step.covariance, default_simulation.sun_direction)
+    worker = threading.Thread(target=planner.plan, args=args)
+    worker.start()
+    spins = 0
+    while worker.is_alive():
+        spins += 1
+    worker.join()
+    assert planner.plans == 1
+    assert spins > 1000  # the main thread ran while the plan did
 
 
 # ---- behaviour -------------------------------------------------------------------------------
