@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <sstream>
 #include <vector>
 
@@ -31,6 +32,20 @@ using Torques = Eigen::Matrix<double, Eigen::Dynamic, 3>;
 
 Torques perturbations_arg(const py::handle& obj) { return rows_arg<3>(obj, "perturbations"); }
 
+// pybind11 would refuse a negative or oversized int with a generic TypeError.
+std::uint64_t seed_arg(const py::handle& obj) {
+  if (!py::isinstance<py::int_>(obj) || py::isinstance<py::bool_>(obj)) {
+    throw InvalidArgument("argument 'seed': expected an integer in [0, 2**64), got " +
+                          std::string(py::repr(obj)));
+  }
+  const py::int_ seed = py::reinterpret_borrow<py::int_>(obj);
+  if (seed < py::int_(0) || seed >= py::int_(1).attr("__lshift__")(64)) {
+    throw InvalidArgument("argument 'seed': expected an integer in [0, 2**64), got " +
+                          std::string(py::str(seed)));
+  }
+  return seed.cast<std::uint64_t>();
+}
+
 py::tuple config_state(const PlannerConfig& c) {
   return py::make_tuple(c.depth, c.simulations, c.time_budget_ms, c.exploration, c.discount,
                         c.widening, c.tracking_weight, c.tracking_tolerance, c.hold_frames,
@@ -49,7 +64,7 @@ PlannerConfig config_from_state(const py::tuple& t) {
   c.tracking_tolerance = t[7].cast<double>();
   c.hold_frames = t[8].cast<int>();
   c.perturbations = perturbations_arg(t[9]);
-  c.seed = t[10].cast<std::uint64_t>();
+  c.seed = seed_arg(t[10]);
   c.validate();
   return c;
 }
@@ -116,7 +131,7 @@ unpickling run validate(), so a refused value changes nothing.
       .def(py::init([](int depth, int simulations, double time_budget_ms, double exploration,
                        double discount, double widening, double tracking_weight,
                        double tracking_tolerance, int hold_frames,
-                       const py::object& perturbations, std::uint64_t seed) {
+                       const py::object& perturbations, const py::object& seed) {
              PlannerConfig c;
              c.depth = depth;
              c.simulations = simulations;
@@ -128,7 +143,7 @@ unpickling run validate(), so a refused value changes nothing.
              c.tracking_tolerance = tracking_tolerance;
              c.hold_frames = hold_frames;
              if (!perturbations.is_none()) c.perturbations = perturbations_arg(perturbations);
-             c.seed = seed;
+             c.seed = seed_arg(seed);
              c.validate();
              return c;
            }),
@@ -165,7 +180,7 @@ perturbations : (K, 3) array_like, optional
     U, added to the nominal torque (body frame, N m), K >= 1; None keeps
     admissible_perturbations of the default wheels' limit.
 seed : int
-    Seed of the planner's generators (>= 0).
+    Seed of the planner's generators, in [0, 2**64).
 )doc")
       .def_property(
           "depth", [](const PlannerConfig& c) { return c.depth; },
@@ -200,7 +215,8 @@ seed : int
           "U, (K, 3), N m, added to the nominal torque.")
       .def_property(
           "seed", [](const PlannerConfig& c) { return c.seed; },
-          validated_setter(&PlannerConfig::seed), "Seed of the planner's generators.")
+          [](PlannerConfig& c, const py::object& seed) { c.seed = seed_arg(seed); },
+          "Seed of the planner's generators, in [0, 2**64).")
       .def("validate", &PlannerConfig::validate,
            "Raise CffdiError naming the field that is out of range.")
       .def(cffdi::bindings::checked_state_pickle("PlannerConfig", 11, &config_state,

@@ -3124,7 +3124,7 @@ class PlannerConfig:
     """
     def __getstate__(self) -> tuple:
         ...
-    def __init__(self, *, depth: typing.SupportsInt | typing.SupportsIndex = 1, simulations: typing.SupportsInt | typing.SupportsIndex = 9, time_budget_ms: typing.SupportsFloat | typing.SupportsIndex = 0.0, exploration: typing.SupportsFloat | typing.SupportsIndex = 0.7, discount: typing.SupportsFloat | typing.SupportsIndex = 1.0, widening: typing.SupportsFloat | typing.SupportsIndex = 1.0, tracking_weight: typing.SupportsFloat | typing.SupportsIndex = 1000.0, tracking_tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.02, hold_frames: typing.SupportsInt | typing.SupportsIndex = 5, perturbations: typing.Any = None, seed: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
+    def __init__(self, *, depth: typing.SupportsInt | typing.SupportsIndex = 1, simulations: typing.SupportsInt | typing.SupportsIndex = 9, time_budget_ms: typing.SupportsFloat | typing.SupportsIndex = 0.0, exploration: typing.SupportsFloat | typing.SupportsIndex = 0.7, discount: typing.SupportsFloat | typing.SupportsIndex = 1.0, widening: typing.SupportsFloat | typing.SupportsIndex = 1.0, tracking_weight: typing.SupportsFloat | typing.SupportsIndex = 1000.0, tracking_tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.02, hold_frames: typing.SupportsInt | typing.SupportsIndex = 5, perturbations: typing.Any = None, seed: typing.Any = 0) -> None:
         """
         Parameters
         ----------
@@ -3150,7 +3150,7 @@ class PlannerConfig:
             U, added to the nominal torque (body frame, N m), K >= 1; None keeps
             admissible_perturbations of the default wheels' limit.
         seed : int
-            Seed of the planner's generators (>= 0).
+            Seed of the planner's generators, in [0, 2**64).
         """
     def __repr__(self) -> str:
         ...
@@ -3203,10 +3203,10 @@ class PlannerConfig:
     @property
     def seed(self) -> int:
         """
-        Seed of the planner's generators.
+        Seed of the planner's generators, in [0, 2**64).
         """
     @seed.setter
-    def seed(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+    def seed(self, arg1: typing.Any) -> None:
         ...
     @property
     def simulations(self) -> int:

@@ -110,6 +110,17 @@ def test_perturbations_are_checked_for_shape_and_emptiness() -> None:
     assert np.asarray(config.perturbations).shape == (2, 3)
 
 
+@pytest.mark.parametrize("seed", [-1, 2**64, 1.5, True, "0"])
+def test_bad_seeds_are_named(seed: object) -> None:
+    with pytest.raises(CffdiError, match="seed"):
+        PlannerConfig(seed=seed)  # type: ignore[arg-type]
+    config = PlannerConfig()
+    with pytest.raises(CffdiError, match="seed"):
+        config.seed = seed  # type: ignore[assignment]
+    assert config.seed == 0
+    assert PlannerConfig(seed=2**64 - 1).seed == 2**64 - 1
+
+
 def test_config_pickles_and_reprs() -> None:
     config = PlannerConfig(depth=3, simulations=40, seed=7, tracking_weight=5.0)
     back = pickle.loads(pickle.dumps(config))
