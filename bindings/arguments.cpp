@@ -87,6 +87,26 @@ py::array_t<double, py::array::c_style> float_array(const py::handle& obj, const
   return a;
 }
 
+Eigen::MatrixXd samples_arg(const py::handle& obj, const std::string& name) {
+  const auto a = float_array(obj, name.c_str(), {-1, -1});
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  return Eigen::Map<const RowMajor>(a.data(), a.shape(0), a.shape(1));
+}
+
+std::vector<Eigen::MatrixXd> sample_list_arg(const py::handle& obj, const char* name) {
+  if (!py::isinstance<py::sequence>(obj) || py::isinstance<py::str>(obj)) {
+    throw InvalidArgument(std::string("argument '") + name +
+                          "': expected a sequence of (N, D) arrays");
+  }
+  const auto seq = py::reinterpret_borrow<py::sequence>(obj);
+  std::vector<Eigen::MatrixXd> out;
+  out.reserve(seq.size());
+  for (std::size_t k = 0; k < seq.size(); ++k) {
+    out.push_back(samples_arg(seq[k], std::string(name) + "[" + std::to_string(k) + "]"));
+  }
+  return out;
+}
+
 double finite_arg(double value, const char* name) {
   if (!std::isfinite(value)) {
     throw InvalidArgument(std::string("argument '") + name + "': must be finite, got " +

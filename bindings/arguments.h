@@ -69,6 +69,12 @@ Eigen::Matrix<double, Eigen::Dynamic, Cols> rows_arg(const py::handle& obj, cons
   return Eigen::Map<const RowMajor>(a.data(), a.shape(0), Cols);
 }
 
+// An (N, D) array of draws, D any extent.
+Eigen::MatrixXd samples_arg(const py::handle& obj, const std::string& name);
+
+// A list of (N_k, D) arrays, named name[k] in errors.
+std::vector<Eigen::MatrixXd> sample_list_arg(const py::handle& obj, const char* name);
+
 double finite_arg(double value, const char* name);
 
 using ImageArray = py::array_t<std::uint8_t, py::array::c_style>;

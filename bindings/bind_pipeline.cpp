@@ -1,5 +1,8 @@
 #include <pybind11/stl.h>
 
+#include <memory>
+#include <utility>
+
 #include "arguments.h"
 #include "cffdi/pipeline.h"
 
@@ -10,12 +13,27 @@ using cffdi::PipelineConfig;
 using cffdi::bindings::ArrayLike;
 using cffdi::bindings::BusyGuard;
 using cffdi::bindings::checked_pickle;
+using cffdi::bindings::checked_state_pickle;
 using cffdi::bindings::guarded;
 using cffdi::bindings::validated;
 using cffdi::bindings::finite_arg;
 using cffdi::bindings::matrix_arg;
 using cffdi::bindings::rows_arg;
 using cffdi::bindings::vector_arg;
+
+namespace {
+
+// Python's PipelineConfig has one view angle, the detection config's (see bind_association.cpp):
+// the association predicts the landmarks the detection model can see.
+PipelineConfig pipeline_config(const cffdi::GeometricDetectionConfig& detection,
+                               cffdi::AssociationConfig association, const cffdi::PnpConfig& pnp,
+                               const cffdi::EkfConfig& ekf, const cffdi::ImageDetectionConfig& image,
+                               const cffdi::RecoveryConfig& recovery) {
+  association.max_view_angle_rad = detection.max_view_angle_rad;
+  return validated(PipelineConfig{detection, association, pnp, ekf, image, recovery});
+}
+
+}  // namespace
 
 void bind_pipeline(py::module_& m) {
   static constexpr const char* kName = "PerceptionPipeline";
@@ -49,7 +67,7 @@ reset_rate_sigma : float
                        const cffdi::AssociationConfig& association, const cffdi::PnpConfig& pnp,
                        const cffdi::EkfConfig& ekf, const cffdi::ImageDetectionConfig& image,
                        const cffdi::RecoveryConfig& recovery) {
-             return validated(PipelineConfig{detection, association, pnp, ekf, image, recovery});
+             return pipeline_config(detection, association, pnp, ekf, image, recovery);
            }),
            py::arg_v("detection", cffdi::GeometricDetectionConfig{}, "GeometricDetectionConfig()"),
            py::arg_v("association", cffdi::AssociationConfig{}, "AssociationConfig()"),
@@ -65,9 +83,18 @@ reset_rate_sigma : float
       .def_readonly("image", &PipelineConfig::image, "ImageDetectionConfig.")
       .def_readonly("recovery", &PipelineConfig::recovery, "RecoveryConfig.")
       .def("validate", &PipelineConfig::validate, "Raise CffdiError naming the stage's bad field.")
-      .def(checked_pickle("PipelineConfig", &PipelineConfig::detection, &PipelineConfig::association,
-                          &PipelineConfig::pnp, &PipelineConfig::ekf, &PipelineConfig::image,
-                          &PipelineConfig::recovery));
+      .def(checked_state_pickle(
+          "PipelineConfig", 6,
+          [](const PipelineConfig& c) {
+            return py::make_tuple(c.detection, c.association, c.pnp, c.ekf, c.image, c.recovery);
+          },
+          [](const py::tuple& t) {
+            return pipeline_config(t[0].cast<cffdi::GeometricDetectionConfig>(),
+                                   t[1].cast<cffdi::AssociationConfig>(),
+                                   t[2].cast<cffdi::PnpConfig>(), t[3].cast<cffdi::EkfConfig>(),
+                                   t[4].cast<cffdi::ImageDetectionConfig>(),
+                                   t[5].cast<cffdi::RecoveryConfig>());
+          }));
 
   py::class_<FrameResult>(m, "FrameResult", "What the pipeline made of one frame.")
       .def_readonly("time_s", &FrameResult::time_s, "Time of the frame, s.")
@@ -95,8 +122,15 @@ Detections -> association through the EKF's predicted pose -> PnP RANSAC + Ceres
 -> EKF update -> reliability tests over the last W frames. Call predict() between frames with
 the commanded torques, then process() (detected pixels) or process_image() (an 8-bit image).
 )doc")
-      .def(py::init<cffdi::LandmarkMap, const cffdi::PinholeCamera&, const cffdi::Dynamics&,
-                    const PipelineConfig&, cffdi::ReliabilityRegistry>(),
+      .def(py::init([](cffdi::LandmarkMap map, const cffdi::PinholeCamera& camera,
+                       const cffdi::Dynamics& dynamics, const PipelineConfig& config,
+                       cffdi::ReliabilityRegistry registry) {
+             // The config's detection view angle may have been set in place since it was built.
+             PipelineConfig routed = config;
+             routed.association.max_view_angle_rad = config.detection.max_view_angle_rad;
+             return std::make_unique<PerceptionPipeline>(std::move(map), camera, dynamics, routed,
+                                                         std::move(registry));
+           }),
            py::arg("map"), py::arg("camera"), py::arg("dynamics"), py::arg("config"),
            py::arg("registry"))
       .def(

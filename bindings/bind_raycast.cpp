@@ -1,14 +1,17 @@
-// Ray casting on the shape model (raycast.h).
+// Ray casting on the shape model and the mesh's per-landmark answers (raycast.h).
 #include <pybind11/stl.h>
 
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "arguments.h"
 #include "cffdi/raycast.h"
 
 namespace py = pybind11;
+using cffdi::InvalidArgument;
 using cffdi::MeshRayCaster;
 using cffdi::MeshVisibility;
 using cffdi::bindings::ArrayLike;
@@ -19,6 +22,35 @@ using cffdi::bindings::rows_arg;
 using cffdi::bindings::vector_arg;
 
 namespace {
+
+// A 1-D boolean (or 0/1 integer) array as std::vector<bool>; None gives an empty vector.
+std::vector<bool> bool_vector_arg(const py::handle& obj, const char* name) {
+  if (obj.is_none()) return {};
+  const py::array raw = py::array::ensure(obj);
+  if (!raw) {
+    throw InvalidArgument(std::string("argument '") + name + "': expected a boolean array, got " +
+                          std::string(py::str(py::type::of(obj).attr("__name__"))));
+  }
+  const char kind = raw.dtype().kind();
+  if (kind != 'b' && kind != 'i' && kind != 'u') {
+    throw InvalidArgument(std::string("argument '") + name +
+                          "': expected a boolean dtype, got " + std::string(py::str(raw.dtype())));
+  }
+  if (raw.ndim() != 1) {
+    throw InvalidArgument(std::string("argument '") + name + "': expected shape (N,), got " +
+                          cffdi::bindings::shape_string(raw));
+  }
+  const auto a = py::array_t<bool, py::array::c_style | py::array::forcecast>::ensure(raw);
+  const bool* data = a.data();
+  return std::vector<bool>(data, data + a.shape(0));
+}
+
+py::array_t<bool> bool_array(const std::vector<bool>& v) {
+  py::array_t<bool> out(static_cast<py::ssize_t>(v.size()));
+  auto o = out.mutable_unchecked<1>();
+  for (std::size_t i = 0; i < v.size(); ++i) o(static_cast<py::ssize_t>(i)) = v[i];
+  return out;
+}
 
 // tfar may be +inf (an unbounded ray), never NaN or negative.
 Eigen::VectorXd tfar_arg(const py::handle& obj, py::ssize_t rays) {
@@ -49,6 +81,31 @@ void same_rows(const MeshRayCaster::Points& a, const char* a_name,
 }  // namespace
 
 void bind_raycast(py::module_& m) {
+  py::class_<MeshVisibility>(m, "MeshVisibility", R"doc(The mesh's per-landmark answers (MeshRayCaster.landmark_visibility).
+
+Empty arrays mean "use the fast approximation" (facing implies visible, no cast shadows).
+)doc")
+      .def(py::init([](const ArrayLike& occluded, const ArrayLike& shadowed) {
+             MeshVisibility v;
+             v.occluded = bool_vector_arg(occluded, "occluded");
+             v.shadowed = bool_vector_arg(shadowed, "shadowed");
+             return v;
+           }),
+           py::arg("occluded") = py::none(), py::arg("shadowed") = py::none(),
+           R"doc(Parameters
+----------
+occluded : (N,) array_like of bool, optional
+    Line of sight from the camera blocked, per landmark of the map.
+shadowed : (N,) array_like of bool, optional
+    In a cast shadow, per landmark.
+)doc")
+      .def_property_readonly(
+          "occluded", [](const MeshVisibility& v) { return bool_array(v.occluded); },
+          "Per landmark: line of sight blocked (empty: not given).")
+      .def_property_readonly(
+          "shadowed", [](const MeshVisibility& v) { return bool_array(v.shadowed); },
+          "Per landmark: in a cast shadow (empty: not given).");
+
   py::class_<MeshRayCaster, std::shared_ptr<MeshRayCaster>>(m, "MeshRayCaster", R"doc(Ray casting on the shape model with Embree 3: occlusion and cast shadows of landmarks.
 
 The mesh is the body's triangle model in the asteroid frame (metres). Rays are traced in single

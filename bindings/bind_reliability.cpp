@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "arguments.h"
+#include "cffdi/detection.h"
 #include "cffdi/reliability.h"
 
 namespace py = pybind11;

@@ -10,15 +10,20 @@ namespace py = pybind11;
 void bind_geometry(py::module_& m);
 void bind_camera(py::module_& m);
 void bind_dynamics(py::module_& m);
-void bind_faults(py::module_& m);
-void bind_frontend(py::module_& m);
+void bind_landmarks(py::module_& m);
 void bind_raycast(py::module_& m);
-void bind_backend(py::module_& m);
+void bind_faults(py::module_& m);
+void bind_image_effects(py::module_& m);
+void bind_detection(py::module_& m);
+void bind_corners(py::module_& m);
+void bind_association(py::module_& m);
+void bind_pnp(py::module_& m);
+void bind_ekf(py::module_& m);
 void bind_reliability(py::module_& m);
-void bind_image_frontend(py::module_& m);
 void bind_pipeline(py::module_& m);
-void bind_density(py::module_& m);
 void bind_counterfactual(py::module_& m);
+void bind_density(py::module_& m);
+void bind_information(py::module_& m);
 void bind_fdi(py::module_& m);
 void bind_diagnoser(py::module_& m);
 
@@ -40,19 +45,25 @@ PYBIND11_MODULE(_core, m) {
     }
   });
 
-  // Order matters where a binding refers to types bound before it.
+  // In the order data passes through the library (DESIGN.md), which also binds every type before
+  // the signatures that name it: pybind11 writes a signature when it is defined.
   bind_geometry(m);
   bind_camera(m);
   bind_dynamics(m);
-  bind_faults(m);
-  bind_frontend(m);
+  bind_landmarks(m);
   bind_raycast(m);
-  bind_backend(m);
+  bind_faults(m);
+  bind_image_effects(m);
+  bind_detection(m);
+  bind_corners(m);
+  bind_association(m);
+  bind_pnp(m);
+  bind_ekf(m);
   bind_reliability(m);
-  bind_image_frontend(m);
   bind_pipeline(m);
-  bind_density(m);
   bind_counterfactual(m);
+  bind_density(m);
+  bind_information(m);
   bind_fdi(m);
   bind_diagnoser(m);
 

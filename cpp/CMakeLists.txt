@@ -1,21 +1,26 @@
 include(GNUInstallDirs)
 
 add_library(cffdi_core STATIC
-  src/backend.cpp
+  src/geometry.cpp
   src/camera.cpp
+  src/dynamics.cpp
   src/control.cpp
+  src/landmarks.cpp
+  src/raycast.cpp
+  src/faults.cpp
+  src/image_effects.cpp
+  src/detection.cpp
+  src/corners.cpp
+  src/association.cpp
+  src/pnp.cpp
+  src/ekf.cpp
+  src/reliability.cpp
+  src/pipeline.cpp
   src/counterfactual.cpp
   src/density.cpp
-  src/diagnoser.cpp
-  src/dynamics.cpp
-  src/faults.cpp
+  src/information.cpp
   src/fdi.cpp
-  src/frontend.cpp
-  src/geometry.cpp
-  src/image_frontend.cpp
-  src/pipeline.cpp
-  src/raycast.cpp
-  src/reliability.cpp
+  src/diagnoser.cpp
 )
 add_library(cffdi::core ALIAS cffdi_core)
 set_target_properties(cffdi_core PROPERTIES EXPORT_NAME core OUTPUT_NAME cffdi)

@@ -29,11 +29,11 @@
 
 #include "cffdi/control.h"
 #include "cffdi/counterfactual.h"
+#include "cffdi/detection.h"
 #include "cffdi/diagnoser.h"
 #include "cffdi/dynamics.h"
 #include "cffdi/error.h"
 #include "cffdi/faults.h"
-#include "cffdi/frontend.h"
 #include "cffdi/pipeline.h"
 #include "cffdi/raycast.h"
 

@@ -139,7 +139,7 @@ void CounterfactualSampler::add_clutter(const ProjectedLandmarks& projected,
     pixels.push_back(projection + gate * offset);
     ids.push_back(id);
   };
-  // Detections of landmarks come first, in increasing id (frontend.h): one walk finds the
+  // Detections of landmarks come first, in increasing id (detection.h): one walk finds the
   // predicted landmarks without a detection.
   std::size_t next_detected = 0;
   const std::vector<int>& detected = detections.truth_landmark;
@@ -283,7 +283,7 @@ State CounterfactualSampler::estimate_next(const ProjectedLandmarks& truth,
                                            UpdateStatus& verdict) {
   verdict = UpdateStatus::Skipped;
   // The detected landmarks' camera-frame points: detections of landmarks come first, in the
-  // increasing order of truth.ids (frontend.h), so one walk pairs them.
+  // increasing order of truth.ids (detection.h), so one walk pairs them.
   Eigen::Index n = 0;
   std::size_t row = 0;
   for (const int id : detections.truth_landmark) {

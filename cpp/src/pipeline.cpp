@@ -64,7 +64,7 @@ void PerceptionPipeline::associate_and_solve(
     const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels, double gate_px, FrameResult& out) {
   AssociationConfig association = config_.association;
   association.gate_px = gate_px;
-  out.landmarks = associate(pixels, map_, camera_, out.prior, config_.detection, association);
+  out.landmarks = associate(pixels, map_, camera_, out.prior, association);
   Eigen::Index n = 0;
   for (Eigen::Index i = 0; i < pixels.rows(); ++i) {
     const int id = out.landmarks[static_cast<std::size_t>(i)];

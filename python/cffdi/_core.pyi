@@ -375,6 +375,254 @@ class NadirPointingController:
         """
         The AttitudeGains.
         """
+class LandmarkMap:
+    """
+    The known keypoints M: surface points, outward normals, albedo.
+    
+    All in the asteroid frame. Normals must be unit vectors (within 1e-6; they are stored exactly
+    unit) and albedo must lie in (0, 1].
+    """
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
+        ...
+    def __init__(self, points: numpy.typing.ArrayLike, normals: numpy.typing.ArrayLike, albedo: numpy.typing.ArrayLike) -> None:
+        """
+        Parameters
+        ----------
+        points : (N, 3) array_like
+            Landmark positions, asteroid frame, m.
+        normals : (N, 3) array_like
+            Outward unit normals.
+        albedo : (N,) array_like
+            Albedo of each landmark's mark, in (0, 1].
+        """
+    def __len__(self) -> int:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def albedo(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Albedo (N,) (a copy).
+        """
+    @property
+    def normals(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
+        """
+        Unit outward normals (N, 3) (a copy).
+        """
+    @property
+    def points(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
+        """
+        Positions (N, 3), asteroid frame, m (a copy).
+        """
+    @property
+    def size(self) -> int:
+        """
+        Number of landmarks N.
+        """
+class GeometricDetectionConfig:
+    """
+    Parameters of the geometric detection model (landmarks.h).
+    """
+    def __getstate__(self) -> tuple[float, float, float, float]:
+        ...
+    def __init__(self, pixel_noise_px: typing.SupportsFloat | typing.SupportsIndex = 0.2, max_view_angle_rad: typing.SupportsFloat | typing.SupportsIndex = 1.2042771838760873, gain: typing.SupportsFloat | typing.SupportsIndex = 550.0, blur_scale_px: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
+        """
+        Parameters
+        ----------
+        pixel_noise_px : float
+            Standard deviation of a detected pixel per axis (>= 0).
+        max_view_angle_rad : float
+            Largest angle between a landmark's normal and the line of sight, in (0, pi].
+        gain : float
+            The renderer's gain, for the brightness b = gain albedo max(0, n . s) / 255 (> 0).
+        blur_scale_px : float
+            δ1: a feature is lost with probability 1 - exp(-streak / blur_scale_px) (> 0).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
+    @property
+    def blur_scale_px(self) -> float:
+        """
+        δ1 blur scale, px.
+        """
+    @blur_scale_px.setter
+    def blur_scale_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gain(self) -> float:
+        """
+        Renderer gain used for the brightness.
+        """
+    @gain.setter
+    def gain(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_view_angle_rad(self) -> float:
+        """
+        Largest angle off the normal at which a landmark is seen, rad.
+        """
+    @max_view_angle_rad.setter
+    def max_view_angle_rad(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def pixel_noise_px(self) -> float:
+        """
+        Pixel noise standard deviation per axis, px.
+        """
+    @pixel_noise_px.setter
+    def pixel_noise_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class Detections:
+    """
+    The detected features of one frame.
+    """
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"], numpy.typing.NDArray[numpy.int64]]:
+        ...
+    def __init__(self, pixels: numpy.typing.ArrayLike, truth_landmark: numpy.typing.ArrayLike) -> None:
+        """
+        Parameters
+        ----------
+        pixels : (N, 2) array_like
+            Detected pixels (u, v).
+        truth_landmark : (N,) array_like of int
+            The true landmark of each detection, -1 for spurious and stuck ones.
+        """
+    def __len__(self) -> int:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def pixels(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        """
+        Detected pixels (N, 2) as (u, v).
+        """
+    @property
+    def truth_landmark(self) -> numpy.typing.NDArray[numpy.int64]:
+        """
+        Truth only, for diagnostics: the landmark of each detection, -1 when it has none.
+        """
+class MeshVisibility:
+    """
+    The mesh's per-landmark answers (MeshRayCaster.landmark_visibility).
+    
+    Empty arrays mean "use the fast approximation" (facing implies visible, no cast shadows).
+    """
+    def __init__(self, occluded: numpy.typing.ArrayLike = None, shadowed: numpy.typing.ArrayLike = None) -> None:
+        """
+        Parameters
+        ----------
+        occluded : (N,) array_like of bool, optional
+            Line of sight from the camera blocked, per landmark of the map.
+        shadowed : (N,) array_like of bool, optional
+            In a cast shadow, per landmark.
+        """
+    @property
+    def occluded(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        Per landmark: line of sight blocked (empty: not given).
+        """
+    @property
+    def shadowed(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        Per landmark: in a cast shadow (empty: not given).
+        """
+class MeshRayCaster:
+    """
+    Ray casting on the shape model with Embree 3: occlusion and cast shadows of landmarks.
+    
+    The mesh is the body's triangle model in the asteroid frame (metres). Rays are traced in single
+    precision; landmark rays start surface_offset_m off the surface along the normal so that a
+    landmark's own facet does not hide it. Queries release the GIL and may run from several
+    threads at once. See raycast.h.
+    """
+    def __init__(self, vertices: numpy.typing.ArrayLike, faces: numpy.typing.ArrayLike, surface_offset_m: typing.SupportsFloat | typing.SupportsIndex | None = None) -> None:
+        """
+        Builds the Embree scene (releases the GIL).
+        
+        Parameters
+        ----------
+        vertices : (N, 3) array_like
+            Vertex positions, asteroid frame, m.
+        faces : (M, 3) array_like of int
+            Vertex indices of each triangle, in [0, N).
+        surface_offset_m : float, optional
+            How far landmark rays start off the surface along the normal (>= 0); by default 1e-4 of
+            the bounding radius, the renderer's shadow offset.
+        """
+    def __repr__(self) -> str:
+        ...
+    def landmark_visibility(self, points: numpy.typing.ArrayLike, normals: numpy.typing.ArrayLike, camera_position: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike) -> MeshVisibility:
+        """
+        The mesh's answers for landmarks: occluded from the camera, in a cast shadow.
+        
+        What the truth passes to detect_geometric; releases the GIL.
+        
+        Parameters
+        ----------
+        points : (N, 3) array_like
+            Landmark surface points, asteroid frame, m.
+        normals : (N, 3) array_like
+            Their outward unit normals.
+        camera_position : (3,) array_like
+            Asteroid frame, m.
+        sun_direction : (3,) array_like
+            Towards the sun, asteroid frame (any non-zero length).
+        
+        Returns
+        -------
+        MeshVisibility
+            Per landmark: line of sight to the camera blocked, ray to the sun blocked.
+        """
+    def occluded(self, origins: numpy.typing.ArrayLike, directions: numpy.typing.ArrayLike, tfar: numpy.typing.ArrayLike) -> typing.Annotated[numpy.typing.NDArray[numpy.bool], "[m, 1]"]:
+        """
+        Whether a triangle lies on each ray segment origin + t direction, t in [0, tfar].
+        
+        Releases the GIL.
+        
+        Parameters
+        ----------
+        origins : (N, 3) array_like
+            Ray origins, asteroid frame, m.
+        directions : (N, 3) array_like
+            Non-zero ray directions (need not be unit).
+        tfar : (N,) array_like
+            Segment ends in units of the direction's length, >= 0; inf for an unbounded ray.
+        
+        Returns
+        -------
+        (N,) ndarray of bool
+            True where the segment is blocked.
+        """
+    @property
+    def bounding_radius_m(self) -> float:
+        """
+        Largest vertex distance from the origin, m.
+        """
+    @property
+    def face_count(self) -> int:
+        """
+        Triangles M.
+        """
+    @property
+    def surface_offset_m(self) -> float:
+        """
+        Offset of landmark rays along the normal, m.
+        """
+    @property
+    def vertex_count(self) -> int:
+        """
+        Vertices N.
+        """
 class Rng:
     """
     The seeded random generator that every draw of cffdi goes through.
@@ -760,70 +1008,56 @@ class FaultVariant:
     @window_shape.setter
     def window_shape(self, arg1: WindowShape) -> None:
         ...
-class LandmarkMap:
+class ImageNoiseConfig:
     """
-    The known keypoints M: surface points, outward normals, albedo.
-    
-    All in the asteroid frame. Normals must be unit vectors (within 1e-6; they are stored exactly
-    unit) and albedo must lie in (0, 1].
+    The image sensor's noise.
     """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
+    def __getstate__(self) -> tuple[float]:
         ...
-    def __init__(self, points: numpy.typing.ArrayLike, normals: numpy.typing.ArrayLike, albedo: numpy.typing.ArrayLike) -> None:
+    def __init__(self, *, read_noise_dn: typing.SupportsFloat | typing.SupportsIndex = 2.0) -> None:
         """
-        Parameters
+        Parameters (keyword only)
         ----------
-        points : (N, 3) array_like
-            Landmark positions, asteroid frame, m.
-        normals : (N, 3) array_like
-            Outward unit normals.
-        albedo : (N,) array_like
-            Albedo of each landmark's mark, in (0, 1].
+        read_noise_dn : float
+            Standard deviation of the Gaussian read noise, grey levels (>= 0; 0 adds none).
         """
-    def __len__(self) -> int:
-        ...
     def __repr__(self) -> str:
         ...
     def __setstate__(self, arg0: tuple) -> None:
         ...
-    @property
-    def albedo(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+    def validate(self) -> None:
         """
-        Albedo (N,) (a copy).
-        """
-    @property
-    def normals(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
-        """
-        Unit outward normals (N, 3) (a copy).
+        Raise CffdiError for a bad read noise.
         """
     @property
-    def points(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
+    def read_noise_dn(self) -> float:
         """
-        Positions (N, 3), asteroid frame, m (a copy).
+        Read-noise standard deviation, grey levels.
         """
-    @property
-    def size(self) -> int:
-        """
-        Number of landmarks N.
-        """
-class GeometricDetectionConfig:
-    """
-    Parameters of the geometric detection model (frontend.h).
-    """
-    def __getstate__(self) -> tuple[float, float, float, float]:
+    @read_noise_dn.setter
+    def read_noise_dn(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
-    def __init__(self, pixel_noise_px: typing.SupportsFloat | typing.SupportsIndex = 0.2, max_view_angle_rad: typing.SupportsFloat | typing.SupportsIndex = 1.2042771838760873, gain: typing.SupportsFloat | typing.SupportsIndex = 550.0, blur_scale_px: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
+class ImageDetectionConfig:
+    """
+    Settings of the Shi-Tomasi corner detector of image mode.
+    """
+    def __getstate__(self) -> tuple[int, float, float, int, bool]:
+        ...
+    def __init__(self, *, max_features: typing.SupportsInt | typing.SupportsIndex = 1500, quality_level: typing.SupportsFloat | typing.SupportsIndex = 0.01, min_distance_px: typing.SupportsFloat | typing.SupportsIndex = 4.0, block_size: typing.SupportsInt | typing.SupportsIndex = 5, subpixel: bool = True) -> None:
         """
-        Parameters
+        Parameters (keyword only)
         ----------
-        pixel_noise_px : float
-            Standard deviation of a detected pixel per axis (>= 0).
-        max_view_angle_rad : float
-            Largest angle between a landmark's normal and the line of sight, in (0, pi].
-        gain : float
-            The renderer's gain, for the brightness b = gain albedo max(0, n . s) / 255 (> 0).
-        blur_scale_px : float
-            δ1: a feature is lost with probability 1 - exp(-streak / blur_scale_px) (> 0).
+        max_features : int
+            Most corners returned, the strongest first (> 0).
+        quality_level : float
+            Corners weaker than this fraction of the strongest one are dropped, in (0, 1].
+        min_distance_px : float
+            Smallest distance between two corners, pixels, in (0, MAX_CORNER_DISTANCE_PX].
+        block_size : int
+            Side of the window of the structure tensor, pixels, in [1, MAX_BLOCK_SIZE].
+        subpixel : bool
+            Refine the corners with Förstner's operator (the better of a corner and a round-blob
+            fit; cv::cornerSubPix, a corner fit only, misplaces the landmarks' round marks).
         """
     def __repr__(self) -> str:
         ...
@@ -834,93 +1068,45 @@ class GeometricDetectionConfig:
         Raise CffdiError naming the field that is out of range.
         """
     @property
-    def blur_scale_px(self) -> float:
+    def block_size(self) -> int:
         """
-        δ1 blur scale, px.
+        Structure-tensor window side, pixels.
         """
-    @blur_scale_px.setter
-    def blur_scale_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @block_size.setter
+    def block_size(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
-    def gain(self) -> float:
+    def max_features(self) -> int:
         """
-        Renderer gain used for the brightness.
+        Most corners returned.
         """
-    @gain.setter
-    def gain(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @max_features.setter
+    def max_features(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
-    def max_view_angle_rad(self) -> float:
+    def min_distance_px(self) -> float:
         """
-        Largest angle off the normal at which a landmark is seen, rad.
+        Smallest distance between corners, pixels.
         """
-    @max_view_angle_rad.setter
-    def max_view_angle_rad(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @min_distance_px.setter
+    def min_distance_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def pixel_noise_px(self) -> float:
+    def quality_level(self) -> float:
         """
-        Pixel noise standard deviation per axis, px.
+        Relative corner strength threshold, (0, 1].
         """
-    @pixel_noise_px.setter
-    def pixel_noise_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-class MeshVisibility:
-    """
-    The mesh's per-landmark answers (MeshRayCaster.landmark_visibility).
-    
-    Empty arrays mean "use the fast approximation" (facing implies visible, no cast shadows).
-    """
-    def __init__(self, occluded: numpy.typing.ArrayLike = None, shadowed: numpy.typing.ArrayLike = None) -> None:
-        """
-        Parameters
-        ----------
-        occluded : (N,) array_like of bool, optional
-            Line of sight from the camera blocked, per landmark of the map.
-        shadowed : (N,) array_like of bool, optional
-            In a cast shadow, per landmark.
-        """
-    @property
-    def occluded(self) -> numpy.typing.NDArray[numpy.bool]:
-        """
-        Per landmark: line of sight blocked (empty: not given).
-        """
-    @property
-    def shadowed(self) -> numpy.typing.NDArray[numpy.bool]:
-        """
-        Per landmark: in a cast shadow (empty: not given).
-        """
-class Detections:
-    """
-    The detected features of one frame.
-    """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"], numpy.typing.NDArray[numpy.int64]]:
-        ...
-    def __init__(self, pixels: numpy.typing.ArrayLike, truth_landmark: numpy.typing.ArrayLike) -> None:
-        """
-        Parameters
-        ----------
-        pixels : (N, 2) array_like
-            Detected pixels (u, v).
-        truth_landmark : (N,) array_like of int
-            The true landmark of each detection, -1 for spurious and stuck ones.
-        """
-    def __len__(self) -> int:
-        ...
-    def __repr__(self) -> str:
-        ...
-    def __setstate__(self, arg0: tuple) -> None:
+    @quality_level.setter
+    def quality_level(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def pixels(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+    def subpixel(self) -> bool:
         """
-        Detected pixels (N, 2) as (u, v).
+        Subpixel refinement (Förstner's operator) on/off.
         """
-    @property
-    def truth_landmark(self) -> numpy.typing.NDArray[numpy.int64]:
-        """
-        Truth only, for diagnostics: the landmark of each detection, -1 when it has none.
-        """
+    @subpixel.setter
+    def subpixel(self, arg1: bool) -> None:
+        ...
 class AssociationConfig:
     """
     Parameters of the association.
@@ -947,96 +1133,9 @@ class AssociationConfig:
     @gate_px.setter
     def gate_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
-class MeshRayCaster:
-    """
-    Ray casting on the shape model with Embree 3: occlusion and cast shadows of landmarks.
-    
-    The mesh is the body's triangle model in the asteroid frame (metres). Rays are traced in single
-    precision; landmark rays start surface_offset_m off the surface along the normal so that a
-    landmark's own facet does not hide it. Queries release the GIL and may run from several
-    threads at once. See raycast.h.
-    """
-    def __init__(self, vertices: numpy.typing.ArrayLike, faces: numpy.typing.ArrayLike, surface_offset_m: typing.SupportsFloat | typing.SupportsIndex | None = None) -> None:
-        """
-        Builds the Embree scene (releases the GIL).
-        
-        Parameters
-        ----------
-        vertices : (N, 3) array_like
-            Vertex positions, asteroid frame, m.
-        faces : (M, 3) array_like of int
-            Vertex indices of each triangle, in [0, N).
-        surface_offset_m : float, optional
-            How far landmark rays start off the surface along the normal (>= 0); by default 1e-4 of
-            the bounding radius, the renderer's shadow offset.
-        """
-    def __repr__(self) -> str:
-        ...
-    def landmark_visibility(self, points: numpy.typing.ArrayLike, normals: numpy.typing.ArrayLike, camera_position: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike) -> MeshVisibility:
-        """
-        The mesh's answers for landmarks: occluded from the camera, in a cast shadow.
-        
-        What the truth passes to detect_geometric; releases the GIL.
-        
-        Parameters
-        ----------
-        points : (N, 3) array_like
-            Landmark surface points, asteroid frame, m.
-        normals : (N, 3) array_like
-            Their outward unit normals.
-        camera_position : (3,) array_like
-            Asteroid frame, m.
-        sun_direction : (3,) array_like
-            Towards the sun, asteroid frame (any non-zero length).
-        
-        Returns
-        -------
-        MeshVisibility
-            Per landmark: line of sight to the camera blocked, ray to the sun blocked.
-        """
-    def occluded(self, origins: numpy.typing.ArrayLike, directions: numpy.typing.ArrayLike, tfar: numpy.typing.ArrayLike) -> typing.Annotated[numpy.typing.NDArray[numpy.bool], "[m, 1]"]:
-        """
-        Whether a triangle lies on each ray segment origin + t direction, t in [0, tfar].
-        
-        Releases the GIL.
-        
-        Parameters
-        ----------
-        origins : (N, 3) array_like
-            Ray origins, asteroid frame, m.
-        directions : (N, 3) array_like
-            Non-zero ray directions (need not be unit).
-        tfar : (N,) array_like
-            Segment ends in units of the direction's length, >= 0; inf for an unbounded ray.
-        
-        Returns
-        -------
-        (N,) ndarray of bool
-            True where the segment is blocked.
-        """
-    @property
-    def bounding_radius_m(self) -> float:
-        """
-        Largest vertex distance from the origin, m.
-        """
-    @property
-    def face_count(self) -> int:
-        """
-        Triangles M.
-        """
-    @property
-    def surface_offset_m(self) -> float:
-        """
-        Offset of landmark rays along the normal, m.
-        """
-    @property
-    def vertex_count(self) -> int:
-        """
-        Vertices N.
-        """
 class PoseStatus:
     """
-    Outcome of a pose estimate (backend.h).
+    Outcome of a pose estimate (pnp.h).
     
     Member names are those of pose_status_name: ok, too_few_correspondences, ransac_failed,
     refinement_failed, non_finite. Only ``ok`` carries a pose; the others are reliability signals.
@@ -1082,68 +1181,6 @@ class PoseStatus:
         ...
     @typing.overload
     def __ne__(self, other: PoseStatus) -> bool:
-        ...
-    @typing.overload
-    def __ne__(self, other: typing.Any) -> bool:
-        ...
-    def __repr__(self) -> str:
-        ...
-    @typing.overload
-    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @typing.overload
-    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __str__(self) -> str:
-        ...
-    @property
-    def name(self) -> str:
-        ...
-    @property
-    def value(self) -> int:
-        ...
-class UpdateStatus:
-    """
-    Outcome of an EKF pose update.
-    
-    accepted: fused; rejected: the innovation failed the chi-square gate (state unchanged);
-    skipped: the pose was not ok or carried no usable information (state unchanged).
-    
-    
-    Members:
-    
-      accepted : The pose was fused.
-    
-      rejected : The chi-square gate rejected the innovation.
-    
-      skipped : No usable pose; the state stays as predicted.
-    """
-    __members__: typing.ClassVar[dict[str, UpdateStatus]]
-    accepted: typing.ClassVar[UpdateStatus]
-    rejected: typing.ClassVar[UpdateStatus]
-    skipped: typing.ClassVar[UpdateStatus]
-    @typing.overload
-    def __eq__(self, other: UpdateStatus) -> bool:
-        ...
-    @typing.overload
-    def __eq__(self, other: typing.Any) -> bool:
-        ...
-    def __getstate__(self) -> int:
-        ...
-    def __hash__(self) -> int:
-        ...
-    def __index__(self) -> int:
-        ...
-    @typing.overload
-    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @typing.overload
-    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __int__(self) -> int:
-        ...
-    @typing.overload
-    def __ne__(self, other: UpdateStatus) -> bool:
         ...
     @typing.overload
     def __ne__(self, other: typing.Any) -> bool:
@@ -1263,47 +1300,6 @@ class PnpConfig:
     @refine.setter
     def refine(self, arg1: bool) -> None:
         ...
-class EkfConfig:
-    """
-    Process noise and gate of the EKF.
-    """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 1]"], float]:
-        ...
-    def __init__(self, process_noise_density: numpy.typing.ArrayLike = None, gate_chi2: typing.SupportsFloat | typing.SupportsIndex = 22.46) -> None:
-        """
-        Parameters
-        ----------
-        process_noise_density : (12,) array_like, optional
-            Per-second noise densities of the tangent blocks [p, v, theta, omega]: Q = diag(d^2) dt.
-            None keeps the defaults (backend.h: 1e-4 for p, 2e-4 for v and theta, 7e-5 for omega).
-        gate_chi2 : float
-            Pose updates whose squared Mahalanobis innovation exceeds this are rejected (6 dof;
-            22.46 is the 0.999 quantile).
-        """
-    def __repr__(self) -> str:
-        ...
-    def __setstate__(self, arg0: tuple) -> None:
-        ...
-    def validate(self) -> None:
-        """
-        Raise CffdiError naming the field that is out of range.
-        """
-    @property
-    def gate_chi2(self) -> float:
-        """
-        Chi-square gate of the pose update (6 dof).
-        """
-    @gate_chi2.setter
-    def gate_chi2(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def process_noise_density(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 1]"]:
-        """
-        Noise densities (12,) of [p, v, theta, omega], per sqrt(s).
-        """
-    @process_noise_density.setter
-    def process_noise_density(self, arg1: numpy.typing.ArrayLike) -> None:
-        ...
 class PoseEstimate:
     """
     A camera pose from 2D-3D correspondences.
@@ -1370,6 +1366,109 @@ class PoseEstimate:
         """
         PoseStatus.
         """
+class UpdateStatus:
+    """
+    Outcome of an EKF pose update.
+    
+    accepted: fused; rejected: the innovation failed the chi-square gate (state unchanged);
+    skipped: the pose was not ok or carried no usable information (state unchanged).
+    
+    
+    Members:
+    
+      accepted : The pose was fused.
+    
+      rejected : The chi-square gate rejected the innovation.
+    
+      skipped : No usable pose; the state stays as predicted.
+    """
+    __members__: typing.ClassVar[dict[str, UpdateStatus]]
+    accepted: typing.ClassVar[UpdateStatus]
+    rejected: typing.ClassVar[UpdateStatus]
+    skipped: typing.ClassVar[UpdateStatus]
+    @typing.overload
+    def __eq__(self, other: UpdateStatus) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    @typing.overload
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: UpdateStatus) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @typing.overload
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class EkfConfig:
+    """
+    Process noise and gate of the EKF.
+    """
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 1]"], float]:
+        ...
+    def __init__(self, process_noise_density: numpy.typing.ArrayLike = None, gate_chi2: typing.SupportsFloat | typing.SupportsIndex = 22.46) -> None:
+        """
+        Parameters
+        ----------
+        process_noise_density : (12,) array_like, optional
+            Per-second noise densities of the tangent blocks [p, v, theta, omega]: Q = diag(d^2) dt.
+            None keeps the defaults (ekf.h: 1e-4 for p, 2e-4 for v and theta, 7e-5 for omega).
+        gate_chi2 : float
+            Pose updates whose squared Mahalanobis innovation exceeds this are rejected (6 dof;
+            22.46 is the 0.999 quantile).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
+    @property
+    def gate_chi2(self) -> float:
+        """
+        Chi-square gate of the pose update (6 dof).
+        """
+    @gate_chi2.setter
+    def gate_chi2(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def process_noise_density(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 1]"]:
+        """
+        Noise densities (12,) of [p, v, theta, omega], per sqrt(s).
+        """
+    @process_noise_density.setter
+    def process_noise_density(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
 class PoseCorrection:
     """
     The EKF's gate verdict and corrected state for one pose.
@@ -1697,105 +1796,6 @@ class ReliabilityRegistry:
         """
         Frames per window W.
         """
-class ImageDetectionConfig:
-    """
-    Settings of the Shi-Tomasi corner detector of image mode.
-    """
-    def __getstate__(self) -> tuple[int, float, float, int, bool]:
-        ...
-    def __init__(self, *, max_features: typing.SupportsInt | typing.SupportsIndex = 1500, quality_level: typing.SupportsFloat | typing.SupportsIndex = 0.01, min_distance_px: typing.SupportsFloat | typing.SupportsIndex = 4.0, block_size: typing.SupportsInt | typing.SupportsIndex = 5, subpixel: bool = True) -> None:
-        """
-        Parameters (keyword only)
-        ----------
-        max_features : int
-            Most corners returned, the strongest first (> 0).
-        quality_level : float
-            Corners weaker than this fraction of the strongest one are dropped, in (0, 1].
-        min_distance_px : float
-            Smallest distance between two corners, pixels, in (0, MAX_CORNER_DISTANCE_PX].
-        block_size : int
-            Side of the window of the structure tensor, pixels, in [1, MAX_BLOCK_SIZE].
-        subpixel : bool
-            Refine the corners with Förstner's operator (the better of a corner and a round-blob
-            fit; cv::cornerSubPix, a corner fit only, misplaces the landmarks' round marks).
-        """
-    def __repr__(self) -> str:
-        ...
-    def __setstate__(self, arg0: tuple) -> None:
-        ...
-    def validate(self) -> None:
-        """
-        Raise CffdiError naming the field that is out of range.
-        """
-    @property
-    def block_size(self) -> int:
-        """
-        Structure-tensor window side, pixels.
-        """
-    @block_size.setter
-    def block_size(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def max_features(self) -> int:
-        """
-        Most corners returned.
-        """
-    @max_features.setter
-    def max_features(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def min_distance_px(self) -> float:
-        """
-        Smallest distance between corners, pixels.
-        """
-    @min_distance_px.setter
-    def min_distance_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def quality_level(self) -> float:
-        """
-        Relative corner strength threshold, (0, 1].
-        """
-    @quality_level.setter
-    def quality_level(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def subpixel(self) -> bool:
-        """
-        Subpixel refinement (Förstner's operator) on/off.
-        """
-    @subpixel.setter
-    def subpixel(self, arg1: bool) -> None:
-        ...
-class ImageNoiseConfig:
-    """
-    The image sensor's noise.
-    """
-    def __getstate__(self) -> tuple[float]:
-        ...
-    def __init__(self, *, read_noise_dn: typing.SupportsFloat | typing.SupportsIndex = 2.0) -> None:
-        """
-        Parameters (keyword only)
-        ----------
-        read_noise_dn : float
-            Standard deviation of the Gaussian read noise, grey levels (>= 0; 0 adds none).
-        """
-    def __repr__(self) -> str:
-        ...
-    def __setstate__(self, arg0: tuple) -> None:
-        ...
-    def validate(self) -> None:
-        """
-        Raise CffdiError for a bad read noise.
-        """
-    @property
-    def read_noise_dn(self) -> float:
-        """
-        Read-noise standard deviation, grey levels.
-        """
-    @read_noise_dn.setter
-    def read_noise_dn(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
 class RecoveryConfig:
     """
     How the pipeline recovers when the motion outruns the EKF.
@@ -2010,368 +2010,6 @@ class PerceptionPipeline:
     def registry(self) -> ReliabilityRegistry:
         """
         The ReliabilityRegistry.
-        """
-class BandwidthRule:
-    """
-    Rule of thumb for a KDE's bandwidth factor.
-    
-    Members:
-    
-      Scott : n^(-1/(d+4)), scipy's default.
-    
-      Silverman : (n (d+2) / 4)^(-1/(d+4)).
-    """
-    Scott: typing.ClassVar[BandwidthRule]
-    Silverman: typing.ClassVar[BandwidthRule]
-    __members__: typing.ClassVar[dict[str, BandwidthRule]]
-    @typing.overload
-    def __eq__(self, other: BandwidthRule) -> bool:
-        ...
-    @typing.overload
-    def __eq__(self, other: typing.Any) -> bool:
-        ...
-    def __getstate__(self) -> int:
-        ...
-    def __hash__(self) -> int:
-        ...
-    def __index__(self) -> int:
-        ...
-    @typing.overload
-    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @typing.overload
-    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __int__(self) -> int:
-        ...
-    @typing.overload
-    def __ne__(self, other: BandwidthRule) -> bool:
-        ...
-    @typing.overload
-    def __ne__(self, other: typing.Any) -> bool:
-        ...
-    def __repr__(self) -> str:
-        ...
-    @typing.overload
-    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @typing.overload
-    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __str__(self) -> str:
-        ...
-    @property
-    def name(self) -> str:
-        ...
-    @property
-    def value(self) -> int:
-        ...
-class DensityModel:
-    """
-    Density model of r under each hypothesis.
-    
-    Members:
-    
-      Gaussian : One Gaussian per hypothesis (closed-form KLs).
-    
-      Kde : A Gaussian KDE per hypothesis (plug-in KLs).
-    """
-    Gaussian: typing.ClassVar[DensityModel]
-    Kde: typing.ClassVar[DensityModel]
-    __members__: typing.ClassVar[dict[str, DensityModel]]
-    @typing.overload
-    def __eq__(self, other: DensityModel) -> bool:
-        ...
-    @typing.overload
-    def __eq__(self, other: typing.Any) -> bool:
-        ...
-    def __getstate__(self) -> int:
-        ...
-    def __hash__(self) -> int:
-        ...
-    def __index__(self) -> int:
-        ...
-    @typing.overload
-    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @typing.overload
-    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __int__(self) -> int:
-        ...
-    @typing.overload
-    def __ne__(self, other: DensityModel) -> bool:
-        ...
-    @typing.overload
-    def __ne__(self, other: typing.Any) -> bool:
-        ...
-    def __repr__(self) -> str:
-        ...
-    @typing.overload
-    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @typing.overload
-    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __str__(self) -> str:
-        ...
-    @property
-    def name(self) -> str:
-        ...
-    @property
-    def value(self) -> int:
-        ...
-class GaussianModel:
-    """
-    A multivariate normal density N(mean, covariance) of r.
-    """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
-        ...
-    def __init__(self, mean: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike) -> None:
-        """
-        Parameters
-        ----------
-        mean : (D,) array_like
-        covariance : (D, D) array_like
-            Symmetric positive definite.
-        """
-    def __setstate__(self, arg0: tuple) -> None:
-        ...
-    def log_density(self, points: numpy.typing.ArrayLike) -> typing.Any:
-        """
-        Natural log of the density.
-        
-        Parameters
-        ----------
-        points : (M, D) or (D,) array_like
-        
-        Returns
-        -------
-        (M,) ndarray, or a float for one point of shape (D,).
-        """
-    def sample(self, count: typing.SupportsInt | typing.SupportsIndex, rng: Rng) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
-        """
-        Draws from the density.
-        
-        Parameters
-        ----------
-        count : int
-        rng : Rng
-        
-        Returns
-        -------
-        (count, D) ndarray
-        """
-    @property
-    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
-        """
-        Covariance (D, D).
-        """
-    @property
-    def dimension(self) -> int:
-        """
-        D, the number of tests.
-        """
-    @property
-    def log_normalizer(self) -> float:
-        """
-        -0.5 (D log 2 pi + log det covariance).
-        """
-    @property
-    def mean(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
-        """
-        Mean (D,).
-        """
-class KernelDensity:
-    """
-    A Gaussian kernel density estimate of r.
-    
-    (1/N) sum_i N(r; r_i, h^2 Sigma), Sigma the data covariance (ddof = 1) + regularization * I:
-    scipy.stats.gaussian_kde when regularization = 0. Built by fit_kde.
-    """
-    def log_density(self, points: numpy.typing.ArrayLike) -> typing.Any:
-        """
-        Natural log of the density.
-        
-        Parameters
-        ----------
-        points : (M, D) or (D,) array_like
-        
-        Returns
-        -------
-        (M,) ndarray, or a float for one point of shape (D,).
-        """
-    def log_density_leave_one_out(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
-        """
-        Log density at every sample without its own kernel, (N,).
-        """
-    @property
-    def bandwidth_factor(self) -> float:
-        """
-        The factor h.
-        """
-    @property
-    def count(self) -> int:
-        """
-        N.
-        """
-    @property
-    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
-        """
-        Kernel covariance h^2 Sigma.
-        """
-    @property
-    def data_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
-        """
-        Data covariance (D, D), ddof = 1, regularised.
-        """
-    @property
-    def dimension(self) -> int:
-        """
-        D.
-        """
-    @property
-    def samples(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
-        """
-        The draws (N, D).
-        """
-class GaussianMixture:
-    """
-    sum_k w_k N(r; mu_k, Sigma_k), e.g. the ED of Remark 1.
-    """
-    def __init__(self, weights: numpy.typing.ArrayLike, components: collections.abc.Sequence[GaussianModel]) -> None:
-        """
-        Parameters
-        ----------
-        weights : (K,) array_like
-            >= 0, summing to 1 within 1e-9.
-        components : list of GaussianModel
-            K components of one dimension.
-        """
-    def log_density(self, points: numpy.typing.ArrayLike) -> typing.Any:
-        """
-        Natural log of the density.
-        
-        Parameters
-        ----------
-        points : (M, D) or (D,) array_like
-        
-        Returns
-        -------
-        (M,) ndarray, or a float for one point of shape (D,).
-        """
-    def sample(self, count: typing.SupportsInt | typing.SupportsIndex, rng: Rng) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
-        """
-        Draws (count, D) from the mixture.
-        """
-    @property
-    def components(self) -> list[GaussianModel]:
-        """
-        The K GaussianModels.
-        """
-    @property
-    def dimension(self) -> int:
-        """
-        D.
-        """
-    @property
-    def weights(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
-        """
-        Weights (K,).
-        """
-class InformationConfig:
-    """
-    How the information metrics are estimated.
-    """
-    def __getstate__(self) -> tuple[DensityModel, int, float]:
-        ...
-    def __init__(self, model: DensityModel = ..., kl_draws: typing.SupportsInt | typing.SupportsIndex = 200, regularization: typing.SupportsFloat | typing.SupportsIndex = 1e-06) -> None:
-        """
-        Parameters
-        ----------
-        model : DensityModel
-            Density of r under each hypothesis (and of the ED).
-        kl_draws : int
-            Monte Carlo draws of each KL without a closed form.
-        regularization : float
-            Added to every fitted covariance's diagonal.
-        """
-    def __setstate__(self, arg0: tuple) -> None:
-        ...
-    def validate(self) -> None:
-        """
-        Raise CffdiError naming the field that is out of range.
-        """
-    @property
-    def kl_draws(self) -> int:
-        """
-        Monte Carlo draws per KL.
-        """
-    @kl_draws.setter
-    def kl_draws(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def model(self) -> DensityModel:
-        """
-        DensityModel.
-        """
-    @model.setter
-    def model(self, arg1: DensityModel) -> None:
-        ...
-    @property
-    def regularization(self) -> float:
-        """
-        Covariance regularisation.
-        """
-    @regularization.setter
-    def regularization(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-class InformationMetrics:
-    """
-    D_detect, D_isolate and EI per fault i = 1..M (index i - 1).
-    """
-    @property
-    def detect(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
-        """
-        D_detect^i = KL(p_i || ED), (M,).
-        """
-    @property
-    def ei(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
-        """
-        EI(u | delta_i) = detect + isolate, (M,).
-        """
-    @property
-    def isolate(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
-        """
-        D_isolate^i = sum_{j != i, j >= 1} KL(p_i || p_j), (M,).
-        """
-class EffectDistribution:
-    """
-    The fault-free baseline ED(r) over the admissible controls.
-    """
-    def log_density(self, points: numpy.typing.ArrayLike) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
-        """
-        Log ED at points (M, D), (M,).
-        """
-    @property
-    def dimension(self) -> int:
-        """
-        D.
-        """
-    @property
-    def kde(self) -> KernelDensity:
-        """
-        The KDE (model Kde).
-        """
-    @property
-    def mixture(self) -> GaussianMixture:
-        """
-        The mixture (model Gaussian).
-        """
-    @property
-    def model(self) -> DensityModel:
-        """
-        DensityModel.
         """
 class CounterfactualConfig:
     """
@@ -2597,6 +2235,368 @@ class CounterfactualSampler:
     def registry(self) -> ReliabilityRegistry:
         """
         The ReliabilityRegistry (a copy sharing the tests).
+        """
+class BandwidthRule:
+    """
+    Rule of thumb for a KDE's bandwidth factor.
+    
+    Members:
+    
+      Scott : n^(-1/(d+4)), scipy's default.
+    
+      Silverman : (n (d+2) / 4)^(-1/(d+4)).
+    """
+    Scott: typing.ClassVar[BandwidthRule]
+    Silverman: typing.ClassVar[BandwidthRule]
+    __members__: typing.ClassVar[dict[str, BandwidthRule]]
+    @typing.overload
+    def __eq__(self, other: BandwidthRule) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    @typing.overload
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: BandwidthRule) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @typing.overload
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class GaussianModel:
+    """
+    A multivariate normal density N(mean, covariance) of r.
+    """
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+        ...
+    def __init__(self, mean: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike) -> None:
+        """
+        Parameters
+        ----------
+        mean : (D,) array_like
+        covariance : (D, D) array_like
+            Symmetric positive definite.
+        """
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    def log_density(self, points: numpy.typing.ArrayLike) -> typing.Any:
+        """
+        Natural log of the density.
+        
+        Parameters
+        ----------
+        points : (M, D) or (D,) array_like
+        
+        Returns
+        -------
+        (M,) ndarray, or a float for one point of shape (D,).
+        """
+    def sample(self, count: typing.SupportsInt | typing.SupportsIndex, rng: Rng) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        Draws from the density.
+        
+        Parameters
+        ----------
+        count : int
+        rng : Rng
+        
+        Returns
+        -------
+        (count, D) ndarray
+        """
+    @property
+    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        Covariance (D, D).
+        """
+    @property
+    def dimension(self) -> int:
+        """
+        D, the number of tests.
+        """
+    @property
+    def log_normalizer(self) -> float:
+        """
+        -0.5 (D log 2 pi + log det covariance).
+        """
+    @property
+    def mean(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Mean (D,).
+        """
+class KernelDensity:
+    """
+    A Gaussian kernel density estimate of r.
+    
+    (1/N) sum_i N(r; r_i, h^2 Sigma), Sigma the data covariance (ddof = 1) + regularization * I:
+    scipy.stats.gaussian_kde when regularization = 0. Built by fit_kde.
+    """
+    def log_density(self, points: numpy.typing.ArrayLike) -> typing.Any:
+        """
+        Natural log of the density.
+        
+        Parameters
+        ----------
+        points : (M, D) or (D,) array_like
+        
+        Returns
+        -------
+        (M,) ndarray, or a float for one point of shape (D,).
+        """
+    def log_density_leave_one_out(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Log density at every sample without its own kernel, (N,).
+        """
+    @property
+    def bandwidth_factor(self) -> float:
+        """
+        The factor h.
+        """
+    @property
+    def count(self) -> int:
+        """
+        N.
+        """
+    @property
+    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        Kernel covariance h^2 Sigma.
+        """
+    @property
+    def data_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        Data covariance (D, D), ddof = 1, regularised.
+        """
+    @property
+    def dimension(self) -> int:
+        """
+        D.
+        """
+    @property
+    def samples(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        The draws (N, D).
+        """
+class GaussianMixture:
+    """
+    sum_k w_k N(r; mu_k, Sigma_k), e.g. the ED of Remark 1.
+    """
+    def __init__(self, weights: numpy.typing.ArrayLike, components: collections.abc.Sequence[GaussianModel]) -> None:
+        """
+        Parameters
+        ----------
+        weights : (K,) array_like
+            >= 0, summing to 1 within 1e-9.
+        components : list of GaussianModel
+            K components of one dimension.
+        """
+    def log_density(self, points: numpy.typing.ArrayLike) -> typing.Any:
+        """
+        Natural log of the density.
+        
+        Parameters
+        ----------
+        points : (M, D) or (D,) array_like
+        
+        Returns
+        -------
+        (M,) ndarray, or a float for one point of shape (D,).
+        """
+    def sample(self, count: typing.SupportsInt | typing.SupportsIndex, rng: Rng) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        Draws (count, D) from the mixture.
+        """
+    @property
+    def components(self) -> list[GaussianModel]:
+        """
+        The K GaussianModels.
+        """
+    @property
+    def dimension(self) -> int:
+        """
+        D.
+        """
+    @property
+    def weights(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Weights (K,).
+        """
+class DensityModel:
+    """
+    Density model of r under each hypothesis.
+    
+    Members:
+    
+      Gaussian : One Gaussian per hypothesis (closed-form KLs).
+    
+      Kde : A Gaussian KDE per hypothesis (plug-in KLs).
+    """
+    Gaussian: typing.ClassVar[DensityModel]
+    Kde: typing.ClassVar[DensityModel]
+    __members__: typing.ClassVar[dict[str, DensityModel]]
+    @typing.overload
+    def __eq__(self, other: DensityModel) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    @typing.overload
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: DensityModel) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @typing.overload
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @typing.overload
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class InformationConfig:
+    """
+    How the information metrics are estimated.
+    """
+    def __getstate__(self) -> tuple[DensityModel, int, float]:
+        ...
+    def __init__(self, model: DensityModel = ..., kl_draws: typing.SupportsInt | typing.SupportsIndex = 200, regularization: typing.SupportsFloat | typing.SupportsIndex = 1e-06) -> None:
+        """
+        Parameters
+        ----------
+        model : DensityModel
+            Density of r under each hypothesis (and of the ED).
+        kl_draws : int
+            Monte Carlo draws of each KL without a closed form.
+        regularization : float
+            Added to every fitted covariance's diagonal.
+        """
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise CffdiError naming the field that is out of range.
+        """
+    @property
+    def kl_draws(self) -> int:
+        """
+        Monte Carlo draws per KL.
+        """
+    @kl_draws.setter
+    def kl_draws(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def model(self) -> DensityModel:
+        """
+        DensityModel.
+        """
+    @model.setter
+    def model(self, arg1: DensityModel) -> None:
+        ...
+    @property
+    def regularization(self) -> float:
+        """
+        Covariance regularisation.
+        """
+    @regularization.setter
+    def regularization(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class InformationMetrics:
+    """
+    D_detect, D_isolate and EI per fault i = 1..M (index i - 1).
+    """
+    @property
+    def detect(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        D_detect^i = KL(p_i || ED), (M,).
+        """
+    @property
+    def ei(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        EI(u | delta_i) = detect + isolate, (M,).
+        """
+    @property
+    def isolate(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        D_isolate^i = sum_{j != i, j >= 1} KL(p_i || p_j), (M,).
+        """
+class EffectDistribution:
+    """
+    The fault-free baseline ED(r) over the admissible controls.
+    """
+    def log_density(self, points: numpy.typing.ArrayLike) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Log ED at points (M, D), (M,).
+        """
+    @property
+    def dimension(self) -> int:
+        """
+        D.
+        """
+    @property
+    def kde(self) -> KernelDensity:
+        """
+        The KDE (model Kde).
+        """
+    @property
+    def mixture(self) -> GaussianMixture:
+        """
+        The mixture (model Gaussian).
+        """
+    @property
+    def model(self) -> DensityModel:
+        """
+        DensityModel.
         """
 class PassiveFdiConfig:
     """

@@ -229,6 +229,7 @@ def build_simulation(scenario: Scenario, shape: ShapeModel | None = None) -> Sim
         ],
         3,
     ).astype(np.float64)
+    # One view angle for both: PipelineConfig gives the association the detection's.
     pipeline_config = PipelineConfig(
         detection=detection,
         association=AssociationConfig(gate_px=per.association_gate_px),

@@ -1,14 +1,21 @@
 // Shared fixtures of the C++ tests: small triangle meshes whose occlusion and shadows are known
-// by hand, and a spherical body of landmarks with a camera pointing at it.
+// by hand, a spherical body of landmarks with a camera pointing at it, and the wall of landmarks
+// that the detection and the association are tested on.
 #pragma once
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <random>
+#include <vector>
 
 #include "cffdi/dynamics.h"
-#include "cffdi/frontend.h"
+#include "cffdi/camera.h"
+#include "cffdi/corners.h"
+#include "cffdi/faults.h"
+#include "cffdi/landmarks.h"
 #include "cffdi/geometry.h"
 
 namespace cffdi::testing {
@@ -119,6 +126,114 @@ inline Dynamics small_body_dynamics(double gm) {
   env.gm_m3_s2 = gm;
   env.sun_direction = Eigen::Vector3d(1.0, 0.5, 0.3).normalized();
   return Dynamics(SpacecraftParams{}, env);
+}
+
+// The camera at the origin with the identity attitude (camera frame = asteroid frame), looking
+// along +z at a wall of landmarks at z = 1000 m whose normals face it; the sun is behind the
+// camera, so n · s = 1 and b = gain albedo / 255.
+inline PinholeCamera test_camera() {
+  return PinholeCamera::from_fov(512, 512, 30.0 * M_PI / 180.0, 0.04);
+}
+
+inline State origin_state(const Eigen::Vector3d& velocity = Eigen::Vector3d::Zero(),
+                          const Eigen::Vector3d& rate = Eigen::Vector3d::Zero()) {
+  return make_state(Eigen::Vector3d::Zero(), velocity, quat_identity(), rate);
+}
+
+inline const Eigen::Vector3d kSun(0.0, 0.0, -1.0);
+
+inline LandmarkMap single(const Eigen::Vector3d& point, const Eigen::Vector3d& normal,
+                          double albedo) {
+  Eigen::Matrix<double, Eigen::Dynamic, 3> p(1, 3), n(1, 3);
+  p.row(0) = point.transpose();
+  n.row(0) = normal.transpose();
+  return LandmarkMap(p, n, Eigen::VectorXd::Constant(1, albedo));
+}
+
+// side x side landmarks spread over [-extent, extent]^2 at depth z, albedo 0.3 (b = 0.647).
+inline LandmarkMap wall(int side, double extent, double z = 1000.0, double albedo = 0.3) {
+  Eigen::Matrix<double, Eigen::Dynamic, 3> p(side * side, 3), n(side * side, 3);
+  for (int i = 0; i < side; ++i) {
+    for (int j = 0; j < side; ++j) {
+      const int k = i * side + j;
+      p.row(k) << -extent + 2.0 * extent * i / (side - 1),
+          -extent + 2.0 * extent * j / (side - 1), z;
+      n.row(k) << 0.0, 0.0, -1.0;
+    }
+  }
+  return LandmarkMap(p, n, Eigen::VectorXd::Constant(side * side, albedo));
+}
+
+inline GeometricDetectionConfig noiseless() {
+  GeometricDetectionConfig c;
+  c.pixel_noise_px = 0.0;
+  return c;
+}
+
+// The sensor damage of the wall tests: a lens disc left of and below the centre, three stuck
+// pixels and `rate` spurious features a frame.
+inline FaultScenario damage_scenario(const PinholeCamera& cam, double rate) {
+  FaultScenario f;
+  f.kind = FaultKind::SensorDamage;
+  f.severity = 1.0;
+  f.lens_centre_px = Eigen::Vector2d(cam.cx() - 60.0, cam.cy() + 40.0);
+  f.lens_radius_px = 50.0;
+  f.spurious_rate = rate;
+  f.stuck_pixels.resize(3, 2);
+  f.stuck_pixels << 200.0, 290.0, 170.0, 300.0, 210.0, 320.0;
+  return f;
+}
+
+// The grey images of the corner detector and image effects tests, row-major bytes.
+using Image = std::vector<std::uint8_t>;
+using Corners = Eigen::Matrix<double, Eigen::Dynamic, 2>;
+
+inline constexpr int kSize = 160;  // side of the test images, px
+
+// The corners of a test image.
+inline Corners detect(const Image& image, int height, int width,
+                      const ImageDetectionConfig& config = ImageDetectionConfig()) {
+  return detect_corners(image.data(), height, width, config);
+}
+
+// Distance from `point` to the nearest corner (infinity if there is none).
+inline double nearest(const Corners& corners, const Eigen::Vector2d& point) {
+  double best = INFINITY;
+  for (Eigen::Index i = 0; i < corners.rows(); ++i) {
+    best = std::min(best, (corners.row(i).transpose() - point).norm());
+  }
+  return best;
+}
+
+// Dark Gaussian dots (sigma 1.5 px, `depth` DN deep on `ground`) at sub-pixel centres, sampled
+// at the pixel centres: a blob like a landmark's pit, whose centre the refinement must recover.
+inline Image dots_image(const std::vector<Eigen::Vector2d>& centres, double ground = 200.0,
+                        double depth = 150.0) {
+  Image image(kSize * kSize);
+  for (int v = 0; v < kSize; ++v) {
+    for (int u = 0; u < kSize; ++u) {
+      double value = ground;
+      for (const auto& c : centres) {
+        const double r2 = (Eigen::Vector2d(u, v) - c).squaredNorm();
+        value -= depth * std::exp(-r2 / (2.0 * 1.5 * 1.5));
+      }
+      image[v * kSize + u] = static_cast<std::uint8_t>(std::lround(value));
+    }
+  }
+  return image;
+}
+
+// 5 x 5 dot centres 30 px apart, each off the pixel grid by a fixed-seed random fraction.
+inline std::vector<Eigen::Vector2d> dot_centres() {
+  std::vector<Eigen::Vector2d> centres;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> frac(0.0, 1.0);
+  for (int i = 0; i < 5; ++i) {
+    for (int j = 0; j < 5; ++j) {
+      centres.emplace_back(20.0 + 30.0 * i + frac(rng), 20.0 + 30.0 * j + frac(rng));
+    }
+  }
+  return centres;
 }
 
 }  // namespace cffdi::testing

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "cffdi/control.h"
+#include "cffdi/detection.h"
 #include "cffdi/error.h"
 #include "cffdi/pipeline.h"
 

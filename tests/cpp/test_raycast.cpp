@@ -100,7 +100,7 @@ TEST(MeshRayCaster, RaySegmentsStopAtTfar) {
 }
 
 // On a convex body, seen from outside, a landmark is hidden exactly when its facet faces away
-// from the camera: the fast approximation of frontend.h is exact there. Landmarks within 2
+// from the camera: the fast approximation of detection.h is exact there. Landmarks within 2
 // degrees of grazing are left out, where float rounding decides.
 TEST(MeshRayCaster, ConvexBodyHidesExactlyTheFacetsThatFaceAway) {
   const Mesh sphere = cffdi::testing::uv_sphere(100.0, 24, 48);

@@ -16,9 +16,9 @@
 //                 under δ1 the scene's spin about +z_C (below);
 //                 x_k = steps_per_frame RK4 steps of dt under u (Dynamics::step) and, under δ1,
 //                 the fault's disturbance torque;
-//                 detections at x_{k-1} and x_k on the geometric perception model (frontend.h),
+//                 detections at x_{k-1} and x_k on the geometric perception model (detection.h),
 //                 with the mesh's occlusion and cast shadows when the sampler has a ray caster
-//                 (see "Visibility" below) and frontend.h's fast approximation otherwise, the
+//                 (see "Visibility" below) and detection.h's fast approximation otherwise, the
 //                 blur following the streak of each state's motion under every hypothesis;
 //                 the pipeline's estimates (below): x̂_{k-1} itself at k-1, and at k the EKF's
 //                 update of its prediction with the pose that PnP would return from the
@@ -49,7 +49,7 @@
 // mean over the frame).
 //
 // Association clutter. The pipeline associates detections with every landmark it predicts in
-// view and facing (frontend.h's associate), mutually nearest within association.gate_px g. A
+// view and facing (association.h's associate), mutually nearest within association.gate_px g. A
 // corner of the image that is no landmark (texture, a δ2 spurious feature) is matched to a
 // predicted landmark that was not detected (occluded, shadowed, outside the window, blurred)
 // when it lies within g of its projection and nothing nearer claims it, and then counts in
@@ -95,7 +95,7 @@
 // candidate map in their context, and the records' landmark ids index it.
 //
 // Shared geometry. Under δ0, δ2 and δ3 the draws detect at the same states x_{k-1}, x_k, so
-// their fault-independent geometry (frontend.h's project_landmarks) is computed once per draw
+// their fault-independent geometry (detection.h's project_landmarks) is computed once per draw
 // and only the faults' selection and random effects run per hypothesis, with the same numbers
 // as a full detection.
 //
@@ -121,10 +121,12 @@
 #include <utility>
 #include <vector>
 
+#include "cffdi/detection.h"
 #include "cffdi/dynamics.h"
+#include "cffdi/ekf.h"
 #include "cffdi/faults.h"
-#include "cffdi/frontend.h"
 #include "cffdi/geometry.h"
+#include "cffdi/landmarks.h"
 #include "cffdi/pipeline.h"
 #include "cffdi/raycast.h"
 #include "cffdi/reliability.h"
@@ -156,7 +158,7 @@ class CounterfactualSampler {
   // PnP, EKF and recovery settings). Throws InvalidArgument for an invalid config, a registry
   // without tests or whose window is not 2 frames, an empty map or a healthy window with
   // low >= high. `caster`, if given, is the shape model the detections see (see "Visibility");
-  // without it the fast approximation of frontend.h is used.
+  // without it the fast approximation of detection.h is used.
   CounterfactualSampler(LandmarkMap map, const PinholeCamera& camera, const Dynamics& dynamics,
                         const PipelineConfig& pipeline, ReliabilityRegistry registry,
                         const IlluminationWindow& healthy, const CounterfactualConfig& config,
@@ -243,7 +245,7 @@ class CounterfactualSampler {
   LandmarkMap candidate_;
   std::vector<State> belief_;
   std::vector<State> healthy_next_;
-  // The fault-independent half of the detection at belief_ and healthy_next_ (frontend.h).
+  // The fault-independent half of the detection at belief_ and healthy_next_ (detection.h).
   std::vector<ProjectedLandmarks> projected_prev_;
   std::vector<ProjectedLandmarks> projected_next_;
   ProjectedLandmarks spun_prev_, spun_next_;  // δ1's own geometry, per draw

@@ -1,5 +1,5 @@
-// Density models of the reliability-test vector r (D tests, D = 6 in the paper) and the
-// information metrics of the paper's section "Information-Theoretic Diagnostic Metrics".
+// Density models of the reliability-test vector r (D tests, D = 6 in the paper) and the KL
+// divergences between them, on which the information metrics (information.h) are built.
 //
 // Models (samples are N x D matrices, one draw of r per row):
 //   GaussianModel    N(r; mu, Sigma) with the sample mean and the unbiased (ddof = 1) sample
@@ -11,30 +11,19 @@
 //   GaussianMixture  sum_k w_k N(r; mu_k, Sigma_k); mixture_of() gives the equal weights of the
 //                    paper's Remark 1, ED(r) ~ (1/K) sum_k N(r; mu_k, Sigma_k).
 //
-// Metrics, with p_j = p(r | do(u), do(delta_j)), j = 0 the fault-free hypothesis delta_0:
-//   ED(r)           = E_{u ~ U} p(r | do(u), do(delta_0))            (eq. ED, Remark 1)
-//   D_detect^i(u)   = KL(p_i || ED)                                  (eq. detect)
-//   D_isolate^i(u)  = sum_{j = 1..M, j != i} KL(p_i || p_j)          (eq. isolate)
-//   EI(u | delta_i) = D_detect^i(u) + D_isolate^i(u),  i = 1..M      (eq. EI)
-//   EI_w(u)         = sum_{i = 1..M} w_i EI(u | delta_i)             (eq. EI_weighted)
-//
 // KL divergences: Gaussian to Gaussian in closed form. Anything else by the plug-in estimator
 // (1/N) sum_n [log p(x_n) - log q(x_n)] over draws x_n ~ p: for a Gaussian or a mixture p the
 // draws come from the caller's generator; for a KDE p they are its own samples, and log p is
 // the leave-one-out density, because a sample's own kernel would add log(1/N) K(0) to every
-// term and bias the estimate upwards. When the ED is a single Gaussian (one admissible control)
-// D_detect is closed-form too. Logs are natural (nats). Gaussian draws are OpenCV's ziggurat
-// normals seeded from the caller's std::mt19937_64, so they repeat for a given seed.
+// term and bias the estimate upwards. Logs are natural (nats). Gaussian draws are OpenCV's
+// ziggurat normals seeded from the caller's std::mt19937_64, so they repeat for a given seed.
 #pragma once
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <cmath>
 #include <functional>
 #include <random>
 #include <vector>
-
-#include "cffdi/error.h"
 
 namespace cffdi {
 
@@ -163,81 +152,5 @@ double kl(const GaussianMixture& p, const GaussianMixture& q, int draws, std::mt
 double kl(const KernelDensity& p, const KernelDensity& q);
 double kl(const KernelDensity& p, const GaussianModel& q);
 double kl(const KernelDensity& p, const GaussianMixture& q);
-
-// ---- Information metrics ---------------------------------------------------------------
-
-// Draws of r under each hypothesis at one control u: index 0 is delta_0, 1..M the faults.
-struct HypothesisSamples {
-  std::vector<Eigen::MatrixXd> samples;
-};
-
-enum class DensityModel { Gaussian, Kde };
-
-struct InformationConfig {
-  DensityModel model = DensityModel::Gaussian;
-  int kl_draws = 200;  // Monte Carlo draws of each KL without a closed form
-  double regularization = kDefaultRegularization;
-
-  // Throws InvalidArgument for kl_draws < 1, a negative or non-finite regularisation or an
-  // unknown model.
-  void validate() const {
-    CFFDI_CHECK(model == DensityModel::Gaussian || model == DensityModel::Kde,
-                "model must be DensityModel.Gaussian or DensityModel.Kde");
-    CFFDI_CHECK(kl_draws >= 1, "kl_draws must be >= 1, got " << kl_draws);
-    CFFDI_CHECK(std::isfinite(regularization) && regularization >= 0.0,
-                "regularization must be finite and >= 0, got " << regularization);
-  }
-};
-
-// The baseline ED: under DensityModel::Gaussian the equal-weight mixture of the Gaussians
-// fitted to the fault-free draws at each admissible control (Remark 1); under Kde one KDE of
-// all those draws pooled (Remark 1's alternative).
-struct EffectDistribution {
-  DensityModel model = DensityModel::Gaussian;
-  GaussianMixture mixture;  // model == Gaussian
-  KernelDensity kde;        // model == Kde
-  int dimension() const;
-  Eigen::VectorXd log_density(const Eigen::MatrixXd& points) const;
-};
-
-// healthy_per_control[k]: draws of r under delta_0 at admissible control k (at least one).
-EffectDistribution effect_distribution(const std::vector<Eigen::MatrixXd>& healthy_per_control,
-                                       const InformationConfig& config = {});
-// ed_mixture: ED from the fault-free Gaussians per admissible control (Remark 1).
-GaussianMixture ed_mixture(const std::vector<GaussianModel>& healthy_per_control);
-
-// D_detect = KL(p_i || ED); closed form when the ED is a single Gaussian.
-double detectability(const GaussianModel& p_i, const GaussianMixture& ed, int draws,
-                     std::mt19937_64& rng);
-// models[0] = delta_0, models[1..M] the faults; i in 1..M.
-double isolability(int i, const std::vector<GaussianModel>& models);
-
-// Per fault i = 1..M, at index i - 1.
-struct InformationMetrics {
-  Eigen::VectorXd detect;
-  Eigen::VectorXd isolate;
-  Eigen::VectorXd ei;  // detect + isolate
-};
-
-// From fitted Gaussians (the hot path: closed-form isolation KLs, Monte Carlo detection KLs
-// against a multi-component ED, all faults mapping one set of kl_draws standard-normal draws,
-// i.e. common random numbers). models.size() >= 2.
-InformationMetrics information_metrics(const std::vector<GaussianModel>& models,
-                                       const GaussianMixture& ed, int kl_draws,
-                                       std::mt19937_64& rng);
-// From draws: fits config.model to every hypothesis and compares against `ed`.
-InformationMetrics information_metrics(const HypothesisSamples& at_control,
-                                       const EffectDistribution& ed,
-                                       const InformationConfig& config, std::mt19937_64& rng);
-// Same, with the ED from at_control.samples[0] alone (a single admissible control u).
-InformationMetrics information_metrics(const HypothesisSamples& at_control,
-                                       const InformationConfig& config, std::mt19937_64& rng);
-
-Eigen::VectorXd effective_information(const HypothesisSamples& at_control,
-                                      const EffectDistribution& ed,
-                                      const InformationConfig& config, std::mt19937_64& rng);
-
-// sum_i w_i EI_i; weights of ei's length, >= 0, summing to 1 within 1e-9.
-double weighted_ei(const Eigen::VectorXd& ei, const Eigen::VectorXd& weights);
 
 }  // namespace cffdi

@@ -44,7 +44,7 @@
 //               and the caller's generator advances as without candidates. With no admissible
 //               torques the ED is δ_0 at the applied torque. The ED is fitted once per step;
 //               EI_w(u) = Σ_i w_i (D_detect^i + D_isolate^i) of the applied torque is measured
-//               against it with this step's weights (density.h's information_metrics).
+//               against it with this step's weights (information.h's information_metrics).
 // Random draws, in order: sample_all, then the detection KLs' draws against a Gaussian ED of
 // more than one component (information_metrics); the candidates' draws come from copies.
 //
@@ -62,12 +62,13 @@
 #include <random>
 #include <vector>
 
-#include "cffdi/backend.h"
 #include "cffdi/counterfactual.h"
 #include "cffdi/density.h"
+#include "cffdi/ekf.h"
 #include "cffdi/faults.h"
 #include "cffdi/fdi.h"
 #include "cffdi/geometry.h"
+#include "cffdi/information.h"
 
 namespace cffdi {
 

@@ -27,7 +27,7 @@
 //      b_hi = b_hi0 - s · U(0.25, 0.4) (never below b_lo + 0.05): features on saturated,
 //      high-illumination ground and on dark, low-illumination ground are not detected.
 //
-// Every fault's image effects act through the physics, not the label: the blur of frontend.h
+// Every fault's image effects act through the physics, not the label: the blur of detection.h
 // follows the streak the camera's motion makes, under δ0 as under δ1.
 //
 // Variants (FaultVariant): the truth's generator can be told to differ from the hypotheses' (the

@@ -1,9 +1,9 @@
 // The perception pipeline of one camera frame, as flight software runs it:
 //
 //   detections (geometric model or OpenCV corners on the image)
-//     -> association with the map through the EKF's predicted pose   (frontend.h)
-//     -> PnP RANSAC + Ceres refinement on the correspondences          (backend.h)
-//     -> EKF update with the pose                                       (backend.h)
+//     -> association with the map through the EKF's predicted pose   (association.h)
+//     -> PnP RANSAC + Ceres refinement on the correspondences          (pnp.h)
+//     -> EKF update with the pose                                       (ekf.h)
 //     -> reliability tests over the last W frames                      (reliability.h)
 //
 // Between frames the caller runs predict() with the torques it commanded, so the EKF carries
@@ -25,11 +25,13 @@
 #include <deque>
 #include <vector>
 
-#include "cffdi/backend.h"
+#include "cffdi/association.h"
 #include "cffdi/camera.h"
+#include "cffdi/corners.h"
 #include "cffdi/dynamics.h"
-#include "cffdi/frontend.h"
-#include "cffdi/image_frontend.h"
+#include "cffdi/ekf.h"
+#include "cffdi/landmarks.h"
+#include "cffdi/pnp.h"
 #include "cffdi/reliability.h"
 
 namespace cffdi {
@@ -44,7 +46,9 @@ struct RecoveryConfig {
 };
 
 struct PipelineConfig {
-  GeometricDetectionConfig detection;  // its view angle and gain also shape the association
+  // The detection model that the counterfactual model (counterfactual.h) predicts this
+  // pipeline's detections with; the pipeline itself reads none of it (landmarks.h).
+  GeometricDetectionConfig detection;
   AssociationConfig association;
   PnpConfig pnp;
   EkfConfig ekf;

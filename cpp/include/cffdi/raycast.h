@@ -11,8 +11,9 @@
 // (tnear = 0, tfar); hits within about float round-off of either end may go either way, so a
 // ray that must not see its own surface starts a little off it.
 //
-// Landmark visibility (the truth's MeshVisibility of frontend.h). For landmark i with surface
-// point q_i and unit outward normal n_i, the rays start at the lifted point
+// Landmark visibility (MeshVisibility, below, which the detection of detection.h reads). For
+// landmark i with surface point q_i and unit outward normal n_i, the rays start at the lifted
+// point
 //   o_i = q_i + surface_offset_m n_i,
 // so that a landmark's own facet does not hide it, and
 //   occluded_i: a triangle lies between o_i and the camera position p
@@ -35,9 +36,14 @@
 #include <memory>
 #include <vector>
 
-#include "cffdi/frontend.h"
-
 namespace cffdi {
+
+// Per-landmark answers of the mesh; empty vectors mean "use the fast approximation" of the
+// detection (detection.h).
+struct MeshVisibility {
+  std::vector<bool> occluded;  // line of sight from the camera blocked
+  std::vector<bool> shadowed;  // in a cast shadow
+};
 
 class MeshRayCaster {
  public:

@@ -33,10 +33,10 @@
 #include <string>
 #include <vector>
 
-#include "cffdi/backend.h"
 #include "cffdi/camera.h"
-#include "cffdi/frontend.h"
 #include "cffdi/geometry.h"
+#include "cffdi/landmarks.h"
+#include "cffdi/pnp.h"
 
 namespace cffdi {
 

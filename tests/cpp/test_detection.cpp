@@ -1,12 +1,11 @@
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <cmath>
 #include <random>
-#include <set>
 
+#include "cffdi/detection.h"
 #include "cffdi/error.h"
-#include "cffdi/frontend.h"
+#include "support.h"
 
 namespace {
 
@@ -19,44 +18,13 @@ using cffdi::PinholeCamera;
 using cffdi::State;
 using Points = Eigen::Matrix<double, Eigen::Dynamic, 3>;
 using Pixels = Eigen::Matrix<double, Eigen::Dynamic, 2>;
-
-// The camera at the origin with the identity attitude (camera frame = asteroid frame), looking
-// along +z at a wall of landmarks at z = 1000 m whose normals face it; the sun is behind the
-// camera, so n · s = 1 and b = gain albedo / 255.
-PinholeCamera test_camera() { return PinholeCamera::from_fov(512, 512, 30.0 * M_PI / 180.0, 0.04); }
-
-State origin_state(const Eigen::Vector3d& velocity = Eigen::Vector3d::Zero(),
-                   const Eigen::Vector3d& rate = Eigen::Vector3d::Zero()) {
-  return cffdi::make_state(Eigen::Vector3d::Zero(), velocity, cffdi::quat_identity(), rate);
-}
-
-const Eigen::Vector3d kSun(0.0, 0.0, -1.0);
-
-LandmarkMap single(const Eigen::Vector3d& point, const Eigen::Vector3d& normal, double albedo) {
-  Points p(1, 3), n(1, 3);
-  p.row(0) = point.transpose();
-  n.row(0) = normal.transpose();
-  return LandmarkMap(p, n, Eigen::VectorXd::Constant(1, albedo));
-}
-
-// side x side landmarks spread over [-extent, extent]^2 at depth z, albedo 0.3 (b = 0.647).
-LandmarkMap wall(int side, double extent, double z = 1000.0, double albedo = 0.3) {
-  Points p(side * side, 3), n(side * side, 3);
-  for (int i = 0; i < side; ++i) {
-    for (int j = 0; j < side; ++j) {
-      const int k = i * side + j;
-      p.row(k) << -extent + 2.0 * extent * i / (side - 1), -extent + 2.0 * extent * j / (side - 1), z;
-      n.row(k) << 0.0, 0.0, -1.0;
-    }
-  }
-  return LandmarkMap(p, n, Eigen::VectorXd::Constant(side * side, albedo));
-}
-
-GeometricDetectionConfig noiseless() {
-  GeometricDetectionConfig c;
-  c.pixel_noise_px = 0.0;
-  return c;
-}
+using cffdi::testing::damage_scenario;
+using cffdi::testing::kSun;
+using cffdi::testing::noiseless;
+using cffdi::testing::origin_state;
+using cffdi::testing::single;
+using cffdi::testing::test_camera;
+using cffdi::testing::wall;
 
 std::vector<int> detect(const LandmarkMap& map, const State& x, const FaultScenario& fault = {},
                         const cffdi::MeshVisibility& vis = {},
@@ -64,40 +32,12 @@ std::vector<int> detect(const LandmarkMap& map, const State& x, const FaultScena
   return cffdi::detectable_landmarks(map, test_camera(), x, sun, noiseless(), fault, vis);
 }
 
-TEST(FrontendMap, ValidatesItsInput) {
-  Points p = Points::Zero(2, 3), n(2, 3);
-  n << 0, 0, 1, 0, 1, 0;
-  const Eigen::VectorXd a = Eigen::VectorXd::Constant(2, 0.5);
-  EXPECT_NO_THROW(LandmarkMap(p, n, a));
-  EXPECT_THROW(LandmarkMap(p, n.topRows(1), a), cffdi::InvalidArgument);
-  EXPECT_THROW(LandmarkMap(p, n, a.head(1)), cffdi::InvalidArgument);
-  Points bad = p;
-  bad(1, 2) = std::nan("");
-  EXPECT_THROW(LandmarkMap(bad, n, a), cffdi::InvalidArgument);
-  Points long_normal = n;
-  long_normal(0, 2) = 1.0 + 1e-5;
-  EXPECT_THROW(LandmarkMap(p, long_normal, a), cffdi::InvalidArgument);
-  Points almost = n;
-  almost(0, 2) = 1.0 + 5e-7;
-  const LandmarkMap m(p, almost, a);
-  EXPECT_NEAR(m.normals.row(0).norm(), 1.0, 1e-15);
-  for (const double bad_albedo : {0.0, -0.1, 1.0001}) {
-    Eigen::VectorXd b = a;
-    b[1] = bad_albedo;
-    EXPECT_THROW(LandmarkMap(p, n, b), cffdi::InvalidArgument) << bad_albedo;
-  }
-  Eigen::VectorXd one = a;
-  one[0] = 1.0;
-  EXPECT_NO_THROW(LandmarkMap(p, n, one));
-  EXPECT_EQ(LandmarkMap(Points(0, 3), Points(0, 3), Eigen::VectorXd(0)).size(), 0);
-}
-
-TEST(FrontendDetectable, VisibleLandmarkIsDetected) {
+TEST(DetectionDetectable, VisibleLandmarkIsDetected) {
   const auto map = single({10.0, -20.0, 1000.0}, {0.0, 0.0, -1.0}, 0.3);
   EXPECT_EQ(detect(map, origin_state()), std::vector<int>{0});
 }
 
-TEST(FrontendDetectable, BehindTheCameraIsNotDetected) {
+TEST(DetectionDetectable, BehindTheCameraIsNotDetected) {
   // Facing the camera (its normal points at it) and lit, but behind it.
   const auto map = single({0.0, 0.0, -1000.0}, {0.0, 0.0, 1.0}, 0.3);
   const Eigen::Vector3d sun(0.0, 0.0, 1.0);
@@ -107,7 +47,7 @@ TEST(FrontendDetectable, BehindTheCameraIsNotDetected) {
   EXPECT_EQ(detect(front, origin_state()).size(), 1u);
 }
 
-TEST(FrontendDetectable, OutsideTheFieldOfViewIsNotDetected) {
+TEST(DetectionDetectable, OutsideTheFieldOfViewIsNotDetected) {
   // Half field of view 15 degrees: tan(15°) 1000 = 268 m.
   const auto map = single({300.0, 0.0, 1000.0}, {0.0, 0.0, -1.0}, 0.3);
   EXPECT_TRUE(detect(map, origin_state()).empty());
@@ -115,7 +55,7 @@ TEST(FrontendDetectable, OutsideTheFieldOfViewIsNotDetected) {
   EXPECT_EQ(detect(inside, origin_state()).size(), 1u);
 }
 
-TEST(FrontendDetectable, FacingAwayIsNotDetected) {
+TEST(DetectionDetectable, FacingAwayIsNotDetected) {
   const auto away = single({0.0, 0.0, 1000.0}, {0.0, 0.0, 1.0}, 0.3);
   EXPECT_TRUE(detect(away, origin_state()).empty());
   // 80 degrees off the line of sight exceeds the default max_view_angle_rad (69 degrees).
@@ -129,7 +69,7 @@ TEST(FrontendDetectable, FacingAwayIsNotDetected) {
   EXPECT_EQ(detect(oblique, origin_state(), wide).size(), 1u);
 }
 
-TEST(FrontendDetectable, OutsideTheBrightnessWindowIsNotDetected) {
+TEST(DetectionDetectable, OutsideTheBrightnessWindowIsNotDetected) {
   const Eigen::Vector3d q(0.0, 0.0, 1000.0), n(0.0, 0.0, -1.0);
   // b = 550 albedo / 255: 0.0216 (dark), 2.16 (saturated), 0.647 (in [0.08, 0.97]).
   EXPECT_TRUE(detect(single(q, n, 0.01), origin_state()).empty());
@@ -147,7 +87,7 @@ TEST(FrontendDetectable, OutsideTheBrightnessWindowIsNotDetected) {
   EXPECT_TRUE(detect(single(q, n, 0.3), origin_state(), deprived).empty());
 }
 
-TEST(FrontendDetectable, InTheLensRegionIsNotDetected) {
+TEST(DetectionDetectable, InTheLensRegionIsNotDetected) {
   const auto map = single({0.0, 0.0, 1000.0}, {0.0, 0.0, -1.0}, 0.3);
   const auto cam = test_camera();
   FaultScenario damage;
@@ -160,7 +100,7 @@ TEST(FrontendDetectable, InTheLensRegionIsNotDetected) {
   EXPECT_EQ(detect(map, origin_state(), damage).size(), 1u);
 }
 
-TEST(FrontendDetectable, MeshVisibilityIsHonoured) {
+TEST(DetectionDetectable, MeshVisibilityIsHonoured) {
   const auto map = wall(3, 100.0);
   EXPECT_EQ(detect(map, origin_state()).size(), 9u);
   cffdi::MeshVisibility vis;
@@ -174,7 +114,7 @@ TEST(FrontendDetectable, MeshVisibilityIsHonoured) {
   EXPECT_THROW(detect(map, origin_state(), {}, wrong), cffdi::InvalidArgument);
 }
 
-TEST(FrontendDetectable, RejectsBadInput) {
+TEST(DetectionDetectable, RejectsBadInput) {
   const auto map = wall(3, 100.0);
   const auto cam = test_camera();
   State x = origin_state();
@@ -193,7 +133,7 @@ TEST(FrontendDetectable, RejectsBadInput) {
                cffdi::InvalidArgument);
 }
 
-TEST(FrontendGeometric, NoiselessDetectionIsTheProjectionOfTheDetectableSet) {
+TEST(DetectionGeometric, NoiselessDetectionIsTheProjectionOfTheDetectableSet) {
   const auto map = wall(20, 250.0);
   const auto cam = test_camera();
   // A tilted attitude and an offset position, so that the frames are not trivially aligned; a
@@ -216,7 +156,7 @@ TEST(FrontendGeometric, NoiselessDetectionIsTheProjectionOfTheDetectableSet) {
   }
 }
 
-TEST(FrontendGeometric, PixelNoiseHasTheConfiguredStandardDeviation) {
+TEST(DetectionGeometric, PixelNoiseHasTheConfiguredStandardDeviation) {
   const auto map = single({10.0, 20.0, 1000.0}, {0.0, 0.0, -1.0}, 0.3);
   const auto cam = test_camera();
   const Eigen::Vector2d truth = cam.project(Eigen::Vector3d(10.0, 20.0, 1000.0));
@@ -240,7 +180,7 @@ TEST(FrontendGeometric, PixelNoiseHasTheConfiguredStandardDeviation) {
   }
 }
 
-TEST(FrontendGeometric, BlurLossFollowsTheStreakModel) {
+TEST(DetectionGeometric, BlurLossFollowsTheStreakModel) {
   // One landmark off the axis, a spin about z: its streak is t_exp fx ω r / z exactly.
   const Eigen::Vector3d q(200.0, 0.0, 1000.0);
   const auto map = single(q, {0.0, 0.0, -1.0}, 0.3);
@@ -277,7 +217,7 @@ TEST(FrontendGeometric, BlurLossFollowsTheStreakModel) {
   }
 }
 
-TEST(FrontendGeometric, BlurLossGrowsWithSpin) {
+TEST(DetectionGeometric, BlurLossGrowsWithSpin) {
   const auto map = wall(20, 250.0);
   const auto cam = test_camera();
   FaultScenario spin;
@@ -303,19 +243,7 @@ TEST(FrontendGeometric, BlurLossGrowsWithSpin) {
   EXPECT_LT(previous, 200.0);
 }
 
-FaultScenario damage_scenario(const PinholeCamera& cam, double rate) {
-  FaultScenario f;
-  f.kind = FaultKind::SensorDamage;
-  f.severity = 1.0;
-  f.lens_centre_px = Eigen::Vector2d(cam.cx() - 60.0, cam.cy() + 40.0);
-  f.lens_radius_px = 50.0;
-  f.spurious_rate = rate;
-  f.stuck_pixels.resize(3, 2);
-  f.stuck_pixels << 200.0, 290.0, 170.0, 300.0, 210.0, 320.0;
-  return f;
-}
-
-TEST(FrontendGeometric, SpuriousCountHasThePoissonMean) {
+TEST(DetectionGeometric, SpuriousCountHasThePoissonMean) {
   const auto cam = test_camera();
   const LandmarkMap empty(Points(0, 3), Points(0, 3), Eigen::VectorXd(0));
   const FaultScenario f = damage_scenario(cam, 12.5);
@@ -337,7 +265,7 @@ TEST(FrontendGeometric, SpuriousCountHasThePoissonMean) {
   EXPECT_NEAR(sum2 / n - mean * mean, 12.5, 0.1 * 12.5);  // Poisson: variance = mean
 }
 
-TEST(FrontendGeometric, StuckPixelsAreIdenticalAcrossFrames) {
+TEST(DetectionGeometric, StuckPixelsAreIdenticalAcrossFrames) {
   const auto cam = test_camera();
   const auto map = wall(20, 250.0);
   const FaultScenario f = damage_scenario(cam, 5.0);
@@ -365,7 +293,7 @@ TEST(FrontendGeometric, StuckPixelsAreIdenticalAcrossFrames) {
   }
 }
 
-TEST(FrontendGeometric, SeverityZeroScenariosDetectLikeTheHealthyOne) {
+TEST(DetectionGeometric, SeverityZeroScenariosDetectLikeTheHealthyOne) {
   const auto cam = test_camera();
   const auto map = wall(20, 250.0);
   const State x = origin_state({0.5, 0.0, 0.0}, {0.0, 0.01, 0.3});
@@ -381,7 +309,7 @@ TEST(FrontendGeometric, SeverityZeroScenariosDetectLikeTheHealthyOne) {
   }
 }
 
-TEST(FrontendGeometric, VisuallyDeprivedNarrowsTheSet) {
+TEST(DetectionGeometric, VisuallyDeprivedNarrowsTheSet) {
   const auto cam = test_camera();
   // Albedo spread over (0, 1]: brightness 0.02 .. 2.2 across the wall.
   LandmarkMap map = wall(20, 250.0);
@@ -395,134 +323,6 @@ TEST(FrontendGeometric, VisuallyDeprivedNarrowsTheSet) {
     EXPECT_LT(deprived.size(), healthy.size());
     EXPECT_TRUE(std::includes(healthy.begin(), healthy.end(), deprived.begin(), deprived.end()));
   }
-}
-
-// Brute-force mutual nearest neighbours, the reference for the sweep in associate.
-std::vector<int> brute_force_associate(const Pixels& pixels, const Pixels& predicted,
-                                       const std::vector<int>& ids, double gate) {
-  const auto nearest = [gate](const Eigen::Vector2d& p, const Pixels& set) {
-    int best = -1;
-    double best_d = gate;
-    for (Eigen::Index k = 0; k < set.rows(); ++k) {
-      const double d = (set.row(k).transpose() - p).norm();
-      if (d <= best_d && (best < 0 || d < best_d)) {
-        best = static_cast<int>(k);
-        best_d = d;
-      }
-    }
-    return best;
-  };
-  std::vector<int> out(static_cast<std::size_t>(pixels.rows()), -1);
-  for (Eigen::Index j = 0; j < pixels.rows(); ++j) {
-    const int k = nearest(pixels.row(j).transpose(), predicted);
-    if (k >= 0 && nearest(predicted.row(k).transpose(), pixels) == j) {
-      out[static_cast<std::size_t>(j)] = ids[static_cast<std::size_t>(k)];
-    }
-  }
-  return out;
-}
-
-TEST(FrontendAssociate, RecoversTheTruthAtTheTruthState) {
-  const auto cam = test_camera();
-  const auto map = wall(20, 250.0);  // neighbours 25 px apart
-  GeometricDetectionConfig c;
-  c.pixel_noise_px = 0.5;
-  std::mt19937_64 rng(19);
-  const FaultScenario damage = damage_scenario(cam, 25.0);
-  std::size_t total = 0, correct = 0;
-  for (int trial = 0; trial < 20; ++trial) {
-    const State x = cffdi::make_state({5.0 * trial, -3.0 * trial, 0.0}, {0.0, 0.0, 0.0},
-                                      cffdi::quat_exp(Eigen::Vector3d(0.0, 0.0, 0.05 * trial)),
-                                      Eigen::Vector3d::Zero());
-    const Detections d = cffdi::detect_geometric(map, cam, x, kSun, c, damage, rng);
-    const auto ids = cffdi::associate(d.pixels, map, cam, x, c, {});
-    ASSERT_EQ(ids.size(), d.truth_landmark.size());
-    for (std::size_t k = 0; k < ids.size(); ++k) {
-      if (d.truth_landmark[k] >= 0) {
-        ++total;
-        correct += ids[k] == d.truth_landmark[k];
-      }
-    }
-  }
-  ASSERT_GT(total, 4000u);
-  // Spurious and stuck features (in the lens disc) may take the hidden landmarks there, but
-  // never a true detection's own landmark, which is nearer than any of them.
-  EXPECT_GE(static_cast<double>(correct), 0.99 * static_cast<double>(total));
-}
-
-TEST(FrontendAssociate, RejectsBeyondTheGate) {
-  const auto cam = test_camera();
-  const auto map = wall(20, 250.0);
-  const State x = origin_state();
-  std::mt19937_64 rng(20);
-  const Detections d = cffdi::detect_geometric(map, cam, x, kSun, noiseless(), {}, rng);
-  cffdi::AssociationConfig gate;
-  gate.gate_px = 6.0;
-  Pixels near = d.pixels;
-  near.col(0).array() += 5.0;
-  Pixels far = d.pixels;
-  far.col(0).array() += 4.0;
-  far.col(1).array() += 4.6;  // 6.09 px away, neighbours 25 px apart
-  const auto ids_near = cffdi::associate(near, map, cam, x, noiseless(), gate);
-  const auto ids_far = cffdi::associate(far, map, cam, x, noiseless(), gate);
-  EXPECT_EQ(ids_near, d.truth_landmark);
-  for (const int id : ids_far) EXPECT_EQ(id, -1);
-  gate.gate_px = 0.0;
-  EXPECT_THROW(cffdi::associate(near, map, cam, x, noiseless(), gate), cffdi::InvalidArgument);
-}
-
-TEST(FrontendAssociate, MatchesBruteForceMutualNearestNeighbours) {
-  const auto cam = test_camera();
-  // A random cloud: dense, so that many detections compete for one prediction.
-  std::mt19937_64 rng(21);
-  std::uniform_real_distribution<double> xy(-250.0, 250.0);
-  const int n = 600;
-  Points p(n, 3), normals(n, 3);
-  for (int i = 0; i < n; ++i) {
-    p.row(i) << xy(rng), xy(rng), 1000.0;
-    normals.row(i) << 0.0, 0.0, -1.0;
-  }
-  const LandmarkMap map(p, normals, Eigen::VectorXd::Constant(n, 0.3));
-  const State x = origin_state();
-  Pixels predicted(0, 2);
-  std::vector<int> ids;
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d pc = p.row(i).transpose();
-    if (!cam.in_fov(pc)) continue;
-    predicted.conservativeResize(predicted.rows() + 1, 2);
-    predicted.row(predicted.rows() - 1) = cam.project(pc).transpose();
-    ids.push_back(i);
-  }
-  std::uniform_real_distribution<double> u(-0.5, 511.5);
-  Pixels pixels(500, 2);
-  for (int j = 0; j < 500; ++j) pixels.row(j) << u(rng), u(rng);
-  const auto got = cffdi::associate(pixels, map, cam, x, noiseless(), {});
-  EXPECT_EQ(got, brute_force_associate(pixels, predicted, ids, 6.0));
-  EXPECT_GT(std::count_if(got.begin(), got.end(), [](int id) { return id >= 0; }), 50);
-  // A landmark is matched at most once.
-  std::set<int> used;
-  for (const int id : got) {
-    if (id >= 0) {
-      EXPECT_TRUE(used.insert(id).second);
-    }
-  }
-}
-
-TEST(FrontendAssociate, IgnoresLandmarksFacingAwayAtThePrediction) {
-  const auto cam = test_camera();
-  const auto map = single({0.0, 0.0, 1000.0}, {0.0, 0.0, 1.0}, 0.3);
-  Pixels pixels(1, 2);
-  pixels << cam.cx(), cam.cy();
-  EXPECT_EQ(cffdi::associate(pixels, map, cam, origin_state(), noiseless(), {}),
-            std::vector<int>{-1});
-  const auto facing = single({0.0, 0.0, 1000.0}, {0.0, 0.0, -1.0}, 0.3);
-  EXPECT_EQ(cffdi::associate(pixels, facing, cam, origin_state(), noiseless(), {}),
-            std::vector<int>{0});
-  // A NaN detection matches nothing and disturbs nothing.
-  Pixels with_nan(2, 2);
-  with_nan << std::nan(""), 3.0, cam.cx(), cam.cy();
-  EXPECT_EQ(cffdi::associate(with_nan, facing, cam, origin_state(), noiseless(), {}),
-            (std::vector<int>{-1, 0}));
 }
 
 }  // namespace

@@ -1,7 +1,6 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -9,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "cffdi/backend.h"
 #include "cffdi/error.h"
+#include "cffdi/pnp.h"
 
 namespace cffdi {
 namespace {
@@ -18,10 +17,8 @@ namespace {
 using Points = Eigen::Matrix<double, Eigen::Dynamic, 3>;
 using Pixels = Eigen::Matrix<double, Eigen::Dynamic, 2>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
-using Matrix12d = Eigen::Matrix<double, 12, 12>;
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kGm = 3.5;  // the default 340 m body at 2.6 g/cm^3
 
 // The camera of the default scenario.
 PinholeCamera make_camera() { return PinholeCamera::from_fov(512, 512, 30.0 * kPi / 180.0, 0.05); }
@@ -115,19 +112,15 @@ double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];
 }
-
-TEST(BackendStatus, NamesAreStable) {
+TEST(PnpStatus, NamesAreStable) {
   EXPECT_EQ(pose_status_name(PoseStatus::Ok), "ok");
   EXPECT_EQ(pose_status_name(PoseStatus::TooFewCorrespondences), "too_few_correspondences");
   EXPECT_EQ(pose_status_name(PoseStatus::RansacFailed), "ransac_failed");
   EXPECT_EQ(pose_status_name(PoseStatus::RefinementFailed), "refinement_failed");
   EXPECT_EQ(pose_status_name(PoseStatus::NonFinite), "non_finite");
-  EXPECT_EQ(update_status_name(UpdateStatus::Accepted), "accepted");
-  EXPECT_EQ(update_status_name(UpdateStatus::Rejected), "rejected");
-  EXPECT_EQ(update_status_name(UpdateStatus::Skipped), "skipped");
 }
 
-TEST(BackendPnp, RecoversTheExactPoseWithoutNoise) {
+TEST(Pnp, RecoversTheExactPoseWithoutNoise) {
   std::mt19937_64 rng(1);
   const PinholeCamera camera = make_camera();
   for (int trial = 0; trial < 20; ++trial) {
@@ -143,7 +136,7 @@ TEST(BackendPnp, RecoversTheExactPoseWithoutNoise) {
   }
 }
 
-TEST(BackendPnp, IsAccurateWithHalfPixelNoise) {
+TEST(Pnp, IsAccurateWithHalfPixelNoise) {
   std::mt19937_64 rng(2);
   const PinholeCamera camera = make_camera();
   std::vector<double> dp, dq;
@@ -166,7 +159,7 @@ TEST(BackendPnp, IsAccurateWithHalfPixelNoise) {
   EXPECT_LT(median(dq), 2.5e-3);
 }
 
-TEST(BackendPnp, RansacAndHuberBeatSolvePnpWith30PercentOutliers) {
+TEST(Pnp, RansacAndHuberBeatSolvePnpWith30PercentOutliers) {
   std::mt19937_64 rng(3);
   const PinholeCamera camera = make_camera();
   std::vector<double> ours_p, peer_p, ours_q, peer_q;
@@ -193,7 +186,7 @@ TEST(BackendPnp, RansacAndHuberBeatSolvePnpWith30PercentOutliers) {
   EXPECT_GT(median(peer_q), 10.0 * median(ours_q));
 }
 
-TEST(BackendPnp, TooFewCorrespondencesIsAStatus) {
+TEST(Pnp, TooFewCorrespondencesIsAStatus) {
   std::mt19937_64 rng(4);
   const PinholeCamera camera = make_camera();
   const Scene s = make_scene(rng, 5, 0.0);
@@ -215,7 +208,7 @@ TEST(BackendPnp, TooFewCorrespondencesIsAStatus) {
             PoseStatus::TooFewCorrespondences);
 }
 
-TEST(BackendPnp, FewerInliersThanTheMinimumIsRansacFailed) {
+TEST(Pnp, FewerInliersThanTheMinimumIsRansacFailed) {
   std::mt19937_64 rng(5);
   const PinholeCamera camera = make_camera();
   Scene s = make_scene(rng, 40, 0.5);
@@ -225,7 +218,7 @@ TEST(BackendPnp, FewerInliersThanTheMinimumIsRansacFailed) {
   EXPECT_TRUE(e.inliers.empty());
 }
 
-TEST(BackendPnp, CallerErrorsThrow) {
+TEST(Pnp, CallerErrorsThrow) {
   std::mt19937_64 rng(6);
   const PinholeCamera camera = make_camera();
   const Scene s = make_scene(rng, 30, 0.0);
@@ -248,7 +241,7 @@ TEST(BackendPnp, CallerErrorsThrow) {
   bad([](PnpConfig& c) { c.min_inliers = 2; });
 }
 
-TEST(BackendPnp, NonFiniteRowsAreAStatus) {
+TEST(Pnp, NonFiniteRowsAreAStatus) {
   std::mt19937_64 rng(7);
   const PinholeCamera camera = make_camera();
   Scene s = make_scene(rng, 50, 0.0);
@@ -260,7 +253,7 @@ TEST(BackendPnp, NonFiniteRowsAreAStatus) {
   EXPECT_EQ(estimate_pose_opencv_only(s.points, s.pixels, camera).status, PoseStatus::NonFinite);
 }
 
-TEST(BackendPnp, DegenerateConfigurationsAreNotOk) {
+TEST(Pnp, DegenerateConfigurationsAreNotOk) {
   std::mt19937_64 rng(8);
   const PinholeCamera camera = make_camera();
   Scene s = make_scene(rng, 60, 0.0);
@@ -290,7 +283,7 @@ TEST(BackendPnp, DegenerateConfigurationsAreNotOk) {
   EXPECT_FALSE(estimate_pose_opencv_only(same.points, same.pixels, camera).ok());
 }
 
-TEST(BackendPnp, PriorRescuesAStarvedRansacAndCannotSpoilAGoodOne) {
+TEST(Pnp, PriorRescuesAStarvedRansacAndCannotSpoilAGoodOne) {
   std::mt19937_64 rng(9);
   const PinholeCamera camera = make_camera();
   PnpConfig starved = half_pixel_pnp();
@@ -324,7 +317,7 @@ TEST(BackendPnp, PriorRescuesAStarvedRansacAndCannotSpoilAGoodOne) {
   EXPECT_LT((a.position - b.position).norm(), 1e-9);
 }
 
-TEST(BackendPnp, WithoutRefinementTheRansacPoseIsReturned) {
+TEST(Pnp, WithoutRefinementTheRansacPoseIsReturned) {
   std::mt19937_64 rng(10);
   const PinholeCamera camera = make_camera();
   PnpConfig raw = half_pixel_pnp();
@@ -342,7 +335,7 @@ TEST(BackendPnp, WithoutRefinementTheRansacPoseIsReturned) {
   EXPECT_LE(median(refined_p), median(raw_p) * 1.05);
 }
 
-TEST(BackendPnp, OpencvOnlyRecoversTheExactPoseWithoutNoise) {
+TEST(Pnp, OpencvOnlyRecoversTheExactPoseWithoutNoise) {
   std::mt19937_64 rng(11);
   const PinholeCamera camera = make_camera();
   const Scene s = make_scene(rng, 150, 0.0);
@@ -356,7 +349,7 @@ TEST(BackendPnp, OpencvOnlyRecoversTheExactPoseWithoutNoise) {
 // NEES of [δp, δθ] over 200 noisy frames. For a consistent covariance each NEES is chi-square
 // with 6 dof, so their mean is 6 with a standard deviation of sqrt(12 / 200) = 0.24; the test
 // accepts [5.2, 6.8], the two-sided 0.999 interval of that mean.
-TEST(BackendPnp, CovarianceIsConsistent) {
+TEST(Pnp, CovarianceIsConsistent) {
   std::mt19937_64 rng(12);
   const PinholeCamera camera = make_camera();
   PnpConfig config = half_pixel_pnp();
@@ -379,264 +372,6 @@ TEST(BackendPnp, CovarianceIsConsistent) {
   RecordProperty("mean_nees", std::to_string(mean_nees));
   EXPECT_GT(mean_nees, 5.2);
   EXPECT_LT(mean_nees, 6.8);
-}
-
-// --- EKF ---------------------------------------------------------------------------------------
-
-Dynamics make_dynamics() {
-  Environment env;
-  env.gm_m3_s2 = kGm;
-  return Dynamics(SpacecraftParams{}, env);
-}
-
-State orbit_state() {
-  const double r = 1000.0;
-  return make_state({r, 0.0, 0.0}, {0.0, std::sqrt(kGm / r), 0.0},
-                    quat_exp(Eigen::Vector3d(0.3, -1.2, 0.4)), {0.002, -0.001, 0.003});
-}
-
-Eigen::Vector3d torque_at(double t) {
-  return {2e-4 * std::sin(0.3 * t), -1e-4 * std::cos(0.2 * t), 1.5e-4 * std::sin(0.1 * t + 1.0)};
-}
-
-PoseEstimate measure(const State& truth, double sigma_p, double sigma_q, std::mt19937_64& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  PoseEstimate m;
-  m.status = PoseStatus::Ok;
-  m.position = truth.segment<3>(kPosition) + sigma_p * Eigen::Vector3d(n(rng), n(rng), n(rng));
-  m.attitude = quat_multiply(truth.segment<4>(kAttitude),
-                             quat_exp(sigma_q * Eigen::Vector3d(n(rng), n(rng), n(rng))));
-  m.covariance.setZero();
-  m.covariance.diagonal() << Eigen::Vector3d::Constant(sigma_p * sigma_p),
-      Eigen::Vector3d::Constant(sigma_q * sigma_q);
-  return m;
-}
-
-Matrix12d initial_covariance() {
-  Eigen::Matrix<double, 12, 1> sd;
-  sd << Eigen::Vector3d::Constant(30.0), Eigen::Vector3d::Constant(0.05),
-      Eigen::Vector3d::Constant(0.05), Eigen::Vector3d::Constant(0.01);
-  return sd.cwiseProduct(sd).asDiagonal();
-}
-
-State perturbed(const State& x, std::mt19937_64& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  StateTangent d;
-  for (int i = 0; i < 12; ++i) d[i] = n(rng);
-  d.segment<3>(kTangentPosition) *= 20.0;
-  d.segment<3>(kTangentVelocity) *= 0.03;
-  d.segment<3>(kTangentAttitude) *= 0.03;
-  d.segment<3>(kTangentRate) *= 0.005;
-  return state_plus(x, d);
-}
-
-bool spd(const Matrix12d& p) {
-  if (!p.allFinite() || (p - p.transpose()).cwiseAbs().maxCoeff() != 0.0) return false;
-  const Eigen::SelfAdjointEigenSolver<Matrix12d> eig(p);
-  return eig.eigenvalues().minCoeff() > 0.0;
-}
-
-TEST(BackendEkf, TransitionIsTheTangentJacobianOfTheStep) {
-  const Dynamics d = make_dynamics();
-  EkfConfig config;
-  config.process_noise_density.setZero();
-  Ekf ekf(d, config);
-  const State x = orbit_state();
-  const Eigen::Vector3d u = torque_at(3.0);
-  const double dt = 0.1;
-  ekf.initialize(x, Matrix12d::Identity());
-  ekf.predict(u, dt);
-  // Central differences of step(x ⊕ δ) ⊖ step(x) with steps scaled to each block.
-  const State y = d.step(x, u, dt);
-  Matrix12d phi;
-  for (int k = 0; k < 12; ++k) {
-    const double h = k < 3 ? 1e-2 : (k < 6 ? 1e-5 : 1e-6);
-    StateTangent e = StateTangent::Zero();
-    e[k] = h;
-    phi.col(k) = (state_difference(d.step(state_plus(x, e), u, dt), y) -
-                  state_difference(d.step(state_plus(x, -e), u, dt), y)) /
-                 (2.0 * h);
-  }
-  const Matrix12d expected = phi * phi.transpose();
-  EXPECT_LT((ekf.covariance() - expected).cwiseAbs().maxCoeff(), 1e-6);
-  EXPECT_LT((ekf.state() - y).cwiseAbs().maxCoeff(), 1e-15);
-}
-
-TEST(BackendEkf, ConvergesOnAnOrbitWithNoisyPoses) {
-  const Dynamics d = make_dynamics();
-  Ekf ekf(d, EkfConfig{});
-  std::mt19937_64 rng(20);
-  State truth = orbit_state();
-  ekf.initialize(perturbed(truth, rng), initial_covariance());
-  const double sigma_p = 2.0, sigma_q = 2e-3, dt = 0.02;
-  double sum_p = 0.0, sum_q = 0.0;
-  int counted = 0, accepted = 0;
-  const int frames = 600;  // 60 s at 10 Hz
-  for (int frame = 0; frame < frames; ++frame) {
-    for (int k = 0; k < 5; ++k) {
-      const Eigen::Vector3d u = torque_at((frame * 5 + k) * dt);
-      truth = d.step(truth, u, dt);
-      ekf.predict(u, dt);
-    }
-    accepted += ekf.update_pose(measure(truth, sigma_p, sigma_q, rng)) == UpdateStatus::Accepted;
-    if (frame >= frames - 200) {
-      const StateTangent e = state_difference(ekf.state(), truth);
-      sum_p += e.segment<3>(kTangentPosition).squaredNorm();
-      sum_q += e.segment<3>(kTangentAttitude).squaredNorm();
-      ++counted;
-    }
-  }
-  EXPECT_GE(accepted, frames - 5);  // a 0.999 gate rejects about one good measurement in 1000
-  const double rms_p = std::sqrt(sum_p / counted);
-  const double rms_q = std::sqrt(sum_q / counted);
-  // The measurement's own 3-D error is sqrt(3) sigma = 3.5 m and 3.5e-3 rad.
-  EXPECT_LT(rms_p, sigma_p);
-  EXPECT_LT(rms_q, sigma_q);
-  EXPECT_LT((ekf.state().segment<3>(kVelocity) - truth.segment<3>(kVelocity)).norm(), 0.05);
-}
-
-TEST(BackendEkf, CovarianceStaysSymmetricPositiveDefiniteOver2000Frames) {
-  const Dynamics d = make_dynamics();
-  Ekf ekf(d, EkfConfig{});
-  std::mt19937_64 rng(21);
-  State truth = orbit_state();
-  ekf.initialize(perturbed(truth, rng), initial_covariance());
-  int rejected = 0, skipped = 0, accepted = 0;
-  for (int frame = 0; frame < 2000; ++frame) {
-    for (int k = 0; k < 5; ++k) {
-      const Eigen::Vector3d u = torque_at((frame * 5 + k) * 0.02);
-      truth = d.step(truth, u, 0.02);
-      ekf.predict(u, 0.02);
-    }
-    PoseEstimate m = measure(truth, 1.0, 1e-3, rng);
-    if (frame % 13 == 6) m = measure(truth, 1e-3, 1e-6, rng);  // near-singular innovation
-    if (frame % 17 == 8) m.covariance *= 1e4;                  // nearly uninformative
-    // A 100 m jump is consistent with a 100 m sigma, so the weak frames carry no outlier.
-    const bool outlier = frame % 7 == 3 && frame % 17 != 8;
-    if (outlier) m.position += Eigen::Vector3d(100.0, -50.0, 30.0);
-    bool bad = false;
-    if (frame % 11 == 5) m.status = PoseStatus::RansacFailed, bad = true;
-    if (frame % 19 == 9) m.covariance(0, 0) = -1.0, bad = true;  // not positive definite
-    if (frame % 23 == 10) m.position.x() = std::numeric_limits<double>::quiet_NaN(), bad = true;
-    const UpdateStatus status = ekf.update_pose(m);
-    if (bad) {
-      ASSERT_EQ(status, UpdateStatus::Skipped) << "frame " << frame;
-      ++skipped;
-    } else if (outlier) {
-      ASSERT_EQ(status, UpdateStatus::Rejected) << "frame " << frame;
-      ++rejected;
-    } else {
-      accepted += status == UpdateStatus::Accepted ? 1 : 0;
-    }
-    ASSERT_TRUE(spd(ekf.covariance())) << "frame " << frame;
-    ASSERT_TRUE(ekf.state().allFinite());
-  }
-  EXPECT_GT(rejected, 200);
-  EXPECT_GT(skipped, 250);
-  EXPECT_GT(accepted, 1200);  // of ~1300 good measurements; the 0.999 gate drops a few
-  EXPECT_LT(state_difference(ekf.state(), truth).segment<3>(kTangentPosition).norm(), 3.0);
-}
-
-TEST(BackendEkf, GateRejectsA100mJumpAndLeavesTheState) {
-  const Dynamics d = make_dynamics();
-  Ekf ekf(d, EkfConfig{});
-  std::mt19937_64 rng(22);
-  State truth = orbit_state();
-  ekf.initialize(perturbed(truth, rng), initial_covariance());
-  for (int frame = 0; frame < 100; ++frame) {
-    truth = d.step(truth, Eigen::Vector3d::Zero(), 0.1);
-    ekf.predict(Eigen::Vector3d::Zero(), 0.1);
-    ekf.update_pose(measure(truth, 1.0, 1e-3, rng));
-  }
-  truth = d.step(truth, Eigen::Vector3d::Zero(), 0.1);
-  ekf.predict(Eigen::Vector3d::Zero(), 0.1);
-  const State before = ekf.state();
-  const Matrix12d p_before = ekf.covariance();
-  PoseEstimate jump = measure(truth, 1.0, 1e-3, rng);
-  jump.position += Eigen::Vector3d(0.0, 100.0, 0.0);
-  EXPECT_EQ(ekf.update_pose(jump), UpdateStatus::Rejected);
-  EXPECT_GT(ekf.last_innovation_chi2(), EkfConfig{}.gate_chi2);
-  EXPECT_EQ(ekf.state(), before);
-  EXPECT_EQ(ekf.covariance(), p_before);
-  // The same measurement without the jump passes.
-  jump.position -= Eigen::Vector3d(0.0, 100.0, 0.0);
-  EXPECT_EQ(ekf.update_pose(jump), UpdateStatus::Accepted);
-  EXPECT_LT(ekf.last_innovation_chi2(), EkfConfig{}.gate_chi2);
-}
-
-TEST(BackendEkf, SkippedLeavesTheStateAsPredicted) {
-  const Dynamics d = make_dynamics();
-  Ekf ekf(d, EkfConfig{});
-  std::mt19937_64 rng(23);
-  const State truth = orbit_state();
-  ekf.initialize(truth, initial_covariance());
-  ekf.predict(torque_at(0.0), 0.1);
-  const State predicted = ekf.state();
-  const Matrix12d p = ekf.covariance();
-  for (const PoseStatus status : {PoseStatus::TooFewCorrespondences, PoseStatus::RansacFailed,
-                                  PoseStatus::RefinementFailed, PoseStatus::NonFinite}) {
-    PoseEstimate m = measure(truth, 1.0, 1e-3, rng);
-    m.status = status;
-    EXPECT_EQ(ekf.update_pose(m), UpdateStatus::Skipped);
-    EXPECT_EQ(ekf.state(), predicted);
-    EXPECT_EQ(ekf.covariance(), p);
-    EXPECT_TRUE(std::isnan(ekf.last_innovation_chi2()));
-  }
-}
-
-TEST(BackendEkf, UpdateMovesTowardsTheMeasurementByTheGain) {
-  const Dynamics d = make_dynamics();
-  Ekf ekf(d, EkfConfig{});
-  const State x = orbit_state();
-  Matrix12d p0 = Matrix12d::Identity() * 1e-2;
-  p0.block<3, 3>(0, 0) = Eigen::Matrix3d::Identity() * 4.0;
-  ekf.initialize(x, p0);
-  PoseEstimate m;
-  m.status = PoseStatus::Ok;
-  m.position = x.segment<3>(kPosition) + Eigen::Vector3d(3.0, 0.0, 0.0);
-  m.attitude = quat_multiply(x.segment<4>(kAttitude), quat_exp(Eigen::Vector3d(0.0, 0.1, 0.0)));
-  m.covariance = Matrix6d::Identity() * 1e-2;
-  m.covariance.block<3, 3>(0, 0) = Eigen::Matrix3d::Identity() * 4.0;
-  ASSERT_EQ(ekf.update_pose(m), UpdateStatus::Accepted);
-  // Equal prior and measurement variances, no cross terms: the estimate goes half way.
-  const StateTangent e = state_difference(ekf.state(), x);
-  EXPECT_NEAR(e[0], 1.5, 1e-12);
-  EXPECT_NEAR(e[kTangentAttitude + 1], 0.05, 1e-12);
-  EXPECT_NEAR(ekf.covariance()(0, 0), 2.0, 1e-12);
-  // The attitude block, halved, then rotated by the reset Jacobian (which keeps the variance
-  // along the correction and mixes the other two by a rotation of about 0.05 rad).
-  EXPECT_NEAR(ekf.covariance()(kTangentAttitude + 1, kTangentAttitude + 1), 5e-3, 1e-12);
-  const Eigen::Matrix3d p_att = ekf.covariance().block<3, 3>(kTangentAttitude, kTangentAttitude);
-  EXPECT_NEAR(p_att.trace(), 1.5e-2, 1e-5);
-  EXPECT_NEAR(ekf.last_innovation_chi2(), 9.0 / 8.0 + 0.01 / 0.02, 1e-9);
-}
-
-TEST(BackendEkf, CallerErrorsThrow) {
-  const Dynamics d = make_dynamics();
-  Ekf ekf(d, EkfConfig{});
-  EXPECT_FALSE(ekf.initialized());
-  EXPECT_THROW(ekf.predict(Eigen::Vector3d::Zero(), 0.1), InvalidArgument);
-  EXPECT_THROW(ekf.update_pose(PoseEstimate{}), InvalidArgument);
-  State x = orbit_state();
-  Matrix12d not_spd = Matrix12d::Identity();
-  not_spd(3, 3) = -1.0;
-  EXPECT_THROW(ekf.initialize(x, not_spd), InvalidArgument);
-  Matrix12d asym = Matrix12d::Identity();
-  asym(0, 1) = 0.5;
-  EXPECT_THROW(ekf.initialize(x, asym), InvalidArgument);
-  State nan = x;
-  nan[4] = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_THROW(ekf.initialize(nan, Matrix12d::Identity()), InvalidArgument);
-  ekf.initialize(x, Matrix12d::Identity());
-  EXPECT_TRUE(ekf.initialized());
-  EXPECT_THROW(ekf.predict(Eigen::Vector3d::Zero(), 0.0), InvalidArgument);
-  EXPECT_THROW(ekf.predict(Eigen::Vector3d::Constant(std::nan("")), 0.1), InvalidArgument);
-  EkfConfig bad;
-  bad.gate_chi2 = 0.0;
-  EXPECT_THROW(Ekf(d, bad), InvalidArgument);
-  bad = EkfConfig{};
-  bad.process_noise_density[2] = -1.0;
-  EXPECT_THROW(Ekf(d, bad), InvalidArgument);
 }
 
 }  // namespace

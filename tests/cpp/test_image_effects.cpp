@@ -6,159 +6,24 @@
 #include <random>
 #include <vector>
 
+#include "cffdi/corners.h"
 #include "cffdi/error.h"
 #include "cffdi/faults.h"
-#include "cffdi/image_frontend.h"
+#include "cffdi/image_effects.h"
+#include "support.h"
 
+// What the effects do to the image is checked partly through the corner detector, which is what
+// the pipeline sees of them.
 namespace cffdi {
 namespace {
 
-using Image = std::vector<std::uint8_t>;
-using Corners = Eigen::Matrix<double, Eigen::Dynamic, 2>;
-
-constexpr int kSize = 160;
-
-Corners detect(const Image& image, int height, int width,
-               const ImageDetectionConfig& config = ImageDetectionConfig()) {
-  return detect_corners(image.data(), height, width, config);
-}
-
-// Distance from `point` to the nearest corner (infinity if there is none).
-double nearest(const Corners& corners, const Eigen::Vector2d& point) {
-  double best = INFINITY;
-  for (Eigen::Index i = 0; i < corners.rows(); ++i) {
-    best = std::min(best, (corners.row(i).transpose() - point).norm());
-  }
-  return best;
-}
-
-// Dark Gaussian dots (sigma 1.5 px, `depth` DN deep on `ground`) at sub-pixel centres, sampled
-// at the pixel centres: a blob like a landmark's pit, whose centre the refinement must recover.
-Image dots_image(const std::vector<Eigen::Vector2d>& centres, double ground = 200.0,
-                 double depth = 150.0) {
-  Image image(kSize * kSize);
-  for (int v = 0; v < kSize; ++v) {
-    for (int u = 0; u < kSize; ++u) {
-      double value = ground;
-      for (const auto& c : centres) {
-        const double r2 = (Eigen::Vector2d(u, v) - c).squaredNorm();
-        value -= depth * std::exp(-r2 / (2.0 * 1.5 * 1.5));
-      }
-      image[v * kSize + u] = static_cast<std::uint8_t>(std::lround(value));
-    }
-  }
-  return image;
-}
-
-std::vector<Eigen::Vector2d> dot_centres() {
-  std::vector<Eigen::Vector2d> centres;
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> frac(0.0, 1.0);
-  for (int i = 0; i < 5; ++i) {
-    for (int j = 0; j < 5; ++j) {
-      centres.emplace_back(20.0 + 30.0 * i + frac(rng), 20.0 + 30.0 * j + frac(rng));
-    }
-  }
-  return centres;
-}
-
-// A checkerboard of 16 px squares whose crossings sit at (x0 + 16 i, y0 + 16 j), rendered
-// with 16 x 16 supersampling so edges cross pixels with the right partial coverage.
-Image checkerboard(double x0, double y0) {
-  Image image(kSize * kSize);
-  constexpr int kSub = 16;
-  for (int v = 0; v < kSize; ++v) {
-    for (int u = 0; u < kSize; ++u) {
-      int white = 0;
-      for (int a = 0; a < kSub; ++a) {
-        for (int b = 0; b < kSub; ++b) {
-          const double x = u - 0.5 + (a + 0.5) / kSub - x0;
-          const double y = v - 0.5 + (b + 0.5) / kSub - y0;
-          const long cell = static_cast<long>(std::floor(x / 16.0) + std::floor(y / 16.0));
-          white += (cell % 2 == 0) ? 1 : 0;
-        }
-      }
-      image[v * kSize + u] =
-          static_cast<std::uint8_t>(std::lround(40.0 + 180.0 * white / (kSub * kSub)));
-    }
-  }
-  return image;
-}
-
-TEST(ImageFrontendDetect, FindsDotCentresToATenthOfAPixel) {
-  const auto centres = dot_centres();
-  const Corners corners = detect(dots_image(centres), kSize, kSize);
-  EXPECT_EQ(corners.rows(), static_cast<Eigen::Index>(centres.size()));
-  for (const auto& c : centres) EXPECT_LT(nearest(corners, c), 0.2) << c.transpose();
-}
-
-TEST(ImageFrontendDetect, SubpixelRefinementBeatsThePixelGrid) {
-  const auto centres = dot_centres();
-  ImageDetectionConfig config;
-  config.subpixel = false;
-  const Corners coarse = detect(dots_image(centres), kSize, kSize, config);
-  const Corners fine = detect(dots_image(centres), kSize, kSize);
-  double coarse_sum = 0.0;
-  double fine_sum = 0.0;
-  for (const auto& c : centres) {
-    coarse_sum += nearest(coarse, c);
-    fine_sum += nearest(fine, c);
-  }
-  EXPECT_LT(fine_sum, 0.5 * coarse_sum);
-}
-
-TEST(ImageFrontendDetect, FindsCheckerboardCrossings) {
-  const double x0 = 7.3;
-  const double y0 = 12.6;
-  const Corners corners = detect(checkerboard(x0, y0), kSize, kSize);
-  int crossings = 0;
-  for (int i = 1; i < 9; ++i) {
-    for (int j = 1; j < 9; ++j) {
-      const Eigen::Vector2d c(x0 + 16.0 * i, y0 + 16.0 * j);
-      if (c.x() > kSize - 8 || c.y() > kSize - 8) continue;  // too near the border
-      ++crossings;
-      EXPECT_LT(nearest(corners, c), 0.2) << c.transpose();
-    }
-  }
-  EXPECT_GT(crossings, 40);
-}
-
-TEST(ImageFrontendDetect, ConstantImagesHaveNoCorners) {
-  for (const int value : {0, 128, 255}) {
-    const Image image(kSize * kSize, static_cast<std::uint8_t>(value));
-    EXPECT_EQ(detect(image, kSize, kSize).rows(), 0) << value;
-  }
-  const Image one_pixel(1, 7);
-  EXPECT_EQ(detect(one_pixel, 1, 1).rows(), 0);
-}
-
-TEST(ImageFrontendDetect, MaxFeaturesBoundsTheCount) {
-  ImageDetectionConfig config;
-  config.max_features = 7;
-  EXPECT_EQ(detect(dots_image(dot_centres()), kSize, kSize, config).rows(), 7);
-}
-
-TEST(ImageFrontendDetect, RejectsBadArguments) {
-  const Image image(kSize * kSize, 100);
-  const ImageDetectionConfig ok;
-  EXPECT_THROW(detect_corners(nullptr, kSize, kSize, ok), InvalidArgument);
-  EXPECT_THROW(detect_corners(image.data(), 0, kSize, ok), InvalidArgument);
-  EXPECT_THROW(detect_corners(image.data(), kSize, -1, ok), InvalidArgument);
-  auto bad = ok;
-  bad.max_features = 0;
-  EXPECT_THROW(detect(image, kSize, kSize, bad), InvalidArgument);
-  bad = ok;
-  bad.quality_level = 0.0;
-  EXPECT_THROW(detect(image, kSize, kSize, bad), InvalidArgument);
-  bad.quality_level = NAN;
-  EXPECT_THROW(detect(image, kSize, kSize, bad), InvalidArgument);
-  bad = ok;
-  bad.min_distance_px = -1.0;
-  EXPECT_THROW(detect(image, kSize, kSize, bad), InvalidArgument);
-  bad = ok;
-  bad.block_size = 0;
-  EXPECT_THROW(detect(image, kSize, kSize, bad), InvalidArgument);
-}
+using testing::Corners;
+using testing::Image;
+using testing::detect;
+using testing::dot_centres;
+using testing::dots_image;
+using testing::kSize;
+using testing::nearest;
 
 FaultScenario sensor_damage() {
   FaultScenario f;
@@ -178,7 +43,7 @@ ImageNoiseConfig no_noise() {
   return n;
 }
 
-TEST(ImageFrontendEffects, ReadNoiseHasTheConfiguredDeviation) {
+TEST(ImageEffects, ReadNoiseHasTheConfiguredDeviation) {
   Image image(256 * 256, 128);
   std::mt19937_64 rng(1);
   ImageNoiseConfig noise;
@@ -197,7 +62,7 @@ TEST(ImageFrontendEffects, ReadNoiseHasTheConfiguredDeviation) {
   EXPECT_NEAR(std::sqrt(sum2 / n - mean * mean), std::sqrt(4.0 + 1.0 / 12.0), 0.03);
 }
 
-TEST(ImageFrontendEffects, ReadNoiseIsClippedAtTheRails) {
+TEST(ImageEffects, ReadNoiseIsClippedAtTheRails) {
   Image image(64 * 64, 0);
   std::fill(image.begin() + 32 * 64, image.end(), 255);
   std::mt19937_64 rng(2);
@@ -221,7 +86,7 @@ bool in_stuck_block(const FaultScenario& fault, int u, int v) {
   return false;
 }
 
-TEST(ImageFrontendEffects, LensDiscLosesTheSceneAndStuckBlocksStay) {
+TEST(ImageEffects, LensDiscLosesTheSceneAndStuckBlocksStay) {
   FaultScenario fault = sensor_damage();
   fault.spurious_rate = 0.0;
   std::mt19937_64 rng(3);
@@ -252,7 +117,7 @@ TEST(ImageFrontendEffects, LensDiscLosesTheSceneAndStuckBlocksStay) {
   EXPECT_GE(std::unique(levels.begin(), levels.end()) - levels.begin(), 4);
 }
 
-TEST(ImageFrontendEffects, LensDiscAddsPoissonSpeckles) {
+TEST(ImageEffects, LensDiscAddsPoissonSpeckles) {
   FaultScenario fault = sensor_damage();
   fault.stuck_pixels.resize(0, 2);
   fault.spurious_rate = 10.0;
@@ -277,7 +142,7 @@ TEST(ImageFrontendEffects, LensDiscAddsPoissonSpeckles) {
   EXPECT_NEAR(saturated / (9.0 * kFrames), fault.spurious_rate, 0.6);
 }
 
-TEST(ImageFrontendEffects, StuckBlocksAreDetectedAtTheSamePlaceEveryFrame) {
+TEST(ImageEffects, StuckBlocksAreDetectedAtTheSamePlaceEveryFrame) {
   FaultScenario fault = sensor_damage();
   fault.spurious_rate = 0.0;
   std::mt19937_64 rng(4);
@@ -300,7 +165,7 @@ TEST(ImageFrontendEffects, StuckBlocksAreDetectedAtTheSamePlaceEveryFrame) {
   }
 }
 
-TEST(ImageFrontendEffects, SensorDamageWithoutARegionOnlySaturatesStuckPixels) {
+TEST(ImageEffects, SensorDamageWithoutARegionOnlySaturatesStuckPixels) {
   FaultScenario fault = sensor_damage();
   fault.lens_radius_px = 0.0;
   std::mt19937_64 rng(10);
@@ -311,7 +176,7 @@ TEST(ImageFrontendEffects, SensorDamageWithoutARegionOnlySaturatesStuckPixels) {
   EXPECT_EQ(white, 9 * fault.stuck_pixels.rows());
 }
 
-TEST(ImageFrontendEffects, HugeAndOffImageLensesAreClipped) {
+TEST(ImageEffects, HugeAndOffImageLensesAreClipped) {
   FaultScenario fault = sensor_damage();
   fault.lens_radius_px = 1e12;  // covers the whole image
   fault.stuck_pixels.resize(2, 2);
@@ -325,7 +190,7 @@ TEST(ImageFrontendEffects, HugeAndOffImageLensesAreClipped) {
   EXPECT_EQ(flat, kSize * kSize);
 }
 
-TEST(ImageFrontendEffects, VisuallyDeprivedClipsOutsideTheWindow) {
+TEST(ImageEffects, VisuallyDeprivedClipsOutsideTheWindow) {
   Image image(256);
   for (int i = 0; i < 256; ++i) image[i] = static_cast<std::uint8_t>(i);
   FaultScenario fault;
@@ -347,7 +212,7 @@ TEST(ImageFrontendEffects, VisuallyDeprivedClipsOutsideTheWindow) {
   EXPECT_EQ(healthy, image);
 }
 
-TEST(ImageFrontendEffects, VisuallyDeprivedRemovesTheTextureOutsideTheWindow) {
+TEST(ImageEffects, VisuallyDeprivedRemovesTheTextureOutsideTheWindow) {
   FaultScenario fault;
   fault.kind = FaultKind::VisuallyDeprived;
   fault.window.low = 0.2;    // 51 DN
@@ -365,7 +230,7 @@ TEST(ImageFrontendEffects, VisuallyDeprivedRemovesTheTextureOutsideTheWindow) {
   }
 }
 
-TEST(ImageFrontendEffects, SameSeedSameImageOtherSeedOtherImage) {
+TEST(ImageEffects, SameSeedSameImageOtherSeedOtherImage) {
   const FaultScenario fault = sensor_damage();
   const Image base = dots_image(dot_centres());
   auto run = [&](std::uint64_t seed) {
@@ -378,7 +243,7 @@ TEST(ImageFrontendEffects, SameSeedSameImageOtherSeedOtherImage) {
   EXPECT_NE(run(11), run(12));
 }
 
-TEST(ImageFrontendEffects, ZeroNoiseAndNoFaultLeaveTheImageAlone) {
+TEST(ImageEffects, ZeroNoiseAndNoFaultLeaveTheImageAlone) {
   const Image base = dots_image(dot_centres());
   Image image = base;
   std::mt19937_64 rng(7);
@@ -388,7 +253,7 @@ TEST(ImageFrontendEffects, ZeroNoiseAndNoFaultLeaveTheImageAlone) {
   EXPECT_EQ(rng, before);  // nothing drawn
 }
 
-TEST(ImageFrontendEffects, RejectsBadArgumentsWithoutTouchingTheImage) {
+TEST(ImageEffects, RejectsBadArgumentsWithoutTouchingTheImage) {
   const Image base(kSize * kSize, 100);
   std::mt19937_64 rng(8);
   Image image = base;
@@ -413,21 +278,3 @@ TEST(ImageFrontendEffects, RejectsBadArgumentsWithoutTouchingTheImage) {
 
 }  // namespace
 }  // namespace cffdi
-
-namespace {
-
-TEST(ImageFrontendValidate, MinimumDistanceIsBoundedBeforeOpenCvSeesIt) {
-  std::vector<std::uint8_t> image(64 * 64);
-  std::mt19937_64 rng(0);
-  for (auto& p : image) p = static_cast<std::uint8_t>(rng() % 256);
-  cffdi::ImageDetectionConfig config;
-  config.min_distance_px = cffdi::kMaxCornerDistancePx;
-  EXPECT_GT(cffdi::detect_corners(image.data(), 64, 64, config).rows(), 0);
-  config.min_distance_px = 2.5e9;  // overflowed OpenCV's int grid and crashed
-  EXPECT_THROW(cffdi::detect_corners(image.data(), 64, 64, config), cffdi::InvalidArgument);
-  config = {};
-  config.block_size = cffdi::kMaxBlockSize + 1;
-  EXPECT_THROW(config.validate(), cffdi::InvalidArgument);
-}
-
-}  // namespace

@@ -1,6 +1,5 @@
-// The image-mode front-end: OpenCV feature detection on the rendered 8-bit image, and the faults
-// of faults.h applied to the image itself (the motion blur of δ1 is made by the renderer, which
-// averages sub-frame renders over the exposure).
+// The flight corner detector of the image mode: OpenCV feature detection on the camera's 8-bit
+// image, whose corners the pipeline associates with the map (association.h).
 //
 // Detector: Shi-Tomasi corners (cv::goodFeaturesToTrack), refined to subpixel accuracy by
 // Förstner's operator, which fits both a corner model (edges through the point) and a round
@@ -20,24 +19,12 @@
 // detections and less than half its localisation error, and beats it with block 3 and a 3 px
 // minimum distance (0.78 of the lit at 492 spurious); the misses are marks on dimly lit
 // (n.s < 0.1) or grazing ground. FAST t=20 has FAST's error and 1.6x the spurious.
-// Sensor noise: each pixel gets N(0, read_noise_dn^2) before quantisation, so that corners of a
-// static scene jitter between frames as they would on a real detector.
-// δ3: brightness outside [low, high] (the scenario's window, in pixel value / 255) is clipped
-// to black below and to white above, after the read noise, which leaves the region flat.
-// δ2 (applied last, over everything): the lens disc takes one uniform random grey level in
-// [0, 191] per frame, so the scene inside is lost; Poisson(spurious_rate) saturated 3 x 3
-// speckles appear at uniform random places inside it each frame, and the stuck pixels are
-// saturated 3 x 3 blocks at fixed places, which the detector finds at the same subpixel
-// position every frame. (Independent random values per pixel, tried first, make the detector
-// fire all over the disc, about one corner per 40 px^2 instead of λ <= 25 a frame, and hide
-// the stuck blocks, which then move by 1-3 px between frames.)
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
-#include <random>
 
-#include "cffdi/faults.h"
+#include "cffdi/camera.h"
 
 namespace cffdi {
 
@@ -60,22 +47,10 @@ struct ImageDetectionConfig {
   // [1, kMaxBlockSize].
   void validate() const;
 };
-
-struct ImageNoiseConfig {
-  double read_noise_dn = 2.0;
-
-  // Throws InvalidArgument for a negative or non-finite read noise.
-  void validate() const;
-};
-
 // Detected corners (N x 2, (u, v)) of a grey 8-bit image given as a row-major buffer of
 // height x width bytes. An all-black or all-white image gives no corners, never an error.
 Eigen::Matrix<double, Eigen::Dynamic, 2> detect_corners(const std::uint8_t* image, int height,
                                                         int width,
                                                         const ImageDetectionConfig& config);
-
-// Applies sensor noise and the fault's image-domain effects in place.
-void apply_image_effects(std::uint8_t* image, int height, int width, const FaultScenario& fault,
-                         const ImageNoiseConfig& noise, std::mt19937_64& rng);
 
 }  // namespace cffdi
