@@ -20,7 +20,7 @@ shadow):
 
 "cffdi" rows are the front-end's own C++ detector (``cffdi.detect_corners``: GFTT, block 5,
 minimum distance 4 px, quality 0.01 unless stated, then Förstner's refinement, which fits a
-corner and a round-blob model and keeps the better; see cpp/src/image_frontend.cpp); the
+corner and a round-blob model and keeps the better; see cpp/src/corners.cpp); the
 others are Python's cv2, which may be a newer OpenCV than the C++ library links (4.6; GFTT,
 cornerSubPix and FAST have not changed between them). It prints one table and never asserts a
 time.

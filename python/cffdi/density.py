@@ -1,7 +1,8 @@
 """Density fitting off the hot path: KDE bandwidths by cross-validation, mixtures by EM.
 
-The C++ core (``cffdi._core``, header ``cpp/include/cffdi/density.h``) evaluates the densities
-and the information metrics; this module only chooses their parameters with scikit-learn:
+The C++ core (``cffdi._core``, headers ``cpp/include/cffdi/density.h`` and ``information.h``)
+evaluates the densities and the information metrics; this module only chooses their parameters
+with scikit-learn:
 
 - :func:`select_bandwidth_factor` picks the factor ``h`` of a Gaussian KDE whose kernel
   covariance is ``h**2 * Sigma`` (``Sigma`` the data covariance), i.e. the factor that

@@ -21,7 +21,7 @@ def make_sampler(
     mesh: bool = True,
 ) -> CounterfactualSampler:
     """The scenario's counterfactual sampler: its map, camera, dynamics, pipeline and tests,
-    and the shape model's ray caster (``mesh=False``: frontend.h's fast approximation).
+    and the shape model's ray caster (``mesh=False``: detection.h's fast approximation).
 
     `severity` is the hypotheses' severity, one value or a (low, high) uniform prior.
     """

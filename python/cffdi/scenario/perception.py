@@ -1,7 +1,7 @@
 """Scenario sections of the perception system: the fault to inject, the pipeline's settings,
 the reliability tests' constants and the diagnosis. The C++ headers they feed (faults.h,
-frontend.h, backend.h, reliability.h, image_frontend.h, diagnoser.h) document the models behind
-each key.
+image_effects.h, detection.h, association.h, pnp.h, ekf.h, reliability.h, diagnoser.h) document
+the models behind each key.
 """
 
 from __future__ import annotations

@@ -1,9 +1,9 @@
 """The camera side of a frame: what the perception pipeline receives in each truth mode.
 
 Geometric mode: the paper's image formation, the C++ detection model on the truth state with
-the mesh's occlusion and cast shadows (frontend.h). Image mode: a rendered exposure (with the
-motion blur the state's motion makes), sensor noise and the fault's image effects, then
-OpenCV's corners inside the pipeline (image_frontend.h).
+the mesh's occlusion and cast shadows (detection.h). Image mode: a rendered exposure (with the
+motion blur the state's motion makes), sensor noise and the fault's image effects
+(image_effects.h), then OpenCV's corners inside the pipeline (corners.h).
 """
 
 from __future__ import annotations
