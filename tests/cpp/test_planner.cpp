@@ -8,7 +8,7 @@
 #include <thread>
 #include <vector>
 
-#include "cffdi/backend.h"
+#include "cffdi/ekf.h"
 #include "cffdi/error.h"
 #include "cffdi/planner.h"
 #include "support.h"

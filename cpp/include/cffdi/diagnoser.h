@@ -44,7 +44,7 @@
 //               and the caller's generator advances as without candidates. With no admissible
 //               torques the ED is δ_0 at the applied torque. The ED is fitted once per step;
 //               EI_w(u) = Σ_i w_i (D_detect^i + D_isolate^i) of the applied torque is measured
-//               against it with this step's weights (density.h's information_metrics).
+//               against it with this step's weights (information.h's information_metrics).
 // Scoring a control without a step (score_control): the same draws, fits and information
 // metrics as the step's EI, at any belief and torque, with the current weights (or given ones)
 // and against the ED last fitted, by a step or by fit_effect_distribution for a belief. The MCTS
@@ -67,12 +67,13 @@
 #include <random>
 #include <vector>
 
-#include "cffdi/backend.h"
 #include "cffdi/counterfactual.h"
 #include "cffdi/density.h"
+#include "cffdi/ekf.h"
 #include "cffdi/faults.h"
 #include "cffdi/fdi.h"
 #include "cffdi/geometry.h"
+#include "cffdi/information.h"
 
 namespace cffdi {
 
