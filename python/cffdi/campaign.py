@@ -1,5 +1,6 @@
 """Campaigns: closed-loop episodes over scenarios x methods x seeds, run in parallel into one
-results table, ``results.csv``, with a summary table and plot per scenario and method.
+results table, ``results.csv``, with a summary table and plot per scenario and method and the
+confusion matrices per severity and method (cffdi.confusion).
 
 An episode is identified by its key (scenario name, method, seed). Its row is appended to
 ``results.csv`` the moment it finishes, so a killed campaign keeps every finished episode and a
@@ -117,7 +118,14 @@ def run_campaign(
     rows = [by_key[episode.key] for episode in episodes]
     names = list(dict.fromkeys(episode.scenario.name for episode in episodes))
     table = summarise(rows, names, list(dict.fromkeys(methods)))
-    files = [results_path, write_table(table, out / "table.csv"), _plot(table, out)]
+    from cffdi.confusion import write_confusion
+
+    files = [
+        results_path,
+        write_table(table, out / "table.csv"),
+        _plot(table, out),
+        *write_confusion(rows, out),
+    ]
     return CampaignResult(rows, [e.key for e in pending], table, files)
 
 
@@ -189,6 +197,7 @@ def episode_row(summary: Mapping[str, Any]) -> Row:
         "within_0_4_s": within,
         "false_alarm": false_alarm,
         "fdi_ms": summary["step_time_ms"]["fdi"],
+        "planning_ms": summary["step_time_ms"]["planning"],
     }
     return {column: cell(values[column]) for column in COLUMNS}
 

@@ -20,13 +20,13 @@ COLUMNS = [
     *("scenario", "method", "seed", "mode", "true_fault", "severity", "fault_onset_s"),
     *("detected_at_s", "isolated_at_s", "isolated_fault", "within_0_4_s", "false_alarm"),
     *("pnp_success_rate", "position_error_rms_m", "attitude_error_rms_deg"),
-    *("tracking_error_rms", "mean_ei", "fdi_ms"),
+    *("tracking_error_rms", "tracking_error_max", "mean_ei", "fdi_ms", "planning_ms"),
 ]
 # Wall-clock medians: the only cells that differ between two runs of the same episode.
-TIMING_COLUMNS = ("fdi_ms",)
+TIMING_COLUMNS = ("fdi_ms", "planning_ms")
 TABLE_COLUMNS = [
-    *("scenario", "method", "episodes", "within_0_4_s", "false_alarms"),
-    "median_isolation_delay_s",
+    *("scenario", "method", "episodes", "correct_at_end", "within_0_4_s", "false_alarms"),
+    *("median_isolation_delay_s", "mean_ei"),
 ]
 
 Row = dict[str, str]
@@ -40,9 +40,11 @@ class TableRow:
     scenario: str
     method: str
     episodes: int
+    correct_at_end: float  # fraction whose last isolated fault is the true one (none included)
     within_0_4_s: float  # fraction; for a fault-free scenario, of episodes without an alarm
     false_alarms: int
     median_isolation_delay_s: float | None  # None without a fault or without an isolation
+    mean_ei: float | None  # over the episodes' mean EI; None for a method without one
 
 
 def cell(value: Any) -> str:
@@ -156,8 +158,10 @@ _CELL_RULES: dict[str, Callable[[str], str | None]] = {
     "position_error_rms_m": _float,
     "attitude_error_rms_deg": _float,
     "tracking_error_rms": _float,
+    "tracking_error_max": _float,
     "mean_ei": lambda t: _float(t, optional=True),
     "fdi_ms": _float,
+    "planning_ms": _float,
 }
 _HEADER = (",".join(COLUMNS) + "\n").encode()
 
@@ -213,14 +217,18 @@ def summarise(
                 and (onset := _number(r["fault_onset_s"])) is not None
             ]
             count = len(group)
+            eis = [ei for r in group if (ei := _number(r["mean_ei"])) is not None]
             table.append(
                 TableRow(
                     scenario=scenario,
                     method=method,
                     episodes=count,
+                    correct_at_end=sum(r["isolated_fault"] == r["true_fault"] for r in group)
+                    / max(count, 1),
                     within_0_4_s=sum(r["within_0_4_s"] == "True" for r in group) / max(count, 1),
                     false_alarms=sum(r["false_alarm"] == "True" for r in group),
                     median_isolation_delay_s=statistics.median(delays) if delays else None,
+                    mean_ei=statistics.fmean(eis) if eis else None,
                 )
             )
     return table
@@ -237,15 +245,20 @@ def write_table(table: Sequence[TableRow], path: Path) -> Path:
 
 def format_table(table: Sequence[TableRow]) -> str:
     """The table as aligned text, for a terminal."""
-    header = ["scenario", "method", "episodes", "within 0.4 s", "false alarms", "median delay [s]"]
+    header = [
+        *("scenario", "method", "episodes", "correct at end", "within 0.4 s", "false alarms"),
+        *("median delay [s]", "mean EI"),
+    ]
     lines = [
         [
             t.scenario,
             t.method,
             str(t.episodes),
+            f"{t.correct_at_end:.2f}",
             f"{t.within_0_4_s:.2f}",
             str(t.false_alarms),
             "-" if t.median_isolation_delay_s is None else f"{t.median_isolation_delay_s:.2f}",
+            "-" if t.mean_ei is None else f"{t.mean_ei:.4g}",
         ]
         for t in table
     ]

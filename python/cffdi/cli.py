@@ -29,7 +29,10 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run one closed-loop episode of a scenario")
     run.add_argument("scenario", type=Path, help="scenario TOML file")
     run.add_argument(
-        "--method", default="none", help="FDI method: none, passive (PF) or threshold (FB)"
+        "--method",
+        default="none",
+        help="FDI method: none, passive (PF), threshold (FB), active (AF: the MCTS planner) or"
+        " random (AB: random admissible perturbations)",
     )
     run.add_argument("--seed", type=int, default=None, help="seed (default: the scenario's)")
     run.add_argument("--out", required=True, help="output directory")
@@ -50,7 +53,8 @@ def _parser() -> argparse.ArgumentParser:
         "--methods",
         nargs="+",
         default=["passive", "threshold"],
-        help="FDI methods: passive (PF), threshold (FB) (default: both)",
+        help="FDI methods: passive (PF), threshold (FB), active (AF), random (AB)"
+        " (default: passive threshold)",
     )
     campaign.add_argument(
         "--seeds", type=int, default=10, help="number of seeds per scenario and method"

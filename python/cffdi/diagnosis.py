@@ -30,7 +30,7 @@ from cffdi.scenario.perception import FdiConfig
 from cffdi.scm import fault_hypotheses
 from cffdi.simulation import Simulation
 
-FDI_METHODS = ("passive", "threshold")
+FDI_METHODS = ("passive", "threshold", "active", "random")
 DENSITIES = {"gaussian": DensityModel.Gaussian, "kde": DensityModel.Kde}
 
 
@@ -69,7 +69,8 @@ class EpisodeDiagnoser:
         self.hypotheses = fault_hypotheses()
         self.rng = Rng(seed)
         self.sun = sim.sun_direction
-        self.core = make_diagnoser(sim) if method == "passive" else None
+        # The active methods weigh the evidence as PF does; only their torques differ.
+        self.core = make_diagnoser(sim) if method != "threshold" else None
 
     def step(
         self,

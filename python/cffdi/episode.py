@@ -1,6 +1,6 @@
 """One closed-loop episode: truth dynamics, the fault, the perception pipeline and the nominal
-attitude controller acting on the pipeline's estimate; one time-series row per camera frame and
-a summary with DESIGN.md's keys.
+attitude controller acting on the pipeline's estimate, perturbed by an active FDI method
+(cffdi.active); one time-series row per camera frame and a summary with DESIGN.md's keys.
 """
 
 from __future__ import annotations
@@ -30,13 +30,14 @@ from cffdi._core import (
     state_difference,
     state_plus,
 )
+from cffdi.active import ACTIVE_METHODS, ActiveControl, Perturbation
 from cffdi.diagnosis import EpisodeDiagnoser
 from cffdi.errors import CffdiError
 from cffdi.sampler import FAULT_KINDS
 from cffdi.simulation import Simulation
 from cffdi.world.sensing import perceive
 
-METHODS = ("none", "passive", "threshold")
+METHODS = ("none", "passive", "threshold", *ACTIVE_METHODS)
 TESTS = [f"r{j}" for j in range(1, 7)]
 STATISTICS = [f"s{j}" for j in range(1, 7)]
 
@@ -56,6 +57,7 @@ COLUMNS = [
     *state_columns(""),
     *state_columns("est_"),
     *(f"torque_{a}_nm" for a in "xyz"),
+    *(f"perturbation_{a}_nm" for a in "xyz"),
     "fault_active",
     "detections",
     "associated",
@@ -126,6 +128,7 @@ class _Clock:
 
     perception: list[float] = field(default_factory=list)
     fdi: list[float] = field(default_factory=list)
+    planning: list[float] = field(default_factory=list)
     control: list[float] = field(default_factory=list)
     dynamics: list[float] = field(default_factory=list)
 
@@ -155,11 +158,13 @@ def run_episode(
     seed = sim.scenario.seed if seed is None else int(seed)
     if seed < 0:
         raise CffdiError(f"seed must be >= 0, got {seed}")
-    streams = np.random.SeedSequence(seed).generate_state(4)
+    streams = np.random.SeedSequence(seed).generate_state(5)
     rng = np.random.default_rng(streams[0])
     sensor_rng = Rng(int(streams[1]))
     fault_rng = Rng(int(streams[2]))
     diagnoser = None if method == "none" else EpisodeDiagnoser(sim, method, int(streams[3]))
+    control = ActiveControl(sim, method, int(streams[4])) if method in ACTIVE_METHODS else None
+    perturbation = Perturbation(np.zeros(3), 0.0, False)
     healthy = sample_fault_scenario(FaultKind.none, 0.0, sim.camera, sim.healthy_window, fault_rng)
     fault: FaultScenario | None = None
 
@@ -216,7 +221,18 @@ def run_episode(
                     belief[3],
                 )
             )
-        rows[k] = _row(sim, t, x, result, torque, active, diagnoser, diagnosis)
+        if control is not None and diagnoser is not None and diagnosis is not None:
+            perturbation = control.choose(
+                diagnoser.core,
+                diagnosis,
+                np.asarray(result.estimate),
+                np.asarray(result.covariance),
+                pipeline.consecutive_rejections,
+                pipeline.clutter_density_per_px2,
+            )
+            if perturbation.probing:
+                clock.planning.append(perturbation.planning_ms)
+        rows[k] = _row(sim, t, x, result, torque, perturbation.torque, active, diagnoser, diagnosis)
         belief = (
             np.asarray(result.estimate),
             np.asarray(result.covariance),
@@ -225,7 +241,7 @@ def run_episode(
         )
         if k + 1 < sim.frame_count:
             x, torque, mean_torque = _fly_one_frame(
-                sim, pipeline, x, scenario_now, active, rng, clock
+                sim, pipeline, x, scenario_now, active, perturbation.torque, rng, clock
             )
 
     result = EpisodeResult(columns=list(COLUMNS), rows=rows, summary={})
@@ -253,10 +269,12 @@ def _fly_one_frame(
     x: NDArray[np.float64],
     fault: FaultScenario,
     active: bool,
+    perturbation: NDArray[np.float64],
     rng: np.random.Generator,
     clock: _Clock,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Integrate to the next frame; the controller runs at the dynamics rate on the estimate.
+    """Integrate to the next frame; the controller runs at the dynamics rate on the estimate,
+    and an active method's perturbation is added to its torque before the wheels saturate it.
 
     Returns the state, the last torque and the mean torque over the frame (the u of do(u)).
     """
@@ -268,6 +286,8 @@ def _fly_one_frame(
     for _ in range(sim.steps_per_frame):
         t0 = time.perf_counter()
         torque = sim.controller.torque(pipeline.estimate)  # saturated by the wheels model
+        if perturbation.any():
+            torque = sim.dynamics.saturate(torque + perturbation)
         t1 = time.perf_counter()
         disturbance = (
             dynamic_scene_torque(fault, x[10:13], torque, inertia) if active else np.zeros(3)
@@ -289,6 +309,7 @@ def _row(
     x: NDArray[np.float64],
     result: FrameResult,
     torque: NDArray[np.float64],
+    perturbation: NDArray[np.float64],
     active: bool,
     diagnoser: EpisodeDiagnoser | None,
     diagnosis: DiagnosisStep | None,
@@ -313,6 +334,7 @@ def _row(
             *x,
             *est,
             *torque,
+            *perturbation,
             float(active),
             result.detections,
             result.associated,
@@ -343,6 +365,7 @@ def _summary(
     ranges = np.linalg.norm(result.rows[:, 1:4], axis=1)
     r = result.reliability()
     has_fault = fault.kind != "none"
+    perturbed = [result.columns.index(f"perturbation_{a}_nm") for a in "xyz"]
     return {
         "scenario": scenario.name,
         "method": method,
@@ -359,6 +382,8 @@ def _summary(
         "attitude_error_rms_deg": _rms(result.column("attitude_error_deg")),
         "mean_range_m": float(np.mean(ranges)),
         "tracking_error_rms": _rms(result.column("tracking_error")),
+        "tracking_error_max": float(np.max(result.column("tracking_error"))),
+        "perturbed_share": float(np.mean(np.any(result.rows[:, perturbed] != 0.0, axis=1))),
         "pointing_error_rms_deg": _rms(pointing),
         "pointing_error_max_deg": float(np.max(pointing)),
         "reliability_mean": {t: float(np.nanmean(r[:, j])) for j, t in enumerate(TESTS)},

@@ -63,6 +63,13 @@ FROM_CORE = {
     "fdi.weight_floor": _core.DiagnoserConfig().weight_floor,
     "fdi.outlier_weight": _core.DiagnoserConfig().outlier_weight,
     "fdi.severity_prior": (_CF.severity_low, _CF.severity_high),
+    **{
+        f"active.{k}": getattr(_core.PlannerConfig(), k)
+        for k in (
+            *("depth", "simulations", "time_budget_ms", "exploration", "discount"),
+            *("widening", "tracking_weight", "tracking_tolerance", "hold_frames"),
+        )
+    },
 }
 
 # Keys with no C++ default: the scenario's own (the world, the orbit, the truth's noise and
@@ -79,6 +86,9 @@ SCENARIO_ONLY = {
     "fdi.start_s",
     # 0 is DiagnoserConfig's empty admissible_torques: the applied torque alone.
     "fdi.admissible_torque_nm",
+    # What only the episode's active control reads (cffdi.active): when to probe, and the
+    # admissible set's levels, from which the planner's perturbations are built.
+    "active.confidence", "active.probe", "active.perturbation_levels",
 }  # fmt: skip
 
 

@@ -26,6 +26,7 @@ WINDOW = _core.IlluminationWindow()
 IMAGE_NOISE = _core.ImageNoiseConfig()
 COUNTERFACTUAL = _core.CounterfactualConfig()
 DIAGNOSER = _core.DiagnoserConfig()
+PLANNER = _core.PlannerConfig()
 VARIANT = _core.FaultVariant()
 
 
@@ -58,6 +59,7 @@ __all__ = [
     "ENVIRONMENT",
     "GAINS",
     "IMAGE_NOISE",
+    "PLANNER",
     "PNP",
     "RELIABILITY",
     "SPACECRAFT",

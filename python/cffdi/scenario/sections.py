@@ -19,6 +19,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
+from cffdi.scenario.active import ActiveConfig
 from cffdi.scenario.core_defaults import (
     COUNTERFACTUAL,
     DETECTION,
@@ -272,6 +273,9 @@ class Scenario:
     perception: PerceptionConfig = section(PerceptionConfig, "The perception pipeline.")
     reliability: ReliabilityConfig = section(ReliabilityConfig, "The reliability tests.")
     fdi: FdiConfig = section(FdiConfig, "Fault detection and isolation.")
+    active: ActiveConfig = section(
+        ActiveConfig, "Active FDI: when it perturbs the controller, and the planner."
+    )
     source: Path | None = dataclasses.field(default=None, compare=False)
 
     def to_dict(self) -> dict[str, Any]:
