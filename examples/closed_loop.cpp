@@ -1,10 +1,13 @@
 // A closed loop as flight software would run it, with no Python: the spacecraft on a
 // Sun-terminator orbit 1 km from an Apophis-sized body, the camera at 10 Hz, the nadir-pointing
 // controller on the pipeline's estimate at 50 Hz, and passive FDI (the Diagnoser) at every frame
-// from 1 s on. A severe sensor damage strikes at 1.5 s; the run ends with the detection and
-// isolation times and the final weights.
+// from 1 s on. A fault strikes at 1.5 s (by default a severe sensor damage); the run ends with
+// the detection and isolation times and the final weights.
 //
-//   closed_loop [--active] [seconds] [seed] [shape.obj [scale]]
+//   closed_loop [--active] [--fault KIND] [--severity S] [seconds] [seed] [shape.obj [scale]]
+//
+// KIND is dynamic_scene, sensor_damage or visually_deprived, S in (0, 1] (1 severe, 0.35 mild).
+// The Diagnoser does not know either: its hypotheses take the library's severity prior.
 //
 // With --active the FDI is active (AF): while a fault is declared but no fault's weight has
 // reached kConfident, the MCTS planner (planner.h) plans at every FDI step and its perturbation
@@ -210,12 +213,29 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
+cffdi::FaultKind fault_kind(const std::string& name) {
+  for (const cffdi::FaultKind kind :
+       {cffdi::FaultKind::DynamicScene, cffdi::FaultKind::SensorDamage,
+        cffdi::FaultKind::VisuallyDeprived}) {
+    if (cffdi::fault_name(kind) == name) return kind;
+  }
+  throw cffdi::InvalidArgument("--fault must be dynamic_scene, sensor_damage or "
+                               "visually_deprived, got '" + name + "'");
+}
+
 int main(int argc, char** argv) {
   bool active = false;
+  std::string fault_arg = "sensor_damage";
+  double severity = 1.0;
   std::vector<const char*> args;
   for (int i = 1; i < argc; ++i) {
-    if (std::string(argv[i]) == "--active") {
+    const std::string a = argv[i];
+    if (a == "--active") {
       active = true;
+    } else if (a == "--fault" && i + 1 < argc) {
+      fault_arg = argv[++i];
+    } else if (a == "--severity" && i + 1 < argc) {
+      severity = std::atof(argv[++i]);
     } else {
       args.push_back(argv[i]);
     }
@@ -265,11 +285,11 @@ int main(int argc, char** argv) {
     pipeline.initialize(cffdi::state_plus(x, cffdi::sample_process_noise(sigma0, noise_rng)),
                         sigma0.array().square().matrix().asDiagonal());
 
-    // The FDI's model: the same map, mesh and pipeline settings, the severe hypotheses.
+    // The FDI's model: the same map, mesh and pipeline settings, the hypotheses with the library's
+    // severity prior (the truth's severity is not the Diagnoser's to know).
     cffdi::CounterfactualConfig model;
     model.steps_per_frame = kStepsPerFrame;
     model.dt = dt;
-    model.severity_low = 1.0;
     const std::vector<cffdi::FaultKind> hypotheses = {
         cffdi::FaultKind::None, cffdi::FaultKind::DynamicScene, cffdi::FaultKind::SensorDamage,
         cffdi::FaultKind::VisuallyDeprived};
@@ -278,7 +298,10 @@ int main(int argc, char** argv) {
                                      cffdi::ReliabilityRegistry::paper(), healthy, model, caster),
         hypotheses);
 
-    const cffdi::FaultKind truth = cffdi::FaultKind::SensorDamage;
+    const cffdi::FaultKind truth = fault_kind(fault_arg);
+    if (!(severity > 0.0 && severity <= 1.0)) {
+      throw cffdi::InvalidArgument("--severity must lie in (0, 1], got " + std::to_string(severity));
+    }
     const cffdi::FaultScenario none =
         cffdi::sample_fault_scenario(cffdi::FaultKind::None, 0.0, camera, healthy, fault_rng);
     cffdi::FaultScenario fault = none;
@@ -302,7 +325,7 @@ int main(int argc, char** argv) {
     for (int k = 0; k < frames; ++k) {
       const double t = k * kFrameDt;
       if (!struck && t >= kOnset - 1e-9) {
-        fault = cffdi::sample_fault_scenario(truth, 1.0, camera, healthy, fault_rng);
+        fault = cffdi::sample_fault_scenario(truth, severity, camera, healthy, fault_rng);
         struck = true;
       }
       const cffdi::MeshVisibility visibility =
@@ -349,14 +372,21 @@ int main(int argc, char** argv) {
       for (int s = 0; s < kStepsPerFrame; ++s) {
         const Eigen::Vector3d u =
             dynamics.saturate(controller.torque(pipeline.estimate()) + perturbation);
-        x = dynamics.step(x, u, dt, cffdi::sample_process_noise(process, noise_rng));
+        // The dynamic scene's spin: a disturbance that drives the rate about the optical axis.
+        const Eigen::Vector3d disturbance =
+            struck && truth == cffdi::FaultKind::DynamicScene
+                ? cffdi::dynamic_scene_torque(fault, x.segment<3>(cffdi::kRate), u,
+                                              dynamics.spacecraft().inertia_kg_m2)
+                : Eigen::Vector3d::Zero();
+        x = dynamics.step(x, u, dt, cffdi::sample_process_noise(process, noise_rng), disturbance);
         pipeline.predict(u, dt);
         mean_torque += u / kStepsPerFrame;
       }
     }
 
-    std::printf("fault:    %s, severe, from %.2f s; %zu FDI steps of %.2f ms (median)\n",
-                cffdi::fault_name(truth).c_str(), kOnset, fdi_ms.size(), median(fdi_ms));
+    std::printf("fault:    %s, severity %.2f, from %.2f s; %zu FDI steps of %.2f ms (median)\n",
+                cffdi::fault_name(truth).c_str(), severity, kOnset, fdi_ms.size(),
+                median(fdi_ms));
     if (active) {
       std::printf("active:   %zu plans of %.2f ms (median)\n", plan_ms.size(),
                   plan_ms.empty() ? 0.0 : median(plan_ms));
