@@ -75,7 +75,6 @@ class ActiveControl:
     def __init__(self, sim: Simulation, method: str, seed: int) -> None:
         if method not in ACTIVE_METHODS:
             raise CffdiError(f"method must be one of {ACTIVE_METHODS}, got {method!r}")
-        self.method = method
         self.sun = sim.sun_direction
         active = sim.scenario.active
         self.confidence = active.confidence
@@ -89,11 +88,7 @@ class ActiveControl:
         """Whether the method perturbs after this step (see the module's rule)."""
         if float(np.max(step.weights)) >= self.confidence and step.declared:
             return False
-        if self.when == "always":
-            return True
-        if self.when == "suspected":
-            return bool(step.declared) or step.max_log_likelihood_ratio > 0.0
-        return bool(step.declared)
+        return self.when == "always" or bool(step.declared)
 
     def choose(
         self,

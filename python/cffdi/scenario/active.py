@@ -21,12 +21,11 @@ class ActiveConfig:
         gt=0.0,
         le=1.0,
     )
-    probe: Literal["declared", "suspected", "always"] = setting(
+    probe: Literal["declared", "always"] = setting(
         "declared",
         "When an active method perturbs (until a weight reaches the confidence): once a fault"
-        " is declared; also while a fault explains the last frame better than δ0 (likelihood"
-        " ratio > 1); or from the FDI's start.",
-        choices=("declared", "suspected", "always"),
+        " is declared, or from the FDI's start.",
+        choices=("declared", "always"),
     )
     perturbation_levels: int = setting(
         2,
