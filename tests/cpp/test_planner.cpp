@@ -392,9 +392,13 @@ TEST_F(DiagnoserPlannerTests, ScoreControlIsTheStepsEi) {
   dc.admissible_torques = cffdi::admissible_perturbations(Eigen::Vector3d::Constant(0.01), 1);
   Diagnoser d = diagnoser(dc);
   const Eigen::Vector3d u(0.0, 0.0, 0.01);
+  // A healthy observation: the model's own mean under δ0 at this belief and torque.
+  std::mt19937_64 world(6);
+  CounterfactualSampler healthy = d.sampler();
+  const Eigen::VectorXd observed =
+      healthy.sample(x, covariance, u, FaultKind::None, sun, world).colwise().mean();
   std::mt19937_64 rng(5);
   std::mt19937_64 copy = rng;
-  Eigen::VectorXd observed = Eigen::VectorXd::Zero(6);
   const cffdi::DiagnosisStep s = d.step(x, covariance, u, observed, sun, rng);
   // Scoring the same draws against the step's ED gives the step's EI: per fault, and weighted
   // with the step's posterior weights (the step weighs its EI after its update).

@@ -90,7 +90,13 @@ inline Eigen::VectorXd default_test_noise() {
 
 struct DiagnoserConfig {
   // Likelihood-ratio threshold: a fault is declared when max_j p(r' | δ_j) / p(r' | δ_0) > tau.
-  double tau = 100.0;
+  // 1e5 (11.5 nats), not the 100 of one "decisive" step: a flight tests about a hundred steps,
+  // and a healthy frame that loses a few more features than usual (a blur or occlusion dip that
+  // the fit to 30 draws under-weights) scored up to 6 nats in fault-free flights, while every
+  // fault case scored more than 15 nats within 0.4 s of its onset (PF on the calibration
+  // flights: fault-free on the default, contact-binary and pitted bodies, seeds 0-29 / 0-19, and
+  // the default body's severe and mild cases, seeds 0-29; docs/counterfactual.md).
+  double tau = 1e5;
   // Smallest hypothesis weight, so a belief can recover (M · weight_floor < 1). The floor caps
   // what the weights remember at log(1 / weight_floor) nats against a hypothesis; with the
   // measured test noise one frame's evidence is tens of nats, so 1e-6 (13.8 nats) let one
