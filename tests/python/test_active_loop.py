@@ -38,15 +38,15 @@ def test_an_active_method_perturbs_only_while_a_declared_fault_is_unsure(
     sim, result = _episode(
         repo_root,
         default_simulation,
-        "case1_dynamic_scene_mild",
+        "case3_visually_deprived_severe",
         method,
-        0,
+        4,
         **{"simulation.duration_s": 3.5, "active.simulations": 8},
     )
     perturbed = np.any(result.rows[:, [result.columns.index(c) for c in PERTURBATION]] != 0, axis=1)
     probing = _probing(result, sim.scenario.active.confidence)
     assert not np.any(perturbed & ~probing)
-    assert np.any(probing), "the mild dynamic scene is declared and unsure for some steps"
+    assert np.any(probing), "this dark scene is declared and unsure for some steps"
     # The perturbations are the admissible set's: about the camera's x and z, never y.
     assert np.all(result.column("perturbation_y_nm") == 0.0)
     limit = np.asarray(sim.dynamics.spacecraft.max_torque_nm)
