@@ -92,6 +92,8 @@ CounterfactualSampler::CounterfactualSampler(LandmarkMap map, const PinholeCamer
   healthy_next_.resize(n);
   projected_prev_.resize(n);
   projected_next_.resize(n);
+  pose_terms_.resize(n);
+  pose_terms_ready_.assign(n, 0);
   pose_points_.resize(map_.size(), 3);
   window_.resize(2);
 }
@@ -237,6 +239,7 @@ void CounterfactualSampler::draw_belief(const State& x_prev_estimate, const Cova
   select_candidates(sun);
   cast_visibility(mean.segment<3>(kPosition), sun);
   // Every hypothesis but δ1 detects at these very states: their geometry is computed once.
+  std::fill(pose_terms_ready_.begin(), pose_terms_ready_.end(), 0);
   const GeometricDetectionConfig& detection = pipeline_.detection;
   for (std::size_t i = 0; i < belief_.size(); ++i) {
     project_landmarks(candidate_, camera_, belief_[i], sun, detection, projected_prev_[i],
@@ -278,30 +281,56 @@ std::pair<State, Covariance> CounterfactualSampler::predict_belief(
   return {filter.state(), filter.covariance()};
 }
 
+const Eigen::Matrix<double, 36, Eigen::Dynamic>& CounterfactualSampler::pose_terms(
+    std::size_t draw) {
+  Eigen::Matrix<double, 36, Eigen::Dynamic>& terms = pose_terms_[draw];
+  if (pose_terms_ready_[draw]) return terms;
+  const ProjectedLandmarks& projected = projected_next_[draw];
+  const Eigen::Matrix3d dcm =
+      quat_to_dcm(quat_normalize(projected.state.segment<4>(kAttitude)));
+  const auto n = static_cast<Eigen::Index>(projected.ids.size());
+  terms.resize(36, n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    Eigen::Map<Eigen::Matrix<double, 6, 6>>(terms.col(k).data()) =
+        pose_information_term(projected.camera_points.row(k).transpose(), dcm, camera_);
+  }
+  pose_terms_ready_[draw] = 1;
+  return terms;
+}
+
 State CounterfactualSampler::estimate_next(const ProjectedLandmarks& truth,
-                                           const Detections& detections, std::mt19937_64& rng,
-                                           UpdateStatus& verdict) {
+                                           const Detections& detections,
+                                           const Eigen::Matrix<double, 36, Eigen::Dynamic>* terms,
+                                           std::mt19937_64& rng, UpdateStatus& verdict) {
   verdict = UpdateStatus::Skipped;
   // The detected landmarks' camera-frame points: detections of landmarks come first, in the
   // increasing order of truth.ids (detection.h), so one walk pairs them.
   Eigen::Index n = 0;
   std::size_t row = 0;
+  Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();
   for (const int id : detections.truth_landmark) {
     if (id < 0) continue;
     while (row < truth.ids.size() && truth.ids[row] != id) ++row;
     if (row == truth.ids.size()) break;
-    pose_points_.row(n++) = truth.camera_points.row(static_cast<Eigen::Index>(row));
+    const auto r = static_cast<Eigen::Index>(row);
+    pose_points_.row(n++) = truth.camera_points.row(r);
+    // Summed in detection order, as pose_information sums its points.
+    if (terms != nullptr) {
+      information += Eigen::Map<const Eigen::Matrix<double, 6, 6>>(terms->col(r).data());
+    }
   }
   const PnpConfig& pnp = pipeline_.pnp;
   if (n < pnp.min_inliers) return prior_next_;
   const State& x = truth.state;
   const auto points = pose_points_.topRows(n);
-  const Eigen::Matrix3d dcm = quat_to_dcm(quat_normalize(x.segment<4>(kAttitude)));
-  PoseEstimate pose;
-  if (!pose_covariance(pose_information(points, dcm, camera_, pnp.pixel_sigma_px), points,
-                       pose.covariance)) {
-    return prior_next_;
+  if (terms == nullptr) {
+    const Eigen::Matrix3d dcm = quat_to_dcm(quat_normalize(x.segment<4>(kAttitude)));
+    information = pose_information(points, dcm, camera_, pnp.pixel_sigma_px);
+  } else {
+    information /= pnp.pixel_sigma_px * pnp.pixel_sigma_px;
   }
+  PoseEstimate pose;
+  if (!pose_covariance(information, points, pose.covariance)) return prior_next_;
   const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(pose.covariance);
   if (llt.info() != Eigen::Success) return prior_next_;
   std::normal_distribution<double> normal(0.0, 1.0);
@@ -374,7 +403,9 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
     Detections detected_prev = detect_projected(*prev, camera_, detection, fault, rng);
     Detections detected_next = detect_projected(*next, camera_, detection, fault, rng);
     UpdateStatus verdict = UpdateStatus::Skipped;
-    const State estimate = estimate_next(*next, detected_next, rng, verdict);
+    const State estimate = estimate_next(
+        *next, detected_next, next == &projected_next_[iu] ? &pose_terms(iu) : nullptr, rng,
+        verdict);
     verdicts[i] = static_cast<int>(verdict);
     if (clutter_probability_ > 0.0) {
       add_clutter(*prev, detected_prev, rng);

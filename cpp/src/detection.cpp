@@ -56,6 +56,13 @@ void project_unchecked(const LandmarkMap& map, const PinholeCamera& camera, cons
   const double brightness_scale = config.gain / 255.0;
   const bool use_occlusion = !visibility.occluded.empty();
   const bool use_shadow = !visibility.shadowed.empty();
+  // Whatever moves the camera blurs the image: the streak follows from the state's motion under
+  // every fault, the healthy camera included (its slow nadir-pointing motion streaks by a
+  // thousandth of a pixel, a slew by pixels).
+  const bool blur = camera.exposure_s() > 0.0;
+  const Eigen::Vector3d velocity_camera = dcm * x.segment<3>(kVelocity);
+  const Eigen::Vector3d rate = x.segment<3>(kRate);
+  const double inv_blur_scale = 1.0 / config.blur_scale_px;
   const Eigen::Index n = map.size();
   out.state = x;
   out.ids.clear();
@@ -64,6 +71,7 @@ void project_unchecked(const LandmarkMap& map, const PinholeCamera& camera, cons
     out.camera_points.resize(n, 3);
     out.pixels.resize(n, 2);
     out.brightness.resize(n);
+    out.blur_survival.resize(n);
     out.hidden_pixels.resize(n, 2);
   }
   Eigen::Index count = 0;
@@ -87,6 +95,12 @@ void project_unchecked(const LandmarkMap& map, const PinholeCamera& camera, cons
     out.camera_points.row(count) = p_camera.transpose();
     out.pixels.row(count) = pixel.transpose();
     out.brightness[count] = brightness_scale * map.albedo[i] * std::max(0.0, normal.dot(sun_unit));
+    if (blur) {
+      const Eigen::Vector3d v_app = -velocity_camera - rate.cross(p_camera);
+      out.blur_survival[count] = std::exp(-camera.blur_streak(p_camera, v_app) * inv_blur_scale);
+    } else {
+      out.blur_survival[count] = 1.0;
+    }
     ++count;
   }
 }
@@ -153,25 +167,12 @@ Detections detect_projected(const ProjectedLandmarks& projected, const PinholeCa
   const double sigma = config.pixel_noise_px;
   cv::RNG noise(rng());
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const double inv_blur_scale = 1.0 / config.blur_scale_px;
-  // Whatever moves the camera blurs the image: the streak follows from the state's motion under
-  // every fault, the healthy camera included (its slow nadir-pointing motion streaks by a
-  // thousandth of a pixel, a slew by pixels).
-  const State& x = projected.state;
-  const Eigen::Vector3d velocity_camera =
-      quat_to_dcm(quat_normalize(x.segment<4>(kAttitude))) * x.segment<3>(kVelocity);
-  const Eigen::Vector3d rate = x.segment<3>(kRate);
   const bool blur = camera.exposure_s() > 0.0;
   for (Eigen::Index k = 0; k < n_projected; ++k) {
     const Eigen::Vector2d pixel = projected.pixels.row(k).transpose();
     if (!selected(fault, lens, projected.brightness[k], pixel)) continue;
-    if (blur) {
-      const Eigen::Vector3d p_camera = projected.camera_points.row(k).transpose();
-      const Eigen::Vector3d v_app = -velocity_camera - rate.cross(p_camera);
-      const double streak = camera.blur_streak(p_camera, v_app);
-      // Lost with probability 1 - exp(-streak / scale), i.e. kept when u < exp(...).
-      if (unit(rng) >= std::exp(-streak * inv_blur_scale)) continue;
-    }
+    // Lost with probability 1 - exp(-streak / scale), i.e. kept when u < exp(...).
+    if (blur && unit(rng) >= projected.blur_survival[k]) continue;
     Eigen::Vector2d noisy = pixel;
     if (sigma > 0.0) {
       noisy.x() += noise.gaussian(sigma);

@@ -260,6 +260,17 @@ void set_pose(const CameraPose& pose, PoseEstimate* out) {
 
 }  // namespace
 
+namespace {
+
+// J_i = J_π(p_C,i) [-T, [p_C,i]x] of pose_information; `dpc` holds -T in its left columns.
+Eigen::Matrix<double, 2, 6> pose_jacobian(const Eigen::Vector3d& pc, const PinholeCamera& camera,
+                                          Eigen::Matrix<double, 3, 6>& dpc) {
+  dpc.rightCols<3>() = skew(pc);
+  return camera.projection_jacobian(pc) * dpc;
+}
+
+}  // namespace
+
 Eigen::Matrix<double, 6, 6> pose_information(
     const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3>>& camera_points,
     const Eigen::Matrix3d& dcm, const PinholeCamera& camera, double sigma_px,
@@ -273,13 +284,21 @@ Eigen::Matrix<double, 6, 6> pose_information(
   Eigen::Matrix<double, 3, 6> dpc;
   dpc.leftCols<3>() = -dcm;
   for (Eigen::Index i = 0; i < camera_points.rows(); ++i) {
-    const Eigen::Vector3d pc = camera_points.row(i).transpose();
-    dpc.rightCols<3>() = skew(pc);
-    const Eigen::Matrix<double, 2, 6> j = camera.projection_jacobian(pc) * dpc;
+    const Eigen::Matrix<double, 2, 6> j =
+        pose_jacobian(camera_points.row(i).transpose(), camera, dpc);
     const double w = weights == nullptr ? 1.0 : (*weights)[i];
     information.noalias() += w * j.transpose() * j;
   }
   return information / (sigma_px * sigma_px);
+}
+
+Eigen::Matrix<double, 6, 6> pose_information_term(const Eigen::Vector3d& camera_point,
+                                                  const Eigen::Matrix3d& dcm,
+                                                  const PinholeCamera& camera) {
+  Eigen::Matrix<double, 3, 6> dpc;
+  dpc.leftCols<3>() = -dcm;
+  const Eigen::Matrix<double, 2, 6> j = pose_jacobian(camera_point, camera, dpc);
+  return j.transpose() * j;
 }
 
 bool pose_covariance(const Eigen::Matrix<double, 6, 6>& information,

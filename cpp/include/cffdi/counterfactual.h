@@ -95,9 +95,11 @@
 // candidate map in their context, and the records' landmark ids index it.
 //
 // Shared geometry. Under δ0, δ2 and δ3 the draws detect at the same states x_{k-1}, x_k, so
-// their fault-independent geometry (detection.h's project_landmarks) is computed once per draw
-// and only the faults' selection and random effects run per hypothesis, with the same numbers
-// as a full detection.
+// their fault-independent geometry (detection.h's project_landmarks, the blur's survival odds
+// included) and each landmark's term of the pose information at x_k (pnp.h's
+// pose_information_term) are computed once per draw, and only the faults' selection, random
+// effects and the sum of their detections' terms run per hypothesis, with the same numbers as a
+// full detection and pose_information.
 //
 // Visibility. With a ray caster (raycast.h) the sampler casts the candidate landmarks' rays once
 // per call, after the candidates are chosen: occlusion from the belief's mean position for
@@ -223,9 +225,15 @@ class CounterfactualSampler {
   State propagate(const State& x, const Eigen::Vector3d& wheel_torque,
                   const FaultScenario* spin) const;
   // The pipeline's estimate at frame k from the draw's detections at its true state (see the
-  // estimator in the header comment).
+  // estimator in the header comment). `terms`, if given, holds truth's pose-information terms
+  // (pose_terms).
   State estimate_next(const ProjectedLandmarks& truth, const Detections& detections,
+                      const Eigen::Matrix<double, 36, Eigen::Dynamic>* terms,
                       std::mt19937_64& rng, UpdateStatus& verdict);
+  // pnp.h's pose_information_term of every landmark of projected_next_[draw], one column each,
+  // computed on the first call after draw_belief: the hypotheses that detect at healthy_next_
+  // sum them over their detections.
+  const Eigen::Matrix<double, 36, Eigen::Dynamic>& pose_terms(std::size_t draw);
   void fill_record(FrameRecord& record, Detections detections, const State& estimate,
                    double time_s) const;
   // Appends the association clutter of one frame to its detections (see above).
@@ -249,6 +257,8 @@ class CounterfactualSampler {
   std::vector<ProjectedLandmarks> projected_prev_;
   std::vector<ProjectedLandmarks> projected_next_;
   ProjectedLandmarks spun_prev_, spun_next_;  // δ1's own geometry, per draw
+  std::vector<Eigen::Matrix<double, 36, Eigen::Dynamic>> pose_terms_;  // see pose_terms
+  std::vector<char> pose_terms_ready_;
   // The mesh's answers for candidate_ at frames k-1 and k, shared by every draw; empty without a
   // caster.
   MeshVisibility visibility_prev_;

@@ -53,6 +53,10 @@ struct ProjectedLandmarks {
   Eigen::Matrix<double, Eigen::Dynamic, 3> camera_points;  // one row per id
   Eigen::Matrix<double, Eigen::Dynamic, 2> pixels;         // their noise-free projections
   Eigen::VectorXd brightness;                              // b_i, for the window of C(e)
+  // The chance that motion blur spares each landmark, exp(-streak / blur_scale_px) with the
+  // streak of `state`'s motion (1 without exposure): it does not depend on the fault, so
+  // callers that detect one state under several faults pay its exponential once.
+  Eigen::VectorXd blur_survival;
   // In view and facing, but occluded or in a cast shadow by the mesh's answers: never detected,
   // yet the association (association.h) still predicts them, so that a corner of the image near
   // one of their projections is matched to them (the counterfactual model's association clutter).

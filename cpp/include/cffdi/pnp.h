@@ -88,6 +88,13 @@ Eigen::Matrix<double, 6, 6> pose_information(
     const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3>>& camera_points,
     const Eigen::Matrix3d& dcm, const PinholeCamera& camera, double sigma_px,
     const Eigen::VectorXd* weights = nullptr);
+// One landmark's term J_i^T J_i of pose_information (unit weight and pixel noise): at unit
+// weights pose_information is the sum of the terms over the points, divided by σ², with the
+// same numbers. For callers that score many subsets of one set of points (the counterfactual
+// sampler, whose hypotheses detect different landmarks at one state).
+Eigen::Matrix<double, 6, 6> pose_information_term(const Eigen::Vector3d& camera_point,
+                                                  const Eigen::Matrix3d& dcm,
+                                                  const PinholeCamera& camera);
 // Its inverse into `covariance`, or false (covariance untouched) when a direction of the pose is
 // unobserved (Cholesky's estimate of the reciprocal condition number of the information, with
 // the position scaled by the mean depth of the points, below 1e-12) or the points are empty.
