@@ -10,15 +10,24 @@ namespace cffdi {
 
 namespace {
 
-void check_frame(const FrameRecord& frame, const LandmarkMap& map) {
+// Checks the frame's ids against the map, and says whether those >= 0 strictly increase, as
+// the geometric detection and the counterfactual sampler write them: then they are distinct
+// and the tests need no scratch to find the distinct ones.
+bool check_frame(const FrameRecord& frame, const LandmarkMap& map) {
   CFFDI_CHECK(frame.landmarks.size() == static_cast<std::size_t>(frame.pixels.rows()),
               "frame at t = " << frame.time_s << " has " << frame.pixels.rows()
                               << " pixels but " << frame.landmarks.size() << " landmark ids");
+  bool increasing = true;
+  int last = -1;
   for (const int id : frame.landmarks) {
     CFFDI_CHECK(id >= -1 && id < map.size(),
                 "frame at t = " << frame.time_s << " names landmark " << id << ", the map has "
                                 << map.size());
+    if (id < 0) continue;
+    increasing = increasing && id > last;
+    last = id;
   }
+  return increasing;
 }
 
 const FrameRecord& current(const std::vector<const FrameRecord*>& window) {
@@ -33,25 +42,24 @@ const FrameRecord& previous(const std::vector<const FrameRecord*>& window, const
   return *window[window.size() - 2];
 }
 
-// Calls visit(id) once per distinct landmark of the frame (ids >= 0), in detection order. `seen`
-// is scratch of the map's size, all zero on entry and on return.
+// Calls visit(id) once per distinct landmark of the frame (ids >= 0), in detection order.
+// `increasing` is check_frame's answer for the frame; otherwise a scratch of the map's size
+// marks the ids already visited.
 template <class Visit>
-void for_each_landmark(const FrameRecord& frame, std::vector<unsigned char>& seen,
+void for_each_landmark(const FrameRecord& frame, const LandmarkMap& map, bool increasing,
                        Visit&& visit) {
+  if (increasing) {
+    for (const int id : frame.landmarks) {
+      if (id >= 0) visit(id);
+    }
+    return;
+  }
+  std::vector<unsigned char> seen(static_cast<std::size_t>(map.size()), 0);
   for (const int id : frame.landmarks) {
     if (id < 0 || seen[static_cast<std::size_t>(id)]) continue;
     seen[static_cast<std::size_t>(id)] = 1;
     visit(id);
   }
-  for (const int id : frame.landmarks) {
-    if (id >= 0) seen[static_cast<std::size_t>(id)] = 0;
-  }
-}
-
-std::size_t distinct_landmarks(const FrameRecord& frame, std::vector<unsigned char>& seen) {
-  std::size_t n = 0;
-  for_each_landmark(frame, seen, [&n](int) { ++n; });
-  return n;
 }
 
 // The tests are public, so they may be called outside a registry, which checks the context.
@@ -82,9 +90,9 @@ class FeatureCountTest final : public ReliabilityTest {
                    const ReliabilityContext& context) const override {
     const FrameRecord& k = current(window);
     const LandmarkMap& map = map_of(context);
-    check_frame(k, map);
-    std::vector<unsigned char> seen(static_cast<std::size_t>(map.size()), 0);
-    return static_cast<double>(distinct_landmarks(k, seen));
+    std::size_t n = 0;
+    for_each_landmark(k, map, check_frame(k, map), [&n](int) { ++n; });
+    return static_cast<double>(n);
   }
 };
 
@@ -162,15 +170,14 @@ class SharpnessTest final : public ReliabilityTest {
     const FrameRecord& k = current(window);
     const LandmarkMap& map = map_of(context);
     const PinholeCamera& camera = camera_of(context);
-    check_frame(k, map);
+    const bool increasing = check_frame(k, map);
     const State& x = k.estimate;
     const Eigen::Matrix3d dcm = dcm_of(x);
     const Eigen::Vector3d v_camera = dcm * x.segment<3>(kVelocity);
     const Eigen::Vector3d rate = x.segment<3>(kRate);
-    std::vector<unsigned char> seen(static_cast<std::size_t>(map.size()), 0);
     std::size_t s1 = 0;
     double sum = 0.0;
-    for_each_landmark(k, seen, [&](int id) {
+    for_each_landmark(k, map, increasing, [&](int id) {
       ++s1;
       const Eigen::Vector3d p = camera_point(map, id, dcm, x);
       // A landmark behind the estimated camera has no image motion to speak of (it can only be
@@ -192,21 +199,33 @@ class OpticalFlowTest final : public ReliabilityTest {
     const FrameRecord& km1 = previous(window, "optical_flow");
     const LandmarkMap& map = map_of(context);
     const PinholeCamera& camera = camera_of(context);
-    check_frame(k, map);
-    check_frame(km1, map);
+    const bool increasing = check_frame(k, map);
+    const bool increasing_before = check_frame(km1, map);
     const Eigen::Matrix3d dcm_k = dcm_of(k.estimate);
     const Eigen::Matrix3d dcm_km1 = dcm_of(km1.estimate);
-    // in_before[id] marks Q_{k-1}; the pass over Q_k then visits the intersection.
-    std::vector<unsigned char> in_before(static_cast<std::size_t>(map.size()), 0);
-    for (const int id : km1.landmarks) {
-      if (id >= 0) in_before[static_cast<std::size_t>(id)] = 1;
+    // Whether a landmark of Q_k is in Q_{k-1}: with both frames' ids increasing, Q_k visits
+    // them in increasing order and one walk over Q_{k-1} answers; otherwise in_before[id]
+    // marks Q_{k-1}.
+    std::vector<unsigned char> in_before;
+    const bool walk = increasing && increasing_before;
+    if (!walk) {
+      in_before.assign(static_cast<std::size_t>(map.size()), 0);
+      for (const int id : km1.landmarks) {
+        if (id >= 0) in_before[static_cast<std::size_t>(id)] = 1;
+      }
     }
-    std::vector<unsigned char> seen(static_cast<std::size_t>(map.size()), 0);
+    std::size_t next_before = 0;
+    const auto seen_before = [&](int id) {
+      if (!walk) return in_before[static_cast<std::size_t>(id)] != 0;
+      const std::vector<int>& before = km1.landmarks;
+      while (next_before < before.size() && before[next_before] < id) ++next_before;
+      return next_before < before.size() && before[next_before] == id;
+    };
     std::size_t s1 = 0;
     double sum = 0.0;
-    for_each_landmark(k, seen, [&](int id) {
+    for_each_landmark(k, map, increasing, [&](int id) {
       ++s1;
-      if (!in_before[static_cast<std::size_t>(id)]) return;
+      if (!seen_before(id)) return;
       const Eigen::Vector3d p_k = camera_point(map, id, dcm_k, k.estimate);
       const Eigen::Vector3d p_km1 = camera_point(map, id, dcm_km1, km1.estimate);
       // As in the sharpness test: a landmark behind either estimated camera adds nothing.
