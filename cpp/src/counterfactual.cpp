@@ -394,10 +394,15 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
       } else {
         spun[kRate + 2] = believed + unit(rng) * (fault.spin_rate_rad_s - believed);
       }
-      project_landmarks(candidate_, camera_, spun, sun, detection, spun_prev_, visibility_prev_);
+      // The spin changes the rate at k-1 alone: the geometry of frame k-1 is the draw's, and
+      // when the filter has learned the spin, so is its blur.
+      if (spun[kRate + 2] != believed) {
+        spun_prev_ = projected_prev_[iu];
+        set_projected_rate(spun_prev_, spun, camera_, detection);
+        prev = &spun_prev_;
+      }
       project_landmarks(candidate_, camera_, propagate(spun, torque, &drive), sun, detection,
                         spun_next_, visibility_next_);
-      prev = &spun_prev_;
       next = &spun_next_;
     }
     Detections detected_prev = detect_projected(*prev, camera_, detection, fault, rng);

@@ -45,6 +45,27 @@ bool has_lens(const FaultScenario& fault) {
   return fault.kind == FaultKind::SensorDamage && fault.lens_radius_px > 0.0;
 }
 
+// The blur's survival odds of `out`'s landmarks at out.state.
+void fill_blur_survival(const PinholeCamera& camera, const GeometricDetectionConfig& config,
+                        const Eigen::Matrix3d& dcm, ProjectedLandmarks& out) {
+  const auto n = static_cast<Eigen::Index>(out.ids.size());
+  // Whatever moves the camera blurs the image: the streak follows from the state's motion under
+  // every fault, the healthy camera included (its slow nadir-pointing motion streaks by a
+  // thousandth of a pixel, a slew by pixels).
+  if (!(camera.exposure_s() > 0.0)) {
+    out.blur_survival.head(n).setOnes();
+    return;
+  }
+  const Eigen::Vector3d velocity_camera = dcm * out.state.segment<3>(kVelocity);
+  const Eigen::Vector3d rate = out.state.segment<3>(kRate);
+  const double inv_blur_scale = 1.0 / config.blur_scale_px;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Eigen::Vector3d p_camera = out.camera_points.row(k).transpose();
+    const Eigen::Vector3d v_app = -velocity_camera - rate.cross(p_camera);
+    out.blur_survival[k] = std::exp(-camera.blur_streak(p_camera, v_app) * inv_blur_scale);
+  }
+}
+
 void project_unchecked(const LandmarkMap& map, const PinholeCamera& camera, const State& x,
                        const Eigen::Vector3d& sun_direction,
                        const GeometricDetectionConfig& config, ProjectedLandmarks& out,
@@ -56,13 +77,6 @@ void project_unchecked(const LandmarkMap& map, const PinholeCamera& camera, cons
   const double brightness_scale = config.gain / 255.0;
   const bool use_occlusion = !visibility.occluded.empty();
   const bool use_shadow = !visibility.shadowed.empty();
-  // Whatever moves the camera blurs the image: the streak follows from the state's motion under
-  // every fault, the healthy camera included (its slow nadir-pointing motion streaks by a
-  // thousandth of a pixel, a slew by pixels).
-  const bool blur = camera.exposure_s() > 0.0;
-  const Eigen::Vector3d velocity_camera = dcm * x.segment<3>(kVelocity);
-  const Eigen::Vector3d rate = x.segment<3>(kRate);
-  const double inv_blur_scale = 1.0 / config.blur_scale_px;
   const Eigen::Index n = map.size();
   out.state = x;
   out.ids.clear();
@@ -95,14 +109,9 @@ void project_unchecked(const LandmarkMap& map, const PinholeCamera& camera, cons
     out.camera_points.row(count) = p_camera.transpose();
     out.pixels.row(count) = pixel.transpose();
     out.brightness[count] = brightness_scale * map.albedo[i] * std::max(0.0, normal.dot(sun_unit));
-    if (blur) {
-      const Eigen::Vector3d v_app = -velocity_camera - rate.cross(p_camera);
-      out.blur_survival[count] = std::exp(-camera.blur_streak(p_camera, v_app) * inv_blur_scale);
-    } else {
-      out.blur_survival[count] = 1.0;
-    }
     ++count;
   }
+  fill_blur_survival(camera, config, dcm, out);
 }
 
 }  // namespace
@@ -113,6 +122,17 @@ void project_landmarks(const LandmarkMap& map, const PinholeCamera& camera, cons
                        const MeshVisibility& visibility) {
   check_geometry_inputs(map, x, sun_direction, config, visibility);
   project_unchecked(map, camera, x, sun_direction, config, out, visibility);
+}
+
+void set_projected_rate(ProjectedLandmarks& projected, const State& x,
+                        const PinholeCamera& camera, const GeometricDetectionConfig& config) {
+  CFFDI_CHECK(x.allFinite(), "state x contains NaN or infinity");
+  CFFDI_CHECK(x.head<kRate>() == projected.state.head<kRate>(),
+              "set_projected_rate: x differs from the projected state beyond the body rate");
+  config.validate();
+  projected.state = x;
+  fill_blur_survival(camera, config, quat_to_dcm(quat_normalize(x.segment<4>(kAttitude))),
+                     projected);
 }
 
 std::vector<int> detectable_landmarks(const LandmarkMap& map, const PinholeCamera& camera,

@@ -68,6 +68,12 @@ void project_landmarks(const LandmarkMap& map, const PinholeCamera& camera, cons
                        const Eigen::Vector3d& sun_direction,
                        const GeometricDetectionConfig& config, ProjectedLandmarks& out,
                        const MeshVisibility& visibility = {});
+// Moves `projected` to x, a state that differs from projected.state in its body rate alone:
+// the geometry holds and the blur's survival odds follow the new rate, with the numbers of
+// project_landmarks at x (the counterfactual sampler's spin at frame k-1). Throws
+// InvalidArgument for a non-finite x or one that differs beyond the rate.
+void set_projected_rate(ProjectedLandmarks& projected, const State& x,
+                        const PinholeCamera& camera, const GeometricDetectionConfig& config);
 Detections detect_projected(const ProjectedLandmarks& projected, const PinholeCamera& camera,
                             const GeometricDetectionConfig& config, const FaultScenario& fault,
                             std::mt19937_64& rng);
