@@ -243,6 +243,30 @@ TEST(DetectionGeometric, BlurLossGrowsWithSpin) {
   EXPECT_LT(previous, 200.0);
 }
 
+// A projection moved to another body rate is the projection at that rate, blur included, and
+// only the rate may differ.
+TEST(DetectionGeometric, SetProjectedRateGivesTheProjectionAtTheRate) {
+  const auto map = wall(20, 250.0);
+  const auto cam = test_camera();
+  const State x = origin_state(Eigen::Vector3d(0.1, 0.0, 0.0), {0.0, 0.0, 0.05});
+  State spun = x;
+  spun[cffdi::kRate + 2] = 0.3;
+  cffdi::ProjectedLandmarks moved, fresh;
+  cffdi::project_landmarks(map, cam, x, kSun, noiseless(), moved);
+  cffdi::set_projected_rate(moved, spun, cam, noiseless());
+  cffdi::project_landmarks(map, cam, spun, kSun, noiseless(), fresh);
+  EXPECT_EQ(moved.state, fresh.state);
+  EXPECT_EQ(moved.ids, fresh.ids);
+  const auto n = static_cast<Eigen::Index>(fresh.ids.size());
+  ASSERT_GT(n, 0);
+  EXPECT_EQ(moved.blur_survival.head(n), fresh.blur_survival.head(n));
+  EXPECT_LT(fresh.blur_survival.head(n).maxCoeff(), 1.0);
+  State moved_away = spun;
+  moved_away[cffdi::kVelocity] += 1.0;
+  EXPECT_THROW(cffdi::set_projected_rate(moved, moved_away, cam, noiseless()),
+               cffdi::InvalidArgument);
+}
+
 TEST(DetectionGeometric, SpuriousCountHasThePoissonMean) {
   const auto cam = test_camera();
   const LandmarkMap empty(Points(0, 3), Points(0, 3), Eigen::VectorXd(0));

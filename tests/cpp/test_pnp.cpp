@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -349,6 +350,23 @@ TEST(Pnp, OpencvOnlyRecoversTheExactPoseWithoutNoise) {
 // NEES of [δp, δθ] over 200 noisy frames. For a consistent covariance each NEES is chi-square
 // with 6 dof, so their mean is 6 with a standard deviation of sqrt(12 / 200) = 0.24; the test
 // accepts [5.2, 6.8], the two-sided 0.999 interval of that mean.
+// The sampler sums per-landmark terms over subsets: at unit weights they add up to the
+// information itself, number for number.
+TEST(Pnp, InformationIsTheSumOfItsTerms) {
+  const PinholeCamera camera = make_camera();
+  const Eigen::Matrix3d dcm = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1.0, 2.0, -1.0).normalized())
+                                  .toRotationMatrix();
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> lateral(-40.0, 40.0), depth(900.0, 1100.0);
+  Points pc(12, 3);
+  for (Eigen::Index i = 0; i < pc.rows(); ++i) pc.row(i) << lateral(rng), lateral(rng), depth(rng);
+  Matrix6d sum = Matrix6d::Zero();
+  for (Eigen::Index i = 0; i < pc.rows(); ++i) {
+    sum += cffdi::pose_information_term(pc.row(i).transpose(), dcm, camera);
+  }
+  EXPECT_EQ(sum / (0.5 * 0.5), cffdi::pose_information(pc, dcm, camera, 0.5));
+}
+
 TEST(Pnp, CovarianceIsConsistent) {
   std::mt19937_64 rng(12);
   const PinholeCamera camera = make_camera();
