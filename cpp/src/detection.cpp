@@ -45,6 +45,27 @@ bool has_lens(const FaultScenario& fault) {
   return fault.kind == FaultKind::SensorDamage && fault.lens_radius_px > 0.0;
 }
 
+// The blur's survival odds of `out`'s landmarks at out.state.
+void fill_blur_survival(const PinholeCamera& camera, const GeometricDetectionConfig& config,
+                        const Eigen::Matrix3d& dcm, ProjectedLandmarks& out) {
+  const auto n = static_cast<Eigen::Index>(out.ids.size());
+  // Whatever moves the camera blurs the image: the streak follows from the state's motion under
+  // every fault, the healthy camera included (its slow nadir-pointing motion streaks by a
+  // thousandth of a pixel, a slew by pixels).
+  if (!(camera.exposure_s() > 0.0)) {
+    out.blur_survival.head(n).setOnes();
+    return;
+  }
+  const Eigen::Vector3d velocity_camera = dcm * out.state.segment<3>(kVelocity);
+  const Eigen::Vector3d rate = out.state.segment<3>(kRate);
+  const double inv_blur_scale = 1.0 / config.blur_scale_px;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Eigen::Vector3d p_camera = out.camera_points.row(k).transpose();
+    const Eigen::Vector3d v_app = -velocity_camera - rate.cross(p_camera);
+    out.blur_survival[k] = std::exp(-camera.blur_streak(p_camera, v_app) * inv_blur_scale);
+  }
+}
+
 void project_unchecked(const LandmarkMap& map, const PinholeCamera& camera, const State& x,
                        const Eigen::Vector3d& sun_direction,
                        const GeometricDetectionConfig& config, ProjectedLandmarks& out,
@@ -64,6 +85,7 @@ void project_unchecked(const LandmarkMap& map, const PinholeCamera& camera, cons
     out.camera_points.resize(n, 3);
     out.pixels.resize(n, 2);
     out.brightness.resize(n);
+    out.blur_survival.resize(n);
     out.hidden_pixels.resize(n, 2);
   }
   Eigen::Index count = 0;
@@ -89,6 +111,7 @@ void project_unchecked(const LandmarkMap& map, const PinholeCamera& camera, cons
     out.brightness[count] = brightness_scale * map.albedo[i] * std::max(0.0, normal.dot(sun_unit));
     ++count;
   }
+  fill_blur_survival(camera, config, dcm, out);
 }
 
 }  // namespace
@@ -99,6 +122,17 @@ void project_landmarks(const LandmarkMap& map, const PinholeCamera& camera, cons
                        const MeshVisibility& visibility) {
   check_geometry_inputs(map, x, sun_direction, config, visibility);
   project_unchecked(map, camera, x, sun_direction, config, out, visibility);
+}
+
+void set_projected_rate(ProjectedLandmarks& projected, const State& x,
+                        const PinholeCamera& camera, const GeometricDetectionConfig& config) {
+  CFFDI_CHECK(x.allFinite(), "state x contains NaN or infinity");
+  CFFDI_CHECK(x.head<kRate>() == projected.state.head<kRate>(),
+              "set_projected_rate: x differs from the projected state beyond the body rate");
+  config.validate();
+  projected.state = x;
+  fill_blur_survival(camera, config, quat_to_dcm(quat_normalize(x.segment<4>(kAttitude))),
+                     projected);
 }
 
 std::vector<int> detectable_landmarks(const LandmarkMap& map, const PinholeCamera& camera,
@@ -153,25 +187,12 @@ Detections detect_projected(const ProjectedLandmarks& projected, const PinholeCa
   const double sigma = config.pixel_noise_px;
   cv::RNG noise(rng());
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const double inv_blur_scale = 1.0 / config.blur_scale_px;
-  // Whatever moves the camera blurs the image: the streak follows from the state's motion under
-  // every fault, the healthy camera included (its slow nadir-pointing motion streaks by a
-  // thousandth of a pixel, a slew by pixels).
-  const State& x = projected.state;
-  const Eigen::Vector3d velocity_camera =
-      quat_to_dcm(quat_normalize(x.segment<4>(kAttitude))) * x.segment<3>(kVelocity);
-  const Eigen::Vector3d rate = x.segment<3>(kRate);
   const bool blur = camera.exposure_s() > 0.0;
   for (Eigen::Index k = 0; k < n_projected; ++k) {
     const Eigen::Vector2d pixel = projected.pixels.row(k).transpose();
     if (!selected(fault, lens, projected.brightness[k], pixel)) continue;
-    if (blur) {
-      const Eigen::Vector3d p_camera = projected.camera_points.row(k).transpose();
-      const Eigen::Vector3d v_app = -velocity_camera - rate.cross(p_camera);
-      const double streak = camera.blur_streak(p_camera, v_app);
-      // Lost with probability 1 - exp(-streak / scale), i.e. kept when u < exp(...).
-      if (unit(rng) >= std::exp(-streak * inv_blur_scale)) continue;
-    }
+    // Lost with probability 1 - exp(-streak / scale), i.e. kept when u < exp(...).
+    if (blur && unit(rng) >= projected.blur_survival[k]) continue;
     Eigen::Vector2d noisy = pixel;
     if (sigma > 0.0) {
       noisy.x() += noise.gaussian(sigma);

@@ -53,6 +53,10 @@ struct ProjectedLandmarks {
   Eigen::Matrix<double, Eigen::Dynamic, 3> camera_points;  // one row per id
   Eigen::Matrix<double, Eigen::Dynamic, 2> pixels;         // their noise-free projections
   Eigen::VectorXd brightness;                              // b_i, for the window of C(e)
+  // The chance that motion blur spares each landmark, exp(-streak / blur_scale_px) with the
+  // streak of `state`'s motion (1 without exposure): it does not depend on the fault, so
+  // callers that detect one state under several faults pay its exponential once.
+  Eigen::VectorXd blur_survival;
   // In view and facing, but occluded or in a cast shadow by the mesh's answers: never detected,
   // yet the association (association.h) still predicts them, so that a corner of the image near
   // one of their projections is matched to them (the counterfactual model's association clutter).
@@ -64,6 +68,12 @@ void project_landmarks(const LandmarkMap& map, const PinholeCamera& camera, cons
                        const Eigen::Vector3d& sun_direction,
                        const GeometricDetectionConfig& config, ProjectedLandmarks& out,
                        const MeshVisibility& visibility = {});
+// Moves `projected` to x, a state that differs from projected.state in its body rate alone:
+// the geometry holds and the blur's survival odds follow the new rate, with the numbers of
+// project_landmarks at x (the counterfactual sampler's spin at frame k-1). Throws
+// InvalidArgument for a non-finite x or one that differs beyond the rate.
+void set_projected_rate(ProjectedLandmarks& projected, const State& x,
+                        const PinholeCamera& camera, const GeometricDetectionConfig& config);
 Detections detect_projected(const ProjectedLandmarks& projected, const PinholeCamera& camera,
                             const GeometricDetectionConfig& config, const FaultScenario& fault,
                             std::mt19937_64& rng);
