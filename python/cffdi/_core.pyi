@@ -2807,7 +2807,7 @@ class DiagnoserConfig:
     """
     def __getstate__(self) -> tuple:
         ...
-    def __init__(self, *, tau: typing.SupportsFloat | typing.SupportsIndex = 100.0, weight_floor: typing.SupportsFloat | typing.SupportsIndex = 1e-12, outlier_weight: typing.SupportsFloat | typing.SupportsIndex = 1e-09, test_noise: typing.Any = None, density: DensityModel = ..., kl_draws: typing.SupportsInt | typing.SupportsIndex = 200, weigh_update_status: bool = True, admissible_torques: typing.Any = None) -> None:
+    def __init__(self, *, tau: typing.SupportsFloat | typing.SupportsIndex = 100000.0, weight_floor: typing.SupportsFloat | typing.SupportsIndex = 1e-12, outlier_weight: typing.SupportsFloat | typing.SupportsIndex = 1e-09, test_noise: typing.Any = None, density: DensityModel = ..., kl_draws: typing.SupportsInt | typing.SupportsIndex = 200, weigh_update_status: bool = True, admissible_torques: typing.Any = None) -> None:
         """
         Parameters
         ----------

@@ -179,7 +179,7 @@ class FdiConfig:
         ge=2,
         le=1000,
         limit="an FDI step costs about 40 ms (gaussian) or 120 ms (kde, quadratic in N) at 1000"
-        " draws on one core, against 1.3 ms at 30.",
+        " draws on one core, against about 4 ms at 30 (docs/counterfactual.md, Cost).",
     )
     density: Literal["gaussian", "kde"] = setting(
         enum_name(DIAGNOSER.density),
