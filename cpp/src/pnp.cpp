@@ -258,10 +258,6 @@ void set_pose(const CameraPose& pose, PoseEstimate* out) {
   out->position = -pose.r.transpose() * pose.t;
 }
 
-}  // namespace
-
-namespace {
-
 // J_i = J_π(p_C,i) [-T, [p_C,i]x] of pose_information; `dpc` holds -T in its left columns.
 Eigen::Matrix<double, 2, 6> pose_jacobian(const Eigen::Vector3d& pc, const PinholeCamera& camera,
                                           Eigen::Matrix<double, 3, 6>& dpc) {
