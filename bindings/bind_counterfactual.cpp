@@ -169,9 +169,11 @@ caster : MeshRayCaster, optional
           "sample",
           [](CounterfactualSampler& s, const ArrayLike& x, const ArrayLike& covariance,
              const ArrayLike& torque, FaultKind kind, const ArrayLike& sun, std::mt19937_64& rng,
-             int consecutive_rejections, double clutter_density_per_px2) {
+             int consecutive_rejections, double clutter_density_per_px2,
+             int frames_since_correction) {
             const BeliefArgs a = belief_args(x, covariance, torque, sun);
-            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2};
+            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2,
+                                                 frames_since_correction};
             const BusyGuard busy(&s, "CounterfactualSampler");
             const BusyGuard busy_rng(&rng, "Rng");
             py::gil_scoped_release release;
@@ -179,7 +181,7 @@ caster : MeshRayCaster, optional
           },
           py::arg("x_prev_estimate"), py::arg("covariance"), py::arg("torque"), py::arg("kind"),
           py::arg("sun_direction"), py::arg("rng"), py::arg("consecutive_rejections") = 0,
-          py::arg("clutter_density_per_px2") = 0.0,
+          py::arg("clutter_density_per_px2") = 0.0, py::arg("frames_since_correction") = 0,
           (std::string(R"doc(Draws of the normalised tests r under do(u), do(kind); releases the GIL.
 
 Parameters
@@ -196,6 +198,10 @@ consecutive_rejections : int
 clutter_density_per_px2 : float
     Detections the association left unmatched at frame k-1, per square pixel
     (PerceptionPipeline.clutter_density_per_px2): the association clutter of the draws.
+frames_since_correction : int
+    Frames in a row up to frame k-1 at which no pose corrected the filter
+    (PerceptionPipeline.frames_since_correction): how long the truth may have drifted from
+    the estimate under a disturbance the filter does not model.
 
 Returns
 -------
@@ -207,10 +213,12 @@ Returns
           "sample_all",
           [](CounterfactualSampler& s, const ArrayLike& x, const ArrayLike& covariance,
              const ArrayLike& torque, const py::object& hypotheses, const ArrayLike& sun,
-             std::mt19937_64& rng, int consecutive_rejections, double clutter_density_per_px2) {
+             std::mt19937_64& rng, int consecutive_rejections, double clutter_density_per_px2,
+             int frames_since_correction) {
             const BeliefArgs a = belief_args(x, covariance, torque, sun);
             const std::vector<FaultKind> h = cffdi::bindings::fault_kinds_arg(hypotheses, "hypotheses");
-            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2};
+            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2,
+                                                 frames_since_correction};
             const BusyGuard busy(&s, "CounterfactualSampler");
             const BusyGuard busy_rng(&rng, "Rng");
             py::gil_scoped_release release;
@@ -219,6 +227,7 @@ Returns
           py::arg("x_prev_estimate"), py::arg("covariance"), py::arg("torque"),
           py::arg("hypotheses"), py::arg("sun_direction"), py::arg("rng"),
           py::arg("consecutive_rejections") = 0, py::arg("clutter_density_per_px2") = 0.0,
+          py::arg("frames_since_correction") = 0,
           (std::string(R"doc(Draws under each hypothesis, with common belief draws; releases the GIL.
 
 The N belief samples are drawn once and shared by every hypothesis, so the differences
@@ -232,6 +241,7 @@ sun_direction : (3,) array_like
 rng : Rng
 consecutive_rejections : int
 clutter_density_per_px2 : float
+frames_since_correction : int
     As in sample.
 
 Returns

@@ -37,6 +37,8 @@ PipelineConfig pipeline_config(const cffdi::GeometricDetectionConfig& detection,
 
 void bind_pipeline(py::module_& m) {
   static constexpr const char* kName = "PerceptionPipeline";
+  // The least share of its associations that an Ok pose's inliers must be (pipeline.h).
+  m.attr("MIN_INLIER_FRACTION") = cffdi::kMinInlierFraction;
   py::class_<cffdi::RecoveryConfig>(m, "RecoveryConfig",
                                     "How the pipeline recovers when the motion outruns the EKF.")
       .def(py::init([](double gate_px, int max_rejections, double reset_rate_sigma) {
@@ -195,6 +197,10 @@ FrameResult
           },
           "The last frame's detections that the association left unmatched, per square pixel "
           "(the counterfactual model's association clutter).")
+      .def_property_readonly(
+          "frames_since_correction", guarded(&PerceptionPipeline::frames_since_correction, kName),
+          "Frames in a row up to the last one at which no pose corrected the EKF (no accepted "
+          "update, no restart); 0 when the last frame's did.")
       .def_property_readonly("covariance", guarded(&PerceptionPipeline::covariance, kName),
                              "EKF covariance (12, 12).")
       .def_property_readonly("registry", &PerceptionPipeline::registry, "The ReliabilityRegistry.")

@@ -92,6 +92,8 @@ clutter_density_per_px2 : float
     Detections the association left unmatched, per square pixel (kept through the tree).
 weights : (M,) array_like, optional
     Weights of the faults (>= 0, summing to 1); None takes diagnoser.passive.weights.
+frames_since_correction : int
+    Frames in a row without a pose correcting the filter (kept through the tree).
 
 Returns
 -------
@@ -298,13 +300,15 @@ controller : NadirPointingController
           "plan",
           [](MctsPlanner& planner, Diagnoser& diagnoser, const ArrayLike& x,
              const ArrayLike& covariance, const ArrayLike& sun, int consecutive_rejections,
-             double clutter_density_per_px2, const py::object& weights) {
+             double clutter_density_per_px2, const py::object& weights,
+             int frames_since_correction) {
             const cffdi::State estimate = vector_arg<13>(x, "x_estimate");
             const Eigen::Matrix<double, 12, 12> p = matrix_arg<12, 12>(covariance, "covariance");
             const Eigen::Vector3d s = vector_arg<3>(sun, "sun_direction");
             std::optional<Eigen::VectorXd> w;
             if (!weights.is_none()) w = dynamic_vector_arg(weights, "weights");
-            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2};
+            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2,
+                                                 frames_since_correction};
             const BusyGuard busy(&planner, "MctsPlanner");
             const BusyGuard busy_diagnoser(&diagnoser, "Diagnoser");
             py::gil_scoped_release release;
@@ -312,7 +316,8 @@ controller : NadirPointingController
           },
           py::arg("diagnoser"), py::arg("x_estimate"), py::arg("covariance"),
           py::arg("sun_direction"), py::arg("consecutive_rejections") = 0,
-          py::arg("clutter_density_per_px2") = 0.0, py::arg("weights") = py::none(), kPlanDoc)
+          py::arg("clutter_density_per_px2") = 0.0, py::arg("weights") = py::none(),
+          py::arg("frames_since_correction") = 0, kPlanDoc)
       .def(
           "tree",
           [](const MctsPlanner& planner) {

@@ -117,16 +117,47 @@ State CounterfactualSampler::propagate(const State& x, const Eigen::Vector3d& wh
 }
 
 void CounterfactualSampler::fill_record(FrameRecord& record, Detections detections,
-                                        const State& estimate, double time_s) const {
+                                        std::vector<int>& associated, const State& estimate,
+                                        double time_s) const {
   record.time_s = time_s;
   record.estimate = estimate;
   record.pixels = std::move(detections.pixels);
-  record.landmarks = std::move(detections.truth_landmark);
+  record.landmarks.swap(associated);
   record.pose_status = PoseStatus::Ok;
 }
 
+bool CounterfactualSampler::pose_supported(const Detections& detections,
+                                           const std::vector<int>& associated) const {
+  int matched = 0;
+  int correct = 0;
+  for (std::size_t j = 0; j < associated.size(); ++j) {
+    if (associated[j] < 0) continue;
+    ++matched;
+    if (associated[j] == detections.truth_landmark[j]) ++correct;
+  }
+  return correct >= pipeline_.pnp.min_inliers && supported_by_associations(correct, matched);
+}
+
+bool CounterfactualSampler::associate_frame(const Detections& detections,
+                                            const PredictedLandmarks& predicted,
+                                            std::vector<int>& associated) {
+  const double gate = pipeline_.association.gate_px;
+  if (predicted.associate_own(detections.pixels, detections.truth_landmark, gate, associated)) {
+    // Every detection is its own landmark's match at this gate and at the wider one alike.
+    return pose_supported(detections, associated);
+  }
+  predicted.associate(detections.pixels, gate, associated);
+  if (pose_supported(detections, associated)) return true;
+  if (pipeline_.recovery.gate_px <= pipeline_.association.gate_px) return false;
+  predicted.associate(detections.pixels, pipeline_.recovery.gate_px, wide_associated_);
+  if (!pose_supported(detections, wide_associated_)) return false;
+  associated.swap(wide_associated_);
+  return true;
+}
+
 void CounterfactualSampler::add_clutter(const ProjectedLandmarks& projected,
-                                        Detections& detections, std::mt19937_64& rng) const {
+                                        Detections& detections, std::vector<int>& associated,
+                                        std::mt19937_64& rng) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::uniform_real_distribution<double> symmetric(-1.0, 1.0);
   const double gate = pipeline_.association.gate_px;
@@ -141,17 +172,18 @@ void CounterfactualSampler::add_clutter(const ProjectedLandmarks& projected,
     pixels.push_back(projection + gate * offset);
     ids.push_back(id);
   };
-  // Detections of landmarks come first, in increasing id (detection.h): one walk finds the
-  // predicted landmarks without a detection.
-  std::size_t next_detected = 0;
-  const std::vector<int>& detected = detections.truth_landmark;
+  // One walk of the increasing projected ids against the sorted associated ones finds the
+  // predicted landmarks without a match.
+  matched_ids_.clear();
+  for (const int id : associated) {
+    if (id >= 0) matched_ids_.push_back(id);
+  }
+  std::sort(matched_ids_.begin(), matched_ids_.end());
+  std::size_t next_matched = 0;
   for (std::size_t k = 0; k < projected.ids.size(); ++k) {
     const int id = projected.ids[k];
-    while (next_detected < detected.size() && detected[next_detected] >= 0 &&
-           detected[next_detected] < id) {
-      ++next_detected;
-    }
-    if (next_detected < detected.size() && detected[next_detected] == id) continue;
+    while (next_matched < matched_ids_.size() && matched_ids_[next_matched] < id) ++next_matched;
+    if (next_matched < matched_ids_.size() && matched_ids_[next_matched] == id) continue;
     try_match(projected.pixels.row(static_cast<Eigen::Index>(k)).transpose(), id);
   }
   for (std::size_t k = 0; k < projected.hidden_ids.size(); ++k) {
@@ -163,7 +195,8 @@ void CounterfactualSampler::add_clutter(const ProjectedLandmarks& projected,
   detections.pixels.conservativeResize(n + static_cast<Eigen::Index>(ids.size()), 2);
   for (std::size_t j = 0; j < ids.size(); ++j) {
     detections.pixels.row(n + static_cast<Eigen::Index>(j)) = pixels[j].transpose();
-    detections.truth_landmark.push_back(ids[j]);
+    detections.truth_landmark.push_back(-1);
+    associated.push_back(ids[j]);
   }
 }
 
@@ -180,7 +213,27 @@ void CounterfactualSampler::select_candidates(const Eigen::Vector3d& sun) {
                        (healthy_next_[i].segment<3>(kPosition) - centre).norm()});
   }
   const double cos_max = std::cos(pipeline_.detection.max_view_angle_rad);
+  const double predicted_cos_max = std::cos(pipeline_.association.max_view_angle_rad);
   const double brightness_scale = pipeline_.detection.gain / 255.0;
+  // The landmarks the association predicts at the filter's states, whatever their light, so
+  // that the model pairs the draws' detections with the very predictions the pipeline would
+  // (a dark landmark's prediction takes a blurred or drifted detection's match).
+  const State* const filter_states[] = {&estimate_prev_, &prior_next_};
+  Eigen::Matrix3d filter_dcm[2];
+  for (int f = 0; f < 2; ++f) {
+    filter_dcm[f] = quat_to_dcm(quat_normalize(filter_states[f]->segment<4>(kAttitude)));
+  }
+  const auto predicted_by_filter = [&](Eigen::Index i) {
+    const Eigen::Vector3d q = map_.points.row(i).transpose();
+    const Eigen::Vector3d normal = map_.normals.row(i).transpose();
+    for (int f = 0; f < 2; ++f) {
+      const Eigen::Vector3d d = q - filter_states[f]->segment<3>(kPosition);
+      if (faces_camera(normal, d, predicted_cos_max) && camera_.in_fov(filter_dcm[f] * d)) {
+        return true;
+      }
+    }
+    return false;
+  };
   const Eigen::Vector3d sun_unit = sun.normalized();
   // Margins far above round-off, so that a landmark the detection would keep is never dropped
   // for a last-bit difference in the same formula.
@@ -190,6 +243,10 @@ void CounterfactualSampler::select_candidates(const Eigen::Vector3d& sun) {
   for (Eigen::Index i = 0; i < map_.size(); ++i) {
     const Eigen::Vector3d normal = map_.normals.row(i).transpose();
     const double b = brightness_scale * map_.albedo[i] * std::max(0.0, normal.dot(sun_unit));
+    if (predicted_by_filter(i)) {
+      keep.push_back(i);
+      continue;
+    }
     if (clutter_probability_ == 0.0 && b < healthy_.low - kMargin) continue;
     // For |p - c| <= R, the unit vector from q_i to p moves by at most 2 R / |c - q_i|, so
     // n · (p - q) / |p - q| stays below cos_max for every such p when this bound does.
@@ -226,6 +283,7 @@ void CounterfactualSampler::draw_belief(const State& x_prev_estimate, const Cova
   const Covariance root = covariance_root(covariance);
   estimate_prev_ = mean;
   consecutive_rejections_ = history.consecutive_rejections;
+  frames_since_correction_ = history.frames_since_correction;
   const double gate = pipeline_.association.gate_px;
   clutter_probability_ = -std::expm1(-history.clutter_density_per_px2 * M_PI * gate * gate);
   std::tie(prior_next_, prior_covariance_) = predict_belief(mean, covariance, {torque});
@@ -237,6 +295,8 @@ void CounterfactualSampler::draw_belief(const State& x_prev_estimate, const Cova
     healthy_next_[i] = propagate(belief_[i], torque, nullptr);
   }
   select_candidates(sun);
+  association_prev_ = PredictedLandmarks(candidate_, camera_, estimate_prev_, pipeline_.association);
+  association_next_ = PredictedLandmarks(candidate_, camera_, prior_next_, pipeline_.association);
   cast_visibility(mean.segment<3>(kPosition), sun);
   // Every hypothesis but δ1 detects at these very states: their geometry is computed once.
   std::fill(pose_terms_ready_.begin(), pose_terms_ready_.end(), 0);
@@ -300,16 +360,20 @@ const Eigen::Matrix<double, 36, Eigen::Dynamic>& CounterfactualSampler::pose_ter
 
 State CounterfactualSampler::estimate_next(const ProjectedLandmarks& truth,
                                            const Detections& detections,
+                                           const std::vector<int>& associated, bool pose_ok,
                                            const Eigen::Matrix<double, 36, Eigen::Dynamic>* terms,
                                            std::mt19937_64& rng, UpdateStatus& verdict) {
   verdict = UpdateStatus::Skipped;
-  // The detected landmarks' camera-frame points: detections of landmarks come first, in the
-  // increasing order of truth.ids (detection.h), so one walk pairs them.
+  if (!pose_ok) return prior_next_;
+  // The pose rests on the correctly associated landmarks (RANSAC's inliers); detections of
+  // landmarks come first, in the increasing order of truth.ids (detection.h), so one walk finds
+  // their camera-frame points.
   Eigen::Index n = 0;
   std::size_t row = 0;
   Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();
-  for (const int id : detections.truth_landmark) {
-    if (id < 0) continue;
+  for (std::size_t j = 0; j < detections.truth_landmark.size(); ++j) {
+    const int id = detections.truth_landmark[j];
+    if (id < 0 || associated[j] != id) continue;
     while (row < truth.ids.size() && truth.ids[row] != id) ++row;
     if (row == truth.ids.size()) break;
     const auto r = static_cast<Eigen::Index>(row);
@@ -382,21 +446,60 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
     const FaultScenario fault = sample_fault_scenario(kind, severity, camera_, healthy_, rng);
     const ProjectedLandmarks* prev = &projected_prev_[iu];
     const ProjectedLandmarks* next = &projected_next_[iu];
+    Detections detected_prev;
+    bool prev_detected = false;  // detected_prev and associated_prev_ already hold frame k-1
     if (fault.kind == FaultKind::DynamicScene && fault.severity > 0.0) {
       State spun = belief_[iu];
       const double believed = spun[kRate + 2];
+      double drift = 0.0;  // rad about z_C between the truth and the estimate at k-1
       FaultScenario drive = fault;
-      if (std::abs(believed) >= slowest_spin && std::abs(believed) <= fastest_spin &&
-          unit(rng) < kSpinLearnedProbability) {
+      // A believed rate beyond the slowest spin came from the poses of the spinning scene: it
+      // turns the way the spin does.
+      if (std::abs(believed) >= slowest_spin) {
+        drive.spin_rate_rad_s = std::copysign(drive.spin_rate_rad_s, believed);
+      }
+      bool learned = std::abs(believed) >= slowest_spin && std::abs(believed) <= fastest_spin &&
+                     unit(rng) < kSpinLearnedProbability;
+      if (learned && frames_since_correction_ > 0) {
+        // A learned spin keeps the truth on the estimate, so frame k-1 corrected the filter
+        // unless its detections left PnP without a supported pose: when the pipeline reports
+        // k-1 uncorrected, a learned draw whose k-1 detections support one contradicts it, and
+        // the spin is still building up instead.
+        detected_prev = detect_projected(*prev, camera_, detection, fault, rng);
+        learned = !associate_frame(detected_prev, association_prev_, associated_prev_);
+        prev_detected = learned;
+      }
+      if (learned) {
         // The filter has learned the spin already: the disturbance holds the believed rate, which
         // must then be one the fault can drive.
         drive.spin_rate_rad_s = believed;
       } else {
-        spun[kRate + 2] = believed + unit(rng) * (fault.spin_rate_rad_s - believed);
+        // At the filter's last correction the rate had gone a fraction of the way from the
+        // belief's towards ω_s; since, the disturbance has driven it on, and the truth has turned
+        // away from the estimate by the rate it lagged, over that time.
+        const double spin = drive.spin_rate_rad_s;
+        const double start = believed + unit(rng) * (spin - believed);
+        spun[kRate + 2] = start;
+        // Only a filter that has learned part of the spin says that the spin was there at its
+        // last correction; a slower belief leaves the onset anywhere since, and the drift
+        // unknown (it is left out).
+        if (frames_since_correction_ > 0 && std::abs(believed) >= slowest_spin) {
+          const double elapsed = frame_dt() * frames_since_correction_;
+          const double decay = std::exp(-elapsed / kSpinTimeConstant);
+          spun[kRate + 2] = spin + (start - spin) * decay;
+          drift = (spin - believed) * elapsed + (start - spin) * kSpinTimeConstant * (1.0 - decay);
+        }
       }
-      // The spin changes the rate at k-1 alone: the geometry of frame k-1 is the draw's, and
-      // when the filter has learned the spin, so is its blur.
-      if (spun[kRate + 2] != believed) {
+      const double lag = spun[kRate + 2] - believed;
+      if (drift != 0.0) {
+        spun.segment<4>(kAttitude) = quat_multiply(quat_normalize(spun.segment<4>(kAttitude)),
+                                                   quat_exp(Eigen::Vector3d(0.0, 0.0, drift)));
+        project_landmarks(candidate_, camera_, spun, sun, detection, spun_prev_,
+                          visibility_prev_);
+        prev = &spun_prev_;
+      } else if (lag != 0.0) {
+        // The spin changes the rate at k-1 alone: the geometry of frame k-1 is the draw's, and
+        // when the filter has learned the spin, so is its blur.
         spun_prev_ = projected_prev_[iu];
         set_projected_rate(spun_prev_, spun, camera_, detection);
         prev = &spun_prev_;
@@ -405,19 +508,21 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
                         spun_next_, visibility_next_);
       next = &spun_next_;
     }
-    Detections detected_prev = detect_projected(*prev, camera_, detection, fault, rng);
+    if (!prev_detected) detected_prev = detect_projected(*prev, camera_, detection, fault, rng);
     Detections detected_next = detect_projected(*next, camera_, detection, fault, rng);
+    if (!prev_detected) associate_frame(detected_prev, association_prev_, associated_prev_);
+    const bool pose_ok = associate_frame(detected_next, association_next_, associated_next_);
     UpdateStatus verdict = UpdateStatus::Skipped;
     const State estimate = estimate_next(
-        *next, detected_next, next == &projected_next_[iu] ? &pose_terms(iu) : nullptr, rng,
-        verdict);
+        *next, detected_next, associated_next_, pose_ok,
+        next == &projected_next_[iu] ? &pose_terms(iu) : nullptr, rng, verdict);
     verdicts[i] = static_cast<int>(verdict);
     if (clutter_probability_ > 0.0) {
-      add_clutter(*prev, detected_prev, rng);
-      add_clutter(*next, detected_next, rng);
+      add_clutter(*prev, detected_prev, associated_prev_, rng);
+      add_clutter(*next, detected_next, associated_next_, rng);
     }
-    fill_record(records_[0], std::move(detected_prev), estimate_prev_, 0.0);
-    fill_record(records_[1], std::move(detected_next), estimate, t1);
+    fill_record(records_[0], std::move(detected_prev), associated_prev_, estimate_prev_, 0.0);
+    fill_record(records_[1], std::move(detected_next), associated_next_, estimate, t1);
     out.row(i) = registry_.evaluate(window_, context).transpose();
   }
 }

@@ -46,12 +46,15 @@ void PipelineHistory::validate() const {
               "consecutive_rejections must be >= 0, got " << consecutive_rejections);
   CFFDI_CHECK(std::isfinite(clutter_density_per_px2) && clutter_density_per_px2 >= 0.0,
               "clutter_density_per_px2 must be finite and >= 0, got " << clutter_density_per_px2);
+  CFFDI_CHECK(frames_since_correction >= 0,
+              "frames_since_correction must be >= 0, got " << frames_since_correction);
 }
 
 void PerceptionPipeline::initialize(const State& x0, const Eigen::Matrix<double, 12, 12>& p0) {
   ekf_.initialize(x0, p0);
   window_.clear();
   consecutive_rejections_ = 0;
+  frames_since_correction_ = 0;
   clutter_density_ = 0.0;
 }
 
@@ -61,10 +64,9 @@ void PerceptionPipeline::predict(const Eigen::Vector3d& torque, double dt) {
 }
 
 void PerceptionPipeline::associate_and_solve(
-    const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels, double gate_px, FrameResult& out) {
-  AssociationConfig association = config_.association;
-  association.gate_px = gate_px;
-  out.landmarks = associate(pixels, map_, camera_, out.prior, association);
+    const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels, const PredictedLandmarks& predicted,
+    double gate_px, FrameResult& out) {
+  predicted.associate(pixels, gate_px, out.landmarks);
   Eigen::Index n = 0;
   for (Eigen::Index i = 0; i < pixels.rows(); ++i) {
     const int id = out.landmarks[static_cast<std::size_t>(i)];
@@ -108,10 +110,11 @@ FrameResult PerceptionPipeline::process(const Eigen::Matrix<double, Eigen::Dynam
   out.time_s = time_s;
   out.detections = static_cast<int>(pixels.rows());
   out.prior = ekf_.state();
-  associate_and_solve(pixels, config_.association.gate_px, out);
+  const PredictedLandmarks predicted(map_, camera_, out.prior, config_.association);
+  associate_and_solve(pixels, predicted, config_.association.gate_px, out);
   if (!out.pose.ok() && config_.recovery.gate_px > config_.association.gate_px) {
     FrameResult wide = out;
-    associate_and_solve(pixels, config_.recovery.gate_px, wide);
+    associate_and_solve(pixels, predicted, config_.recovery.gate_px, wide);
     if (wide.pose.ok()) {
       out = std::move(wide);
       out.recovery_gate = true;
@@ -120,13 +123,16 @@ FrameResult PerceptionPipeline::process(const Eigen::Matrix<double, Eigen::Dynam
   clutter_density_ = static_cast<double>(out.detections - out.associated) /
                      (static_cast<double>(camera_.width()) * camera_.height());
   out.update = ekf_.update_pose(out.pose);
+  ++frames_since_correction_;
   if (out.update == UpdateStatus::Rejected) {
     if (++consecutive_rejections_ >= config_.recovery.max_rejections) {
       reset_filter(out.pose);
       out.filter_reset = true;
+      frames_since_correction_ = 0;
     }
   } else if (out.update == UpdateStatus::Accepted) {
     consecutive_rejections_ = 0;
+    frames_since_correction_ = 0;
   }
   out.estimate = ekf_.state();
   out.covariance = ekf_.covariance();

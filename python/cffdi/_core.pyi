@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'BandwidthRule', 'ControlScore', 'CounterfactualConfig', 'CounterfactualSampler', 'DEFAULT_REGULARIZATION', 'DensityModel', 'Detections', 'Diagnoser', 'DiagnoserConfig', 'DiagnosisStep', 'Dynamics', 'EffectDistribution', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FaultVariant', 'FrameRecord', 'FrameResult', 'GaussianMixture', 'GaussianModel', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'InformationConfig', 'InformationMetrics', 'KernelDensity', 'LandmarkMap', 'MAX_BLOCK_SIZE', 'MAX_CORNER_DISTANCE_PX', 'MAX_RANSAC_ITERATIONS', 'MAX_SPURIOUS_RATE', 'MILD_SEVERITY', 'MctsPlanner', 'MeshRayCaster', 'MeshVisibility', 'NadirPointingController', 'PassiveFdi', 'PassiveFdiConfig', 'PassiveFdiResult', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'Plan', 'PlanNode', 'PlannerConfig', 'PnpConfig', 'PoseCorrection', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SLOWEST_SPIN_FRACTION', 'SPIN_LEARNED_PROBABILITY', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'ThresholdBaselineConfig', 'UpdateStatus', 'WindowShape', 'admissible_perturbations', 'apply_image_effects', 'associate', 'correct_with_pose', 'detect_corners', 'detect_geometric', 'detectability', 'detectable_landmarks', 'dynamic_scene_torque', 'ed_mixture', 'effect_distribution', 'effective_information', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'fit_gaussian', 'fit_kde', 'information_metrics', 'isolability', 'kl', 'kl_estimate', 'kl_gaussian', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'mixture_of', 'pose_covariance', 'pose_information', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'scott_factor', 'silverman_factor', 'skew', 'state_difference', 'state_plus', 'threshold_baseline', 'update_status_name', 'weighted_ei']
+__all__: list[str] = ['AssociationConfig', 'AttitudeGains', 'BandwidthRule', 'ControlScore', 'CounterfactualConfig', 'CounterfactualSampler', 'DEFAULT_REGULARIZATION', 'DensityModel', 'Detections', 'Diagnoser', 'DiagnoserConfig', 'DiagnosisStep', 'Dynamics', 'EffectDistribution', 'Ekf', 'EkfConfig', 'Environment', 'FAULT_KIND_COUNT', 'FaultKind', 'FaultScenario', 'FaultVariant', 'FrameRecord', 'FrameResult', 'GaussianMixture', 'GaussianModel', 'GeometricDetectionConfig', 'IlluminationWindow', 'ImageDetectionConfig', 'ImageNoiseConfig', 'InformationConfig', 'InformationMetrics', 'KernelDensity', 'LandmarkMap', 'MAX_BLOCK_SIZE', 'MAX_CORNER_DISTANCE_PX', 'MAX_RANSAC_ITERATIONS', 'MAX_SPURIOUS_RATE', 'MILD_SEVERITY', 'MIN_INLIER_FRACTION', 'MctsPlanner', 'MeshRayCaster', 'MeshVisibility', 'NadirPointingController', 'PassiveFdi', 'PassiveFdiConfig', 'PassiveFdiResult', 'PerceptionPipeline', 'PinholeCamera', 'PipelineConfig', 'Plan', 'PlanNode', 'PlannerConfig', 'PnpConfig', 'PoseCorrection', 'PoseEstimate', 'PoseStatus', 'RecoveryConfig', 'ReliabilityConfig', 'ReliabilityContext', 'ReliabilityRegistry', 'ReliabilityTest', 'Rng', 'SEVERE_SPIN_RATE', 'SEVERE_SPURIOUS_RATE', 'SEVERE_STUCK_COUNT', 'SLOWEST_SPIN_FRACTION', 'SPIN_LEARNED_PROBABILITY', 'SPIN_TIME_CONSTANT', 'STATE_SIZE', 'SpacecraftParams', 'TANGENT_SIZE', 'ThresholdBaselineConfig', 'UpdateStatus', 'WindowShape', 'admissible_perturbations', 'apply_image_effects', 'associate', 'correct_with_pose', 'detect_corners', 'detect_geometric', 'detectability', 'detectable_landmarks', 'dynamic_scene_torque', 'ed_mixture', 'effect_distribution', 'effective_information', 'estimate_pose', 'estimate_pose_opencv_only', 'fault_from_name', 'fault_name', 'fit_gaussian', 'fit_kde', 'information_metrics', 'isolability', 'kl', 'kl_estimate', 'kl_gaussian', 'make_ego_motion_test', 'make_feature_count_test', 'make_interframe_test', 'make_optical_flow_test', 'make_sharpness_test', 'make_state', 'make_stationary_pixels_test', 'mixture_of', 'pose_covariance', 'pose_information', 'pose_status_name', 'quat_angle_between', 'quat_conjugate', 'quat_exp', 'quat_identity', 'quat_log', 'quat_multiply', 'quat_normalize', 'quat_rotate', 'quat_to_dcm', 'quat_to_rotation', 'rotation_to_quat', 'sample_fault_scenario', 'scott_factor', 'silverman_factor', 'skew', 'state_difference', 'state_plus', 'threshold_baseline', 'update_status_name', 'weighted_ei']
 class PinholeCamera:
     """
     Pinhole camera without distortion.
@@ -2007,6 +2007,11 @@ class PerceptionPipeline:
         EKF state (13,).
         """
     @property
+    def frames_since_correction(self) -> int:
+        """
+        Frames in a row up to the last one at which no pose corrected the EKF (no accepted update, no restart); 0 when the last frame's did.
+        """
+    @property
     def registry(self) -> ReliabilityRegistry:
         """
         The ReliabilityRegistry.
@@ -2137,7 +2142,7 @@ class CounterfactualSampler:
         tuple of (13,) ndarray and (12, 12) ndarray
             The predicted state and covariance.
         """
-    def sample(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, kind: FaultKind, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+    def sample(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, kind: FaultKind, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
         """
         Draws of the normalised tests r under do(u), do(kind); releases the GIL.
         
@@ -2162,13 +2167,17 @@ class CounterfactualSampler:
         clutter_density_per_px2 : float
             Detections the association left unmatched at frame k-1, per square pixel
             (PerceptionPipeline.clutter_density_per_px2): the association clutter of the draws.
+        frames_since_correction : int
+            Frames in a row up to frame k-1 at which no pose corrected the filter
+            (PerceptionPipeline.frames_since_correction): how long the truth may have drifted from
+            the estimate under a disturbance the filter does not model.
         
         Returns
         -------
         (N, D) ndarray
             One row per draw, D = registry.size.
         """
-    def sample_all(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, hypotheses: typing.Any, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+    def sample_all(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, hypotheses: typing.Any, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
         """
         Draws under each hypothesis, with common belief draws; releases the GIL.
         
@@ -2190,6 +2199,7 @@ class CounterfactualSampler:
         rng : Rng
         consecutive_rejections : int
         clutter_density_per_px2 : float
+        frames_since_correction : int
             As in sample.
         
         Returns
@@ -2996,7 +3006,7 @@ class Diagnoser:
         """
     def __repr__(self) -> str:
         ...
-    def fit_effect_distribution(self, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, torques: typing.Any = None, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+    def fit_effect_distribution(self, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, torques: typing.Any = None, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
         """
         Fit the ED for a belief without a step; releases the GIL.
         
@@ -3016,12 +3026,14 @@ class Diagnoser:
             empty).
         consecutive_rejections : int
         clutter_density_per_px2 : float
+        frames_since_correction : int
+            As in step.
         """
     def reset(self) -> None:
         """
         Uniform weights, nothing declared (a new episode).
         """
-    def score_control(self, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, weights: typing.Any = None) -> ControlScore:
+    def score_control(self, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, weights: typing.Any = None, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0) -> ControlScore:
         """
         EI of one control without an FDI step; releases the GIL.
         
@@ -3047,12 +3059,14 @@ class Diagnoser:
             Detections the association left unmatched, per square pixel.
         weights : (M,) array_like, optional
             Weights of the faults (>= 0, summing to 1); None takes passive.weights.
+        frames_since_correction : int
+            Frames in a row without a pose correcting the filter, up to the belief's frame.
         
         Returns
         -------
         ControlScore
         """
-    def step(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, r: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, update_status: typing.Any = None) -> DiagnosisStep:
+    def step(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, r: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, update_status: typing.Any = None, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0) -> DiagnosisStep:
         """
         One FDI step; releases the GIL.
         
@@ -3080,6 +3094,9 @@ class Diagnoser:
             Detections the association left unmatched at frame k-1, per square pixel.
         update_status : UpdateStatus or int, optional
             The EKF's verdict on the pose at frame k; None leaves it out of the evidence.
+        frames_since_correction : int
+            Frames in a row up to frame k-1 at which no pose corrected the filter
+            (PerceptionPipeline.frames_since_correction).
         
         Returns
         -------
@@ -3398,7 +3415,7 @@ class MctsPlanner:
         """
         A copy of node `index` of the last plan's tree (0: the root).
         """
-    def plan(self, diagnoser: Diagnoser, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, weights: typing.Any = None) -> Plan:
+    def plan(self, diagnoser: Diagnoser, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, weights: typing.Any = None, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0) -> Plan:
         """
         One plan at the EKF belief; releases the GIL.
         
@@ -3423,6 +3440,8 @@ class MctsPlanner:
             Detections the association left unmatched, per square pixel (kept through the tree).
         weights : (M,) array_like, optional
             Weights of the faults (>= 0, summing to 1); None takes diagnoser.passive.weights.
+        frames_since_correction : int
+            Frames in a row without a pose correcting the filter (kept through the tree).
         
         Returns
         -------
@@ -4127,6 +4146,7 @@ MAX_CORNER_DISTANCE_PX: float = 32768.0
 MAX_RANSAC_ITERATIONS: int = 100000
 MAX_SPURIOUS_RATE: float = 10000.0
 MILD_SEVERITY: float = 0.35
+MIN_INLIER_FRACTION: float = 0.4
 SEVERE_SPIN_RATE: float = 0.5
 SEVERE_SPURIOUS_RATE: float = 25.0
 SEVERE_STUCK_COUNT: int = 30

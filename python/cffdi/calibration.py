@@ -58,6 +58,7 @@ def predict(
         rng,
         consecutive_rejections=step.consecutive_rejections,
         clutter_density_per_px2=step.clutter_density_per_px2,
+        frames_since_correction=step.frames_since_correction,
     )
     return np.stack([np.asarray(s, dtype=np.float64) for s in samples])
 

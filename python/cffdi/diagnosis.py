@@ -81,13 +81,15 @@ class EpisodeDiagnoser:
         consecutive_rejections: int = 0,
         update_status: int | None = None,
         clutter_density_per_px2: float = 0.0,
+        frames_since_correction: int = 0,
     ) -> DiagnosisStep:
         """One FDI step: the belief at k-1, the torque applied since, the observed r' at k.
 
         `consecutive_rejections` is the pipeline's count of gate rejections in a row up to k-1,
         `update_status` its EKF's verdict on the pose at k (an UpdateStatus value; None leaves
         it out of the evidence), `clutter_density_per_px2` its unmatched detections per square
-        pixel at k-1. `isolated` indexes :attr:`hypotheses`.
+        pixel at k-1, `frames_since_correction` the frames in a row up to k-1 at which no pose
+        corrected its filter. `isolated` indexes :attr:`hypotheses`.
         """
         if self.core is None:
             kind = threshold_baseline(r)
@@ -112,6 +114,7 @@ class EpisodeDiagnoser:
             consecutive_rejections=consecutive_rejections,
             clutter_density_per_px2=clutter_density_per_px2,
             update_status=update_status,
+            frames_since_correction=frames_since_correction,
         )
 
     def isolated_kind(self, step: DiagnosisStep) -> FaultKind:

@@ -12,9 +12,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cffdi._core import (
+    MIN_INLIER_FRACTION,
     SEVERE_SPIN_RATE,
     SLOWEST_SPIN_FRACTION,
     SPIN_LEARNED_PROBABILITY,
+    SPIN_TIME_CONSTANT,
+    AssociationConfig,
+    Detections,
     Ekf,
     FaultKind,
     FaultScenario,
@@ -24,6 +28,7 @@ from cffdi._core import (
     ReliabilityRegistry,
     Rng,
     UpdateStatus,
+    associate,
     correct_with_pose,
     detect_geometric,
     dynamic_scene_torque,
@@ -54,11 +59,13 @@ def sample_all_in_python(
     rng: Rng,
     np_rng: np.random.Generator,
     consecutive_rejections: int = 0,
+    frames_since_correction: int = 0,
 ) -> tuple[list[Array], list[NDArray[np.int_]]]:
     """counterfactual.h's model from the bound pieces: N belief draws shared by the hypotheses,
     the filter's prediction once, the mesh's answers once at the mean positions; per draw a
-    stratified severity from the prior, a fault scenario, under δ1 the learned or building spin,
-    two detections, the EKF's update with a Cramér-Rao pose and the tests. Without association
+    stratified severity from the prior, a fault scenario, under δ1 the learned or building spin
+    and the drift since the filter's last correction, two detections, their association through
+    the filter's states, the EKF's update with a Cramér-Rao pose and the tests. Without association
     clutter, which the geometric benchmark flight does not have. Returns r and the gate's
     verdicts per hypothesis.
     """
@@ -101,24 +108,60 @@ def sample_all_in_python(
             )
             fault = sample_fault_scenario(kind, severity, camera, sim.healthy_window, rng)
             truth = (beliefs[i], healthy_next[i])
+            probe: Detections | None = None  # frame k-1's detections, when already drawn
             if fault.kind == FaultKind.dynamic_scene and fault.severity > 0.0:
                 spun = beliefs[i].copy()
                 believed = spun[12]
                 drive = copy.copy(fault)
-                # The spins the fault can drive over the whole severity prior.
+                # The spins the fault can drive over the whole severity prior; a believed rate
+                # beyond the slowest turns the way the spin does.
                 slowest = SLOWEST_SPIN_FRACTION * low * SEVERE_SPIN_RATE
+                if abs(believed) >= slowest:
+                    drive.spin_rate_rad_s = float(np.copysign(drive.spin_rate_rad_s, believed))
                 drivable = slowest <= abs(believed) <= high * SEVERE_SPIN_RATE
-                if drivable and np_rng.uniform() < SPIN_LEARNED_PROBABILITY:
+                learned = drivable and np_rng.uniform() < SPIN_LEARNED_PROBABILITY
+                if learned and frames_since_correction > 0:
+                    # A learned spin keeps the truth on the estimate: k-1 uncorrected
+                    # contradicts k-1 detections that support a pose.
+                    probe = detect_geometric(
+                        lmap, camera, spun, sun, config.detection, fault, rng, seen[0]
+                    )
+                    learned = not _associate(sim, probe, mean)[1]
+                    if not learned:
+                        probe = None
+                if learned:
                     drive.spin_rate_rad_s = believed
                 else:
-                    spun[12] = believed + np_rng.uniform() * (fault.spin_rate_rad_s - believed)
+                    # From the last correction on, the disturbance drives the rate to the spin.
+                    spin = drive.spin_rate_rad_s
+                    start = believed + np_rng.uniform() * (spin - believed)
+                    # Only a learned part of the spin dates it before the last correction.
+                    elapsed = t1 * frames_since_correction * (abs(believed) >= slowest)
+                    decay = np.exp(-elapsed / SPIN_TIME_CONSTANT)
+                    spun[12] = spin + (start - spin) * decay
+                    drift = (spin - believed) * elapsed + (start - spin) * SPIN_TIME_CONSTANT * (
+                        1.0 - decay
+                    )
+                    spun[6:10] = quat_multiply(
+                        quat_normalize(spun[6:10]), quat_exp([0.0, 0.0, drift])
+                    )
                 truth = (spun, _propagate(sim, spun, torque, drive))
             dets = [
                 detect_geometric(lmap, camera, s, sun, config.detection, fault, rng, vis)
+                if s is not truth[0] or probe is None
+                else probe
                 for s, vis in zip(truth, seen, strict=True)
             ]
+            associated = [
+                _associate(sim, d, predicted)
+                for d, predicted in zip(dets, (mean, prior), strict=True)
+            ]
             estimate, verdict = prior, UpdateStatus.skipped
-            pose = _pnp_pose(sim, truth[1], dets[1].truth_landmark, points, np_rng)
+            correct = [
+                t if t >= 0 and t == a else -1
+                for t, a in zip(dets[1].truth_landmark, associated[1][0], strict=True)
+            ]
+            pose = _pnp_pose(sim, truth[1], correct, points, np_rng) if associated[1][1] else None
             if pose is not None:
                 update = correct_with_pose(prior, prior_p, pose, config.ekf.gate_chi2)
                 estimate, verdict = np.asarray(update.state), update.status
@@ -126,13 +169,46 @@ def sample_all_in_python(
                     estimate = make_state(pose.position, prior[3:6], pose.attitude, prior[10:13])
             v[i] = int(verdict)
             frames = [
-                FrameRecord(time_s=t, estimate=e, pixels=d.pixels, landmarks=d.truth_landmark)
-                for t, e, d in zip((0.0, t1), (mean, estimate), dets, strict=True)
+                FrameRecord(time_s=t, estimate=e, pixels=d.pixels, landmarks=a[0])
+                for t, e, d, a in zip((0.0, t1), (mean, estimate), dets, associated, strict=True)
             ]
             r[i] = registry.evaluate(frames, lmap, camera)
         out.append(r)
         verdicts.append(v)
     return out, verdicts
+
+
+def _associate(sim: Simulation, detections: Detections, predicted: Array) -> tuple[Array, bool]:
+    """The pipeline's association through the predicted state: the normal gate, or the recovery
+    gate when the normal one leaves PnP without a supported pose; and whether it is supported."""
+    config = sim.pipeline_config
+    truth = np.asarray(detections.truth_landmark)
+
+    def supported(associated: Array) -> bool:
+        matched = associated >= 0
+        correct = int(np.count_nonzero(matched & (associated == truth)))
+        share = MIN_INLIER_FRACTION * np.count_nonzero(matched)
+        return correct >= config.pnp.min_inliers and correct >= share
+
+    def at(gate_px: float) -> Array:
+        return np.asarray(
+            associate(
+                detections.pixels,
+                sim.landmark_map,
+                sim.camera,
+                predicted,
+                config.detection,
+                AssociationConfig(gate_px),
+            )
+        )
+
+    normal = at(config.association.gate_px)
+    if supported(normal):
+        return normal, True
+    wide = at(config.recovery.gate_px)
+    if supported(wide):
+        return wide, True
+    return normal, False
 
 
 def _pnp_pose(

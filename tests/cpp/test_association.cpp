@@ -140,6 +140,79 @@ TEST(Association, MatchesBruteForceMutualNearestNeighbours) {
   }
 }
 
+// The counterfactual model knows its detections' landmarks: associate_own answers without the
+// search when the geometry proves the answer, and whenever it answers it is the search's.
+TEST(Association, OwnLandmarksShortcutGivesTheSearchsAnswer) {
+  const auto cam = test_camera();
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> xy(-250.0, 250.0);
+  const int n = 400;
+  Points p(n, 3), normals(n, 3);
+  for (int i = 0; i < n; ++i) {
+    p.row(i) << xy(rng), xy(rng), 1000.0;
+    normals.row(i) << 0.0, 0.0, -1.0;
+  }
+  const LandmarkMap map(p, normals, Eigen::VectorXd::Constant(n, 0.3));
+  const State x = origin_state();
+  const AssociationConfig config;
+  const cffdi::PredictedLandmarks predicted(map, cam, x, config);
+  std::bernoulli_distribution keep(0.3);
+  int proved = 0;
+  int trials = 0;
+  for (const double sigma : {0.2, 1.0, 3.0, 6.0}) {
+    std::normal_distribution<double> noise(0.0, sigma);
+    for (int trial = 0; trial < 50; ++trial) {
+      Pixels pixels(0, 2);
+      std::vector<int> own;
+      for (int i = 0; i < n; ++i) {
+        const Eigen::Vector3d pc = p.row(i).transpose();
+        if (!cam.in_fov(pc) || !keep(rng)) continue;
+        pixels.conservativeResize(pixels.rows() + 1, 2);
+        pixels.row(pixels.rows() - 1) =
+            (cam.project(pc) + Eigen::Vector2d(noise(rng), noise(rng))).transpose();
+        own.push_back(i);
+      }
+      std::vector<int> fast, searched;
+      predicted.associate(pixels, config.gate_px, searched);
+      ++trials;
+      if (predicted.associate_own(pixels, own, config.gate_px, fast)) {
+        ++proved;
+        EXPECT_EQ(fast, searched) << "sigma " << sigma << " trial " << trial;
+      }
+    }
+  }
+  // The cloud is crowded (a tenth of the frames are proved, at the lowest noise), so both
+  // answers are compared on proved frames and the crowded ones are refused.
+  EXPECT_GT(proved, 10);
+  EXPECT_LT(proved, trials);
+  // A detection of no landmark, or ids out of order, are not proved.
+  Pixels two(2, 2);
+  two << 100.0, 100.0, 200.0, 200.0;
+  std::vector<int> out;
+  EXPECT_FALSE(predicted.associate_own(two, {-1, 3}, config.gate_px, out));
+  EXPECT_FALSE(predicted.associate_own(two, {5, 3}, config.gate_px, out));
+  EXPECT_THROW(predicted.associate_own(two, {3}, config.gate_px, out), cffdi::InvalidArgument);
+}
+
+// The wall's neighbours are 25 px apart: at the detector's noise every frame is proved, as the
+// counterfactual model's healthy frames are.
+TEST(Association, OwnLandmarksShortcutAnswersSparseFrames) {
+  const auto cam = test_camera();
+  const auto map = wall(20, 250.0);
+  const State x = origin_state();
+  const AssociationConfig config;
+  const cffdi::PredictedLandmarks predicted(map, cam, x, config);
+  GeometricDetectionConfig c;
+  std::mt19937_64 rng(4);
+  const Detections d = cffdi::detect_geometric(map, cam, x, kSun, c, FaultScenario{}, rng);
+  ASSERT_GT(d.pixels.rows(), 10);
+  std::vector<int> fast, searched;
+  predicted.associate(d.pixels, config.gate_px, searched);
+  ASSERT_TRUE(predicted.associate_own(d.pixels, d.truth_landmark, config.gate_px, fast));
+  EXPECT_EQ(fast, searched);
+  EXPECT_EQ(fast, d.truth_landmark);
+}
+
 TEST(Association, IgnoresLandmarksFacingAwayAtThePrediction) {
   const auto cam = test_camera();
   const auto map = single({0.0, 0.0, 1000.0}, {0.0, 0.0, 1.0}, 0.3);

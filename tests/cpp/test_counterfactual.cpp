@@ -42,6 +42,30 @@ class CounterfactualTests : public ::testing::Test {
                                  config, std::move(caster));
   }
 
+  // The pipeline's association of the detections through the predicted state on the full map:
+  // the normal gate, or the recovery gate when the normal one leaves PnP without a supported
+  // pose (counterfactual.h, "Association"); and whether the pose is supported.
+  std::pair<std::vector<int>, bool> associate_as_pipeline(const cffdi::Detections& detections,
+                                                          const State& predicted) const {
+    const auto supported = [&](const std::vector<int>& associated) {
+      int matched = 0, correct = 0;
+      for (std::size_t j = 0; j < associated.size(); ++j) {
+        if (associated[j] < 0) continue;
+        ++matched;
+        correct += associated[j] == detections.truth_landmark[j] ? 1 : 0;
+      }
+      return correct >= pipeline.pnp.min_inliers &&
+             cffdi::supported_by_associations(correct, matched);
+    };
+    cffdi::AssociationConfig gate = pipeline.association;
+    std::vector<int> normal = cffdi::associate(detections.pixels, map, camera, predicted, gate);
+    if (supported(normal)) return {normal, true};
+    gate.gate_px = pipeline.recovery.gate_px;
+    std::vector<int> wide = cffdi::associate(detections.pixels, map, camera, predicted, gate);
+    if (supported(wide)) return {wide, true};
+    return {normal, false};
+  }
+
   cffdi::LandmarkMap map = cffdi::testing::fibonacci_sphere_map(600, kRadius);
   cffdi::PipelineConfig pipeline;
   cffdi::PinholeCamera camera = cffdi::PinholeCamera::from_fov(512, 512, 30.0 * M_PI / 180.0, 0.04);
@@ -334,14 +358,19 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
           std::uniform_real_distribution<double> unit(0.0, 1.0);
           const double believed = a[cffdi::kRate + 2];
           auto drive = fault;
-          // The spins the fault can drive over the whole severity prior.
-          if (std::abs(believed) >=
-                  cffdi::kSlowestSpinFraction * config.severity_low * cffdi::kSevereSpinRate &&
+          // The spins the fault can drive over the whole severity prior; a believed rate beyond
+          // the slowest turns the way the spin does.
+          const double slowest =
+              cffdi::kSlowestSpinFraction * config.severity_low * cffdi::kSevereSpinRate;
+          if (std::abs(believed) >= slowest) {
+            drive.spin_rate_rad_s = std::copysign(drive.spin_rate_rad_s, believed);
+          }
+          if (std::abs(believed) >= slowest &&
               std::abs(believed) <= config.severity_high * cffdi::kSevereSpinRate &&
               unit(ref) < cffdi::kSpinLearnedProbability) {
             drive.spin_rate_rad_s = believed;
           } else {
-            a[cffdi::kRate + 2] = believed + unit(ref) * (fault.spin_rate_rad_s - believed);
+            a[cffdi::kRate + 2] = believed + unit(ref) * (drive.spin_rate_rad_s - believed);
           }
           b = a;
           for (int k = 0; k < 5; ++k) {
@@ -353,18 +382,22 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
         }
         const auto det0 = cffdi::detect_geometric(map, camera, a, sun, pipeline.detection, fault, ref);
         const auto det1 = cffdi::detect_geometric(map, camera, b, sun, pipeline.detection, fault, ref);
-        // The pipeline's estimate at k: the filter's update with the pose of det1's landmarks.
+        // The pipeline's association at the filter's states, and its estimate at k: the
+        // filter's update with the pose of det1's correctly associated landmarks.
+        const auto [associated0, pose0] = associate_as_pipeline(det0, x);
+        const auto [associated1, pose_ok] = associate_as_pipeline(det1, filter.state());
         State estimate = filter.state();
         Points pc(0, 3);
         const Eigen::Matrix3d dcm = cffdi::quat_to_dcm(b.segment<4>(cffdi::kAttitude));
-        for (const int id : det1.truth_landmark) {
-          if (id < 0) continue;
+        for (std::size_t j = 0; j < det1.truth_landmark.size(); ++j) {
+          const int id = det1.truth_landmark[j];
+          if (id < 0 || associated1[j] != id) continue;
           pc.conservativeResize(pc.rows() + 1, 3);
           pc.row(pc.rows() - 1) =
               (dcm * (map.points.row(id).transpose() - b.segment<3>(cffdi::kPosition))).transpose();
         }
         cffdi::PoseEstimate pose;
-        if (pc.rows() >= pipeline.pnp.min_inliers &&
+        if (pose_ok && pc.rows() >= pipeline.pnp.min_inliers &&
             cffdi::pose_covariance(
                 cffdi::pose_information(pc, dcm, camera, pipeline.pnp.pixel_sigma_px), pc,
                 pose.covariance)) {
@@ -385,11 +418,11 @@ TEST_F(CounterfactualTests, CandidateMapGivesTheFullMapNumbers) {
         f0.time_s = 0.0;
         f0.estimate = x;
         f0.pixels = det0.pixels;
-        f0.landmarks = det0.truth_landmark;
+        f0.landmarks = associated0;
         f1.time_s = 0.1;
         f1.estimate = estimate;
         f1.pixels = det1.pixels;
-        f1.landmarks = det1.truth_landmark;
+        f1.landmarks = associated1;
         const Eigen::VectorXd expected = registry.evaluate({&f0, &f1}, context);
         EXPECT_LT((r.row(i).transpose() - expected).cwiseAbs().maxCoeff(), 1e-9)
             << cffdi::fault_name(kind) << " draw " << i;
@@ -407,6 +440,38 @@ std::shared_ptr<const cffdi::MeshRayCaster> sphere_caster(bool blocker) {
     cffdi::testing::add_box(mesh, Eigen::Vector3d(500, -60, -60), Eigen::Vector3d(520, 60, 60));
   }
   return std::make_shared<const cffdi::MeshRayCaster>(mesh.vertices, mesh.faces);
+}
+
+// The filter believes a spin and no pose has corrected it for a while: under δ1 the truth has
+// turned away from the estimate, and its detections leave the association's gates, so fewer of
+// them count as features (r1 rises) than when the filter was corrected at k-1. A hypothesis whose
+// truth keeps the filter's own model (δ0) reads nothing of the history.
+TEST_F(CounterfactualTests, DriftSinceTheLastCorrectionLosesFeatures) {
+  CounterfactualConfig config;
+  config.samples = 200;
+  auto sampler = make(config);
+  State spinning = x;
+  spinning[cffdi::kRate + 2] = -0.2;
+  Covariance p = point;
+  p.diagonal().segment<3>(cffdi::kTangentRate).setConstant(1e-4 * 1e-4);
+  std::mt19937_64 a(3), b(3);
+  const Eigen::MatrixXd corrected =
+      sampler.sample(spinning, p, no_torque, FaultKind::DynamicScene, sun, a);
+  const Eigen::MatrixXd drifted = sampler.sample(spinning, p, no_torque, FaultKind::DynamicScene,
+                                                 sun, b, cffdi::PipelineHistory{0, 0.0, 8});
+  const double se = std::sqrt((column_std(corrected)[0] * column_std(corrected)[0] +
+                               column_std(drifted)[0] * column_std(drifted)[0]) /
+                              config.samples);
+  EXPECT_GT(column_means(drifted)[0] - column_means(corrected)[0], 4.0 * se)
+      << column_means(drifted)[0] << " vs " << column_means(corrected)[0] << ", se " << se;
+  std::mt19937_64 c(5), d(5);
+  EXPECT_EQ(sampler.sample(spinning, p, no_torque, FaultKind::None, sun, c),
+            sampler.sample(spinning, p, no_torque, FaultKind::None, sun, d,
+                           cffdi::PipelineHistory{0, 0.0, 8}));
+  std::mt19937_64 e(5);
+  EXPECT_THROW(sampler.sample(spinning, p, no_torque, FaultKind::None, sun, e,
+                              cffdi::PipelineHistory{0, 0.0, -1}),
+               cffdi::InvalidArgument);
 }
 
 // On a convex body the facing test already rejects every landmark the mesh hides, and a cast

@@ -113,6 +113,32 @@ TEST(Pipeline, TooFewDetectionsIsAStatusNotACrash) {
   }
 }
 
+// The counterfactual model reads how long the filter has only predicted (PipelineHistory): the
+// count rises with every frame that no pose corrects and returns to 0 with an accepted update.
+TEST(Pipeline, FramesSinceCorrectionCountsTheFramesWithoutAPose) {
+  const World w;
+  PerceptionPipeline pipeline = make_pipeline(w);
+  const State x = w.start();
+  pipeline.initialize(x, Eigen::Matrix<double, 12, 12>::Identity() * 1e-6);
+  EXPECT_EQ(pipeline.frames_since_correction(), 0);
+  const Eigen::Matrix<double, Eigen::Dynamic, 2> none(0, 2);
+  for (int k = 1; k <= 3; ++k) {
+    pipeline.process(none, 0.1 * k);
+    EXPECT_EQ(pipeline.frames_since_correction(), k);
+    EXPECT_EQ(pipeline.history().frames_since_correction, k);
+  }
+  std::mt19937_64 rng(2);
+  const Detections seen =
+      detect_geometric(w.map, w.camera, x, w.sun, PipelineConfig{}.detection, FaultScenario{}, rng);
+  const FrameResult r = pipeline.process(seen.pixels, 0.4);
+  ASSERT_EQ(r.update, UpdateStatus::Accepted);
+  EXPECT_EQ(pipeline.frames_since_correction(), 0);
+  pipeline.process(none, 0.5);
+  EXPECT_EQ(pipeline.frames_since_correction(), 1);
+  pipeline.initialize(x, Eigen::Matrix<double, 12, 12>::Identity() * 1e-6);
+  EXPECT_EQ(pipeline.frames_since_correction(), 0);
+}
+
 TEST(Pipeline, BlankImagesGiveNoFeaturesAndNoPose) {
   const World w;
   PerceptionPipeline pipeline = make_pipeline(w);

@@ -227,3 +227,34 @@ def test_predict_belief_is_the_filters_prediction_frame_by_frame(
     np.testing.assert_allclose(p_0, p0, atol=1e-18)
     with pytest.raises(CffdiError, match="torques"):
         sampler.predict_belief(sim.initial_state, p0, np.zeros((2, 2)))
+
+
+def test_the_drift_since_the_last_correction_follows_the_model_written_in_python(
+    default_simulation: Simulation,
+) -> None:
+    # A filter that believes a spin and has gone six frames without a pose: under δ1 the truth
+    # has turned away from its estimate (counterfactual.h), in both writings of the model.
+    sim = default_simulation
+    x = sim.initial_state.copy()
+    x[12] = -0.2
+    p = np.diag(np.r_[np.zeros(9), np.full(3, 1e-8)])
+    prior = (MILD_SEVERITY, 1.0)
+    new = make_sampler(sim, prior, 80).sample(
+        x, p, ZERO_U, FaultKind.dynamic_scene, sim.sun_direction, Rng(4), frames_since_correction=6
+    )
+    draws, _ = sample_all_in_python(
+        sim,
+        sim.make_pipeline().registry,
+        x,
+        p,
+        ZERO_U,
+        [FaultKind.dynamic_scene],
+        80,
+        prior,
+        Rng(4),
+        np.random.default_rng(4),
+        frames_since_correction=6,
+    )
+    reference = draws[0]
+    se = np.sqrt((new.var(axis=0) + reference.var(axis=0)) / 80.0)
+    assert (np.abs(new.mean(axis=0) - reference.mean(axis=0)) <= 5.0 * se + 0.01).all()

@@ -22,10 +22,46 @@ struct AssociationConfig {
   void validate() const;
 };
 
-// Matches detections to landmarks through the predicted state: each landmark that is in the
-// field of view and faces the camera (within config.max_view_angle_rad) at the prediction is
-// projected, and detections and predictions are paired mutually nearest within the gate.
-// Returns, per detection, the landmark index or -1.
+// The landmarks the association predicts at one state, sorted for the matching: each landmark
+// that is in the field of view and faces the camera (within config.max_view_angle_rad) at the
+// prediction, projected. Built once, it pairs any number of detection sets, so the pipeline's
+// normal and recovery gates share one projection of the map, and the counterfactual model
+// (counterfactual.h) associates every draw's detections with the filter's one prediction.
+class PredictedLandmarks {
+ public:
+  PredictedLandmarks() = default;
+  PredictedLandmarks(const LandmarkMap& map, const PinholeCamera& camera, const State& predicted,
+                     const AssociationConfig& config);
+
+  // Per detection, the landmark index or -1: detections and predictions are paired mutually
+  // nearest within gate_px (of equidistant candidates the lower index wins). `out` is resized.
+  void associate(const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels, double gate_px,
+                 std::vector<int>& out) const;
+  // The same answer without the search, for detections whose landmarks are known (`own`, one
+  // index per row, increasing): each detection is paired with its own landmark's prediction
+  // when the geometry proves that this is what associate() returns, that is when every
+  // detection lies within the gate of its own prediction and, with d its offset and d_max the
+  // frame's largest, d + d_max is less than its prediction's distance to the nearest other
+  // prediction (then no other prediction or detection can be nearer). Returns false, leaving
+  // `out` unspecified, when it cannot prove it (a detection of no landmark, one whose landmark
+  // is not predicted, crowded predictions): call associate() then.
+  bool associate_own(const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels,
+                     const std::vector<int>& own, double gate_px, std::vector<int>& out) const;
+  int size() const { return static_cast<int>(by_u_.size()); }
+
+ private:
+  struct Point {
+    double u, v;
+    int id;  // landmark index (predictions) or detection row (detections)
+  };
+  std::vector<Point> by_u_;  // the predictions, sorted by u then id
+  // Per landmark index: its predicted pixel (NaN when it is not predicted), and the distance to
+  // the nearest other prediction, capped (an under-estimate keeps associate_own's proof valid).
+  std::vector<Eigen::Vector2d> pixel_by_id_;
+  std::vector<double> spacing_by_id_;
+};
+
+// PredictedLandmarks(map, camera, predicted, config).associate(pixels, config.gate_px, ...).
 std::vector<int> associate(const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels,
                            const LandmarkMap& map, const PinholeCamera& camera,
                            const State& predicted, const AssociationConfig& config);

@@ -23,19 +23,32 @@
 //                 the pipeline's estimates (below): x̂_{k-1} itself at k-1, and at k the EKF's
 //                 update of its prediction with the pose that PnP would return from the
 //                 detections of x_k;
-//                 r = the registry's normalised tests of the window [k-1, k], the detections'
-//                 truth landmark ids standing in for the association.
+//                 the pipeline's association of each frame's detections (below);
+//                 r = the registry's normalised tests of the window [k-1, k].
+//
+// Association. The draws' detections are associated as the pipeline associates its own
+// (association.h): mutually nearest within association.gate_px of the landmarks predicted at the
+// filter's state, x̂_{k-1} for frame k-1 (the pipeline's prediction there, exactly when k-1 was
+// not corrected; within the correction otherwise) and x̂⁻_k for frame k, and again within
+// recovery.gate_px when the normal gate leaves PnP without a supported pose. A pose is supported
+// when the correct associations (RANSAC's inliers) number at least pnp.min_inliers and are the
+// share of all associations that supported_by_associations (pipeline.h) asks; the wrong ones, a
+// detection nearer another landmark's prediction than its own, count in s1, s4 and s5 as in the
+// pipeline. So a truth that has turned away from the estimate by more than the gate loses its
+// features, as the pipeline does; the association predicts every landmark of the map in view at
+// the filter's states, dark ones included (the candidate map keeps them).
 //
 // The estimator. The tests that read the pipeline's estimate (ego motion, sharpness, optical
 // flow, inter-frame) see the filter, not the state: the estimate at k-1 is the belief's mean
 // (what the pipeline reported), and at k it is
 //   x̂⁻_k, P⁻_k  the EKF's prediction from (x̂_{k-1}, P) under u (Ekf::predict, once per call);
-//   z_k         the PnP pose of the draw's detections at x_k: the true pose of x_k with an error
+//   z_k         the PnP pose of the draw's correctly associated detections at x_k (see
+//               "Association"): the true pose of x_k with an error
 //               N(0, R σ_d² / σ_p²), R = pose_information(...)^-1 of the detected landmarks at
 //               the refinement's assumed pixel noise σ_p (pnp.pixel_sigma_px), σ_d the detector's
 //               (detection.pixel_noise_px): the Cramér-Rao bound, which the Ceres refinement
-//               attains on inlier-only data. Fewer than pnp.min_inliers detected landmarks, or
-//               an unobservable pose, fail PnP like the pipeline's and the update is skipped;
+//               attains on inlier-only data. A pose the association does not support, or an
+//               unobservable one, fails PnP like the pipeline's and the update is skipped;
 //   x̂_k         correct_with_pose(x̂⁻_k, P⁻_k, z_k, gate): the EKF's own update and gate. A
 //               rejected pose leaves the prediction, or, when it is the pipeline's
 //               recovery.max_rejections-th rejection in a row (`consecutive_rejections` counts
@@ -44,9 +57,9 @@
 // The gate's verdict on each draw's pose (accepted, rejected, skipped) is kept beside r
 // (last_update_statuses): the pipeline reports its own verdict at k, which is what tells a spin
 // the filter rejects from a scene that merely shows fewer features.
-// Left out, with their effect: RANSAC (the pose comes from the true detections, which RANSAC's
-// inliers approximate) and the per-step commanded torques (the filter here predicts under their
-// mean over the frame).
+// Left out, with their effect: RANSAC (the pose comes from the correctly associated detections,
+// which RANSAC's inliers approximate, and the support test stands in for its consensus) and the
+// per-step commanded torques (the filter here predicts under their mean over the frame).
 //
 // Association clutter. The pipeline associates detections with every landmark it predicts in
 // view and facing (association.h's associate), mutually nearest within association.gate_px g. A
@@ -72,7 +85,17 @@
 // and the filter's rate says which spin it is. The disturbance overpowers the wheels about z,
 // so u_z does not move the spinning truth under δ1, as in the truth (where τ_d cancels u_z).
 // Without the spin-up the hypothesis predicts the full blur and motion from the first faulty
-// frame, which the truth shows only a few frames later. The EKF, which does not model the disturbance, sees
+// frame, which the truth shows only a few frames later.
+// A believed rate beyond the slowest spin came from the poses of the spinning scene, so the
+// spin turns its way. When the pipeline reports m = frames_since_correction > 0 frames without a
+// pose correcting the filter (PipelineHistory), the building spin started from the last
+// correction: the rate there had gone h of the way, and over t = m T since, the disturbance
+// drove it on, ω(t) = ω_s + (ω_0 - ω_s) e^{-t/τ}, while the filter kept its believed rate; the
+// truth at k-1 has that rate and has turned about z_C from the draw by ∫ (ω - ω̂_z) dt
+// = (ω_s - ω̂_z) t + (ω_0 - ω_s) τ (1 - e^{-t/τ}). A learned spin keeps the truth on the
+// estimate, so frame k-1 corrected the filter unless its detections left PnP without a
+// supported pose: with m > 0, a learned draw whose k-1 detections support one contradicts the
+// pipeline's report, and the draw is a building one instead. The EKF, which does not model the disturbance, sees
 // the spin through the poses its gate lets in.
 // The prediction carries no process noise: the belief's P, not Q, is the uncertainty that
 // matters over one frame.
@@ -89,7 +112,8 @@
 // aside: those that face away from every sampled camera position (a bound over the positions'
 // spread, exact as a superset since translation does not depend on the fault) and, without
 // association clutter, those darker than the healthy window's low end (no fault lowers it;
-// with clutter a dark landmark can still be matched). The geometric detection visits
+// with clutter a dark landmark can still be matched); a landmark the association predicts at
+// the filter's states is always kept. The geometric detection visits
 // landmarks in increasing index, and the dropped ones fail before any random draw, so the
 // numbers are the same as on the full map, at a fraction of the cost. Reliability tests see this
 // candidate map in their context, and the records' landmark ids index it.
@@ -123,6 +147,7 @@
 #include <utility>
 #include <vector>
 
+#include "cffdi/association.h"
 #include "cffdi/detection.h"
 #include "cffdi/dynamics.h"
 #include "cffdi/ekf.h"
@@ -224,21 +249,32 @@ class CounterfactualSampler {
   void cast_visibility(const Eigen::Vector3d& mean_position, const Eigen::Vector3d& sun);
   State propagate(const State& x, const Eigen::Vector3d& wheel_torque,
                   const FaultScenario* spin) const;
+  // The pipeline's association of one frame's detections with the filter's predictions (see
+  // "Association"): the normal gate, and the recovery gate when the normal one leaves PnP
+  // without a supported pose. Returns whether the pose is supported.
+  bool associate_frame(const Detections& detections, const PredictedLandmarks& predicted,
+                       std::vector<int>& associated);
+  // Whether PnP on these associations would return a pose: enough correct ones (RANSAC's
+  // inliers), and a share of them that supported_by_associations (pipeline.h) accepts.
+  bool pose_supported(const Detections& detections, const std::vector<int>& associated) const;
   // The pipeline's estimate at frame k from the draw's detections at its true state (see the
   // estimator in the header comment). `terms`, if given, holds truth's pose-information terms
   // (pose_terms).
   State estimate_next(const ProjectedLandmarks& truth, const Detections& detections,
+                      const std::vector<int>& associated, bool pose_ok,
                       const Eigen::Matrix<double, 36, Eigen::Dynamic>* terms,
                       std::mt19937_64& rng, UpdateStatus& verdict);
   // pnp.h's pose_information_term of every landmark of projected_next_[draw], one column each,
   // computed on the first call after draw_belief: the hypotheses that detect at healthy_next_
   // sum them over their detections.
   const Eigen::Matrix<double, 36, Eigen::Dynamic>& pose_terms(std::size_t draw);
-  void fill_record(FrameRecord& record, Detections detections, const State& estimate,
-                   double time_s) const;
-  // Appends the association clutter of one frame to its detections (see above).
+  // Moves the frame's detections and associations into `record`.
+  void fill_record(FrameRecord& record, Detections detections, std::vector<int>& associated,
+                   const State& estimate, double time_s) const;
+  // Appends the association clutter of one frame to its detections and associations (see
+  // above).
   void add_clutter(const ProjectedLandmarks& projected, Detections& detections,
-                   std::mt19937_64& rng) const;
+                   std::vector<int>& associated, std::mt19937_64& rng);
 
   LandmarkMap map_;
   PinholeCamera camera_;
@@ -268,7 +304,13 @@ class CounterfactualSampler {
   State prior_next_ = State::Zero();
   Eigen::Matrix<double, 12, 12> prior_covariance_ = Eigen::Matrix<double, 12, 12>::Identity();
   int consecutive_rejections_ = 0;
+  int frames_since_correction_ = 0;
   double clutter_probability_ = 0.0;  // a predicted landmark's chance of a clutter match
+  // The association's predictions of candidate_ at the filter's states of k-1 and k, and the
+  // draws' associations (per detection, a candidate index or -1).
+  PredictedLandmarks association_prev_;
+  PredictedLandmarks association_next_;
+  std::vector<int> associated_prev_, associated_next_, wide_associated_, matched_ids_;
   Eigen::Matrix<double, Eigen::Dynamic, 3> pose_points_;  // the detected landmarks' p_C
   std::vector<Eigen::VectorXi> verdicts_;
   FrameRecord records_[2];

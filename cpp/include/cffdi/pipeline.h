@@ -100,6 +100,10 @@ struct PipelineHistory {
   // The detections at k-1 that the association left unmatched, per square pixel: the density of
   // the image's corners that belong to no landmark (counterfactual.h, "Association clutter").
   double clutter_density_per_px2 = 0.0;
+  // Frames in a row up to k-1 at which no pose corrected the filter (no accepted update, no
+  // restart): 0 when frame k-1 was corrected. Meanwhile the filter only predicted, so under a
+  // disturbance it does not model (δ1's spin) the truth has drifted from its estimate.
+  int frames_since_correction = 0;
   // Throws InvalidArgument for a negative count or a density that is negative or not finite.
   void validate() const;
 };
@@ -122,8 +126,13 @@ class PerceptionPipeline {
   const Eigen::Matrix<double, 12, 12>& covariance() const { return ekf_.covariance(); }
   // Poses the EKF's gate rejected in a row up to the last frame (the restart counter).
   int consecutive_rejections() const { return consecutive_rejections_; }
-  // The restart counter and the last frame's unmatched detections per square pixel.
-  PipelineHistory history() const { return {consecutive_rejections_, clutter_density_}; }
+  // Frames in a row without a pose correcting the filter, up to the last frame.
+  int frames_since_correction() const { return frames_since_correction_; }
+  // The restart counter, the last frame's unmatched detections per square pixel and the frames
+  // since the filter's last correction.
+  PipelineHistory history() const {
+    return {consecutive_rejections_, clutter_density_, frames_since_correction_};
+  }
   const LandmarkMap& map() const { return map_; }
   const PinholeCamera& camera() const { return camera_; }
   const ReliabilityRegistry& registry() const { return registry_; }
@@ -132,8 +141,8 @@ class PerceptionPipeline {
  private:
   // Associates with the given gate and runs PnP on the matches; fills out.landmarks,
   // out.associated and out.pose.
-  void associate_and_solve(const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels, double gate_px,
-                           FrameResult& out);
+  void associate_and_solve(const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels,
+                           const PredictedLandmarks& predicted, double gate_px, FrameResult& out);
   void reset_filter(const PoseEstimate& pose);
 
   LandmarkMap map_;
@@ -143,6 +152,7 @@ class PerceptionPipeline {
   Ekf ekf_;
   std::deque<FrameRecord> window_;
   int consecutive_rejections_ = 0;
+  int frames_since_correction_ = 0;
   double clutter_density_ = 0.0;
   Eigen::Matrix<double, Eigen::Dynamic, 3> points_;   // correspondence buffers, reused
   Eigen::Matrix<double, Eigen::Dynamic, 2> matched_;
