@@ -18,9 +18,9 @@ cmake --build build/asan -j "$JOBS"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build/asan --output-on-failure -j "$JOBS"
 ASAN_OPTIONS=detect_leaks=1 build/asan/examples/closed_loop 5 1 >/dev/null
-# Seed 1 of the mild dynamic scene is one whose active FDI plans (others isolate at once).
+# Seed 5 of the mild dynamic scene is one whose active FDI plans (others isolate at once).
 ASAN_OPTIONS=detect_leaks=1 build/asan/examples/closed_loop --active --fault dynamic_scene \
-  --severity 0.35 3 1 >/dev/null
+  --severity 0.35 3 5 >/dev/null
 
 step "C++ package: install, then build the example against it with find_package(cffdi)"
 cmake -S . -B build/cpp -G Ninja -DCFFDI_BUILD_PYTHON=OFF -DCFFDI_BUILD_TESTS=OFF \
@@ -30,7 +30,7 @@ cmake --install build/cpp >/dev/null
 cmake -S examples -B build/example -G Ninja -DCMAKE_PREFIX_PATH="$PWD/build/prefix" >/dev/null
 cmake --build build/example -j "$JOBS"
 build/example/closed_loop 20 0 | tail -n 3
-build/example/closed_loop --active --fault dynamic_scene --severity 0.35 5 1 | tail -n 4
+build/example/closed_loop --active --fault dynamic_scene --severity 0.35 5 5 | tail -n 4
 
 step "ruff"
 ruff check python tests benchmarks scenarios
