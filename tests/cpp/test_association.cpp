@@ -54,6 +54,17 @@ std::vector<int> brute_force_associate(const Pixels& pixels, const Pixels& predi
   return out;
 }
 
+// n landmarks scattered over a 500 m square facing a camera 1000 m away on -z (origin_state).
+LandmarkMap random_cloud(int n, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> xy(-250.0, 250.0);
+  Points p(n, 3), normals(n, 3);
+  for (int i = 0; i < n; ++i) {
+    p.row(i) << xy(rng), xy(rng), 1000.0;
+    normals.row(i) << 0.0, 0.0, -1.0;
+  }
+  return LandmarkMap(p, normals, Eigen::VectorXd::Constant(n, 0.3));
+}
+
 TEST(Association, RecoversTheTruthAtTheTruthState) {
   const auto cam = test_camera();
   const auto map = wall(20, 250.0);  // neighbours 25 px apart
@@ -107,19 +118,12 @@ TEST(Association, MatchesBruteForceMutualNearestNeighbours) {
   const auto cam = test_camera();
   // A random cloud: dense, so that many detections compete for one prediction.
   std::mt19937_64 rng(21);
-  std::uniform_real_distribution<double> xy(-250.0, 250.0);
-  const int n = 600;
-  Points p(n, 3), normals(n, 3);
-  for (int i = 0; i < n; ++i) {
-    p.row(i) << xy(rng), xy(rng), 1000.0;
-    normals.row(i) << 0.0, 0.0, -1.0;
-  }
-  const LandmarkMap map(p, normals, Eigen::VectorXd::Constant(n, 0.3));
+  const LandmarkMap map = random_cloud(600, rng);
   const State x = origin_state();
   Pixels predicted(0, 2);
   std::vector<int> ids;
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d pc = p.row(i).transpose();
+  for (int i = 0; i < map.size(); ++i) {
+    const Eigen::Vector3d pc = map.points.row(i).transpose();
     if (!cam.in_fov(pc)) continue;
     predicted.conservativeResize(predicted.rows() + 1, 2);
     predicted.row(predicted.rows() - 1) = cam.project(pc).transpose();
@@ -145,14 +149,7 @@ TEST(Association, MatchesBruteForceMutualNearestNeighbours) {
 TEST(Association, OwnLandmarksShortcutGivesTheSearchsAnswer) {
   const auto cam = test_camera();
   std::mt19937_64 rng(8);
-  std::uniform_real_distribution<double> xy(-250.0, 250.0);
-  const int n = 400;
-  Points p(n, 3), normals(n, 3);
-  for (int i = 0; i < n; ++i) {
-    p.row(i) << xy(rng), xy(rng), 1000.0;
-    normals.row(i) << 0.0, 0.0, -1.0;
-  }
-  const LandmarkMap map(p, normals, Eigen::VectorXd::Constant(n, 0.3));
+  const LandmarkMap map = random_cloud(400, rng);
   const State x = origin_state();
   const AssociationConfig config;
   const cffdi::PredictedLandmarks predicted(map, cam, x, config);
@@ -164,8 +161,8 @@ TEST(Association, OwnLandmarksShortcutGivesTheSearchsAnswer) {
     for (int trial = 0; trial < 50; ++trial) {
       Pixels pixels(0, 2);
       std::vector<int> own;
-      for (int i = 0; i < n; ++i) {
-        const Eigen::Vector3d pc = p.row(i).transpose();
+      for (int i = 0; i < map.size(); ++i) {
+        const Eigen::Vector3d pc = map.points.row(i).transpose();
         if (!cam.in_fov(pc) || !keep(rng)) continue;
         pixels.conservativeResize(pixels.rows() + 1, 2);
         pixels.row(pixels.rows() - 1) =

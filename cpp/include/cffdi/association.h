@@ -47,7 +47,6 @@ class PredictedLandmarks {
   // is not predicted, crowded predictions): call associate() then.
   bool associate_own(const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels,
                      const std::vector<int>& own, double gate_px, std::vector<int>& out) const;
-  int size() const { return static_cast<int>(by_u_.size()); }
 
  private:
   struct Point {
