@@ -67,13 +67,14 @@ albedo : (N,) array_like
   py::class_<GeometricDetectionConfig> geometric(m, "GeometricDetectionConfig",
                                        "Parameters of the geometric detection model (landmarks.h).");
   geometric
-      .def(py::init([](double noise, double angle, double gain, double blur) {
-             return validated(GeometricDetectionConfig{noise, angle, gain, blur});
+      .def(py::init([](double noise, double angle, double gain, double blur, double clipped) {
+             return validated(GeometricDetectionConfig{noise, angle, gain, blur, clipped});
            }),
            py::arg("pixel_noise_px") = GeometricDetectionConfig{}.pixel_noise_px,
            py::arg("max_view_angle_rad") = GeometricDetectionConfig{}.max_view_angle_rad,
            py::arg("gain") = GeometricDetectionConfig{}.gain,
            py::arg("blur_scale_px") = GeometricDetectionConfig{}.blur_scale_px,
+           py::arg("clipped_noise_px") = GeometricDetectionConfig{}.clipped_noise_px,
            R"doc(Parameters
 ----------
 pixel_noise_px : float
@@ -84,9 +85,17 @@ gain : float
     The renderer's gain, for the brightness b = gain albedo max(0, n . s) / 255 (> 0).
 blur_scale_px : float
     δ1: a feature is lost with probability 1 - exp(-streak / blur_scale_px) (> 0).
+clipped_noise_px : float
+    Per-axis localisation noise added at a window of detectable brightness that clips
+    everything: the noise is pixel_noise_px + clipped_noise_px (1 - (high - low)) (>= 0;
+    0 for the geometric truth).
 )doc")
       .def("validate", &GeometricDetectionConfig::validate,
-           "Raise CffdiError naming the field that is out of range.");
+           "Raise CffdiError naming the field that is out of range.")
+      .def("localisation_noise_px", &GeometricDetectionConfig::localisation_noise_px,
+           py::arg("window_low"), py::arg("window_high"),
+           "The per-axis localisation noise, px, of a detection through the brightness window "
+           "[window_low, window_high].");
   checked_field(geometric, "pixel_noise_px", &GeometricDetectionConfig::pixel_noise_px,
                 "Pixel noise standard deviation per axis, px.");
   checked_field(geometric, "max_view_angle_rad", &GeometricDetectionConfig::max_view_angle_rad,
@@ -95,18 +104,22 @@ blur_scale_px : float
                 "Renderer gain used for the brightness.");
   checked_field(geometric, "blur_scale_px", &GeometricDetectionConfig::blur_scale_px,
                 "δ1 blur scale, px.");
+  checked_field(geometric, "clipped_noise_px", &GeometricDetectionConfig::clipped_noise_px,
+                "Localisation noise added at a fully clipping brightness window, px.");
   geometric
       .def("__repr__",
            [](const GeometricDetectionConfig& c) {
              std::ostringstream s;
              s << "GeometricDetectionConfig(pixel_noise_px=" << c.pixel_noise_px
                << ", max_view_angle_rad=" << c.max_view_angle_rad << ", gain=" << c.gain
-               << ", blur_scale_px=" << c.blur_scale_px << ")";
+               << ", blur_scale_px=" << c.blur_scale_px
+               << ", clipped_noise_px=" << c.clipped_noise_px << ")";
              return s.str();
            })
       .def(checked_pickle("GeometricDetectionConfig", &GeometricDetectionConfig::pixel_noise_px,
                           &GeometricDetectionConfig::max_view_angle_rad,
-                          &GeometricDetectionConfig::gain, &GeometricDetectionConfig::blur_scale_px));
+                          &GeometricDetectionConfig::gain, &GeometricDetectionConfig::blur_scale_px,
+                          &GeometricDetectionConfig::clipped_noise_px));
 
   py::class_<Detections>(m, "Detections", "The detected features of one frame.")
       .def(py::init([](const ArrayLike& pixels, const ArrayLike& truth) {

@@ -4,6 +4,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <tuple>
 #include <utility>
 
@@ -155,40 +156,85 @@ bool CounterfactualSampler::associate_frame(const Detections& detections,
   return true;
 }
 
-void CounterfactualSampler::add_clutter(const ProjectedLandmarks& projected,
+void CounterfactualSampler::add_clutter(const PredictedLandmarks& predicted,
+                                        const PredictedLandmarks* previous,
+                                        const State* truth_prev, const State* truth_next,
                                         Detections& detections, std::vector<int>& associated,
                                         std::mt19937_64& rng) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::uniform_real_distribution<double> symmetric(-1.0, 1.0);
   const double gate = pipeline_.association.gate_px;
+  const bool first = previous == nullptr;
+  const Eigen::Vector2d none = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  if (clutter_corner_.size() != static_cast<std::size_t>(candidate_.size())) {
+    clutter_corner_.assign(static_cast<std::size_t>(candidate_.size()), none);
+    clutter_ids_.clear();
+  }
+  if (first) {
+    for (const int id : clutter_ids_) clutter_corner_[static_cast<std::size_t>(id)] = none;
+    clutter_ids_.clear();
+  }
+  Eigen::Matrix3d dcm_prev, dcm_next;
+  if (!first) {
+    dcm_prev = quat_to_dcm(quat_normalize(truth_prev->segment<4>(kAttitude)));
+    dcm_next = quat_to_dcm(quat_normalize(truth_next->segment<4>(kAttitude)));
+  }
+  // The chance that a corner falls in the part of a gate the gate did not cover at k-1, when
+  // the prediction has moved by `relative` against the scene: the whole gate for a landmark
+  // just predicted or a motion of two gates, nothing for a prediction that follows the scene.
+  const double gate_area = M_PI * gate * gate;
+  const auto new_corner_probability = [&](const Eigen::Vector2d& relative) {
+    const double d = relative.norm();
+    if (!(d < 2.0 * gate)) return clutter_probability_;
+    const double overlap = 2.0 * gate * gate * std::acos(d / (2.0 * gate)) -
+                           0.5 * d * std::sqrt(4.0 * gate * gate - d * d);
+    return -std::expm1(-clutter_density_ * (gate_area - overlap));
+  };
+  // The image motion of landmark `id` from the draw's k-1 to its k (NaN behind the camera).
+  const auto scene_motion = [&](int id) -> Eigen::Vector2d {
+    const Eigen::Vector3d q = candidate_.points.row(id).transpose();
+    const Eigen::Vector3d a = dcm_prev * (q - truth_prev->segment<3>(kPosition));
+    const Eigen::Vector3d b = dcm_next * (q - truth_next->segment<3>(kPosition));
+    if (a.z() <= 0.0 || b.z() <= 0.0) return none;
+    return camera_.project(b) - camera_.project(a);
+  };
   std::vector<Eigen::Vector2d> pixels;
   std::vector<int> ids;
-  const auto try_match = [&](const Eigen::Vector2d& projection, int id) {
-    if (unit(rng) >= clutter_probability_) return;
-    Eigen::Vector2d offset;
-    do {
-      offset = {symmetric(rng), symmetric(rng)};
-    } while (offset.squaredNorm() > 1.0);
-    pixels.push_back(projection + gate * offset);
-    ids.push_back(id);
-  };
-  // One walk of the increasing projected ids against the sorted associated ones finds the
-  // predicted landmarks without a match.
   matched_ids_.clear();
   for (const int id : associated) {
     if (id >= 0) matched_ids_.push_back(id);
   }
   std::sort(matched_ids_.begin(), matched_ids_.end());
-  std::size_t next_matched = 0;
-  for (std::size_t k = 0; k < projected.ids.size(); ++k) {
-    const int id = projected.ids[k];
-    while (next_matched < matched_ids_.size() && matched_ids_[next_matched] < id) ++next_matched;
-    if (next_matched < matched_ids_.size() && matched_ids_[next_matched] == id) continue;
-    try_match(projected.pixels.row(static_cast<Eigen::Index>(k)).transpose(), id);
-  }
-  for (std::size_t k = 0; k < projected.hidden_ids.size(); ++k) {
-    try_match(projected.hidden_pixels.row(static_cast<Eigen::Index>(k)).transpose(),
-              projected.hidden_ids[k]);
+  for (const PredictedLandmarks::Point& p : predicted.predictions()) {
+    if (std::binary_search(matched_ids_.begin(), matched_ids_.end(), p.id)) continue;
+    const Eigen::Vector2d prediction(p.u, p.v);
+    const auto slot = static_cast<std::size_t>(p.id);
+    double chance = clutter_probability_;
+    if (!first) {
+      const Eigen::Vector2d motion = scene_motion(p.id);
+      // A NaN motion (behind the camera, or a landmark not predicted at k-1) keeps no corner
+      // and gives the whole gate's chance.
+      if (clutter_corner_[slot].allFinite()) {
+        const Eigen::Vector2d moved = clutter_corner_[slot] + motion;
+        if ((moved - prediction).norm() <= gate) {
+          pixels.push_back(moved);
+          ids.push_back(p.id);
+          continue;
+        }
+      }
+      chance = new_corner_probability(motion - (prediction - previous->pixel(p.id)));
+    }
+    if (unit(rng) >= chance) continue;
+    Eigen::Vector2d offset;
+    do {
+      offset = {symmetric(rng), symmetric(rng)};
+    } while (offset.squaredNorm() > 1.0);
+    pixels.push_back(prediction + gate * offset);
+    ids.push_back(p.id);
+    if (first) {
+      clutter_corner_[slot] = pixels.back();
+      clutter_ids_.push_back(p.id);
+    }
   }
   if (ids.empty()) return;
   const Eigen::Index n = detections.pixels.rows();
@@ -285,7 +331,8 @@ void CounterfactualSampler::draw_belief(const State& x_prev_estimate, const Cova
   consecutive_rejections_ = history.consecutive_rejections;
   frames_since_correction_ = history.frames_since_correction;
   const double gate = pipeline_.association.gate_px;
-  clutter_probability_ = -std::expm1(-history.clutter_density_per_px2 * M_PI * gate * gate);
+  clutter_density_ = history.clutter_density_per_px2;
+  clutter_probability_ = -std::expm1(-clutter_density_ * M_PI * gate * gate);
   std::tie(prior_next_, prior_covariance_) = predict_belief(mean, covariance, {torque});
   std::normal_distribution<double> normal(0.0, 1.0);
   StateTangent xi;
@@ -361,6 +408,7 @@ const Eigen::Matrix<double, 36, Eigen::Dynamic>& CounterfactualSampler::pose_ter
 State CounterfactualSampler::estimate_next(const ProjectedLandmarks& truth,
                                            const Detections& detections,
                                            const std::vector<int>& associated, bool pose_ok,
+                                           const IlluminationWindow& window,
                                            const Eigen::Matrix<double, 36, Eigen::Dynamic>* terms,
                                            std::mt19937_64& rng, UpdateStatus& verdict) {
   verdict = UpdateStatus::Skipped;
@@ -400,7 +448,8 @@ State CounterfactualSampler::estimate_next(const ProjectedLandmarks& truth,
   std::normal_distribution<double> normal(0.0, 1.0);
   Eigen::Matrix<double, 6, 1> eta;
   for (int d = 0; d < 6; ++d) eta[d] = normal(rng);
-  const double sigma_ratio = pipeline_.detection.pixel_noise_px / pnp.pixel_sigma_px;
+  const double sigma_ratio =
+      pipeline_.detection.localisation_noise_px(window.low, window.high) / pnp.pixel_sigma_px;
   const Eigen::Matrix<double, 6, 1> error =
       sigma_ratio * Eigen::Matrix<double, 6, 1>(llt.matrixL() * eta);
   pose.status = PoseStatus::Ok;
@@ -514,12 +563,14 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
     const bool pose_ok = associate_frame(detected_next, association_next_, associated_next_);
     UpdateStatus verdict = UpdateStatus::Skipped;
     const State estimate = estimate_next(
-        *next, detected_next, associated_next_, pose_ok,
+        *next, detected_next, associated_next_, pose_ok, fault.window,
         next == &projected_next_[iu] ? &pose_terms(iu) : nullptr, rng, verdict);
     verdicts[i] = static_cast<int>(verdict);
     if (clutter_probability_ > 0.0) {
-      add_clutter(*prev, detected_prev, associated_prev_, rng);
-      add_clutter(*next, detected_next, associated_next_, rng);
+      add_clutter(association_prev_, nullptr, nullptr, nullptr, detected_prev, associated_prev_,
+                  rng);
+      add_clutter(association_next_, &association_prev_, &prev->state, &next->state,
+                  detected_next, associated_next_, rng);
     }
     fill_record(records_[0], std::move(detected_prev), associated_prev_, estimate_prev_, 0.0);
     fill_record(records_[1], std::move(detected_next), associated_next_, estimate, t1);

@@ -184,7 +184,7 @@ Detections detect_projected(const ProjectedLandmarks& projected, const PinholeCa
   // The pixel noise is the bulk of the draws (two per feature) and the counterfactual sampler
   // makes thousands per FDI step: OpenCV's ziggurat normals, seeded from the caller's
   // generator, cost a fraction of std::normal_distribution's polar method.
-  const double sigma = config.pixel_noise_px;
+  const double sigma = config.localisation_noise_px(fault.window.low, fault.window.high);
   cv::RNG noise(rng());
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const bool blur = camera.exposure_s() > 0.0;

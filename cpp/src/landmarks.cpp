@@ -1,5 +1,6 @@
 #include "cffdi/landmarks.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -41,6 +42,15 @@ void GeometricDetectionConfig::validate() const {
   CFFDI_CHECK(std::isfinite(gain) && gain > 0.0, "gain must be positive and finite, got " << gain);
   CFFDI_CHECK(std::isfinite(blur_scale_px) && blur_scale_px > 0.0,
               "blur_scale_px must be positive and finite, got " << blur_scale_px);
+  CFFDI_CHECK(std::isfinite(clipped_noise_px) && clipped_noise_px >= 0.0,
+              "clipped_noise_px must be finite and >= 0, got " << clipped_noise_px);
+}
+
+double GeometricDetectionConfig::localisation_noise_px(double window_low,
+                                                       double window_high) const {
+  if (clipped_noise_px == 0.0) return pixel_noise_px;
+  const double clipped = std::clamp(1.0 - (window_high - window_low), 0.0, 1.0);
+  return pixel_noise_px + clipped_noise_px * clipped;
 }
 
 void check_landmark_ids(const std::vector<int>& ids, Eigen::Index rows, const char* name) {

@@ -425,9 +425,9 @@ class GeometricDetectionConfig:
     """
     Parameters of the geometric detection model (landmarks.h).
     """
-    def __getstate__(self) -> tuple[float, float, float, float]:
+    def __getstate__(self) -> tuple[float, float, float, float, float]:
         ...
-    def __init__(self, pixel_noise_px: typing.SupportsFloat | typing.SupportsIndex = 0.2, max_view_angle_rad: typing.SupportsFloat | typing.SupportsIndex = 1.2042771838760873, gain: typing.SupportsFloat | typing.SupportsIndex = 550.0, blur_scale_px: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> None:
+    def __init__(self, pixel_noise_px: typing.SupportsFloat | typing.SupportsIndex = 0.2, max_view_angle_rad: typing.SupportsFloat | typing.SupportsIndex = 1.2042771838760873, gain: typing.SupportsFloat | typing.SupportsIndex = 550.0, blur_scale_px: typing.SupportsFloat | typing.SupportsIndex = 1.0, clipped_noise_px: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
         """
         Parameters
         ----------
@@ -439,11 +439,19 @@ class GeometricDetectionConfig:
             The renderer's gain, for the brightness b = gain albedo max(0, n . s) / 255 (> 0).
         blur_scale_px : float
             δ1: a feature is lost with probability 1 - exp(-streak / blur_scale_px) (> 0).
+        clipped_noise_px : float
+            Per-axis localisation noise added at a window of detectable brightness that clips
+            everything: the noise is pixel_noise_px + clipped_noise_px (1 - (high - low)) (>= 0;
+            0 for the geometric truth).
         """
     def __repr__(self) -> str:
         ...
     def __setstate__(self, arg0: tuple) -> None:
         ...
+    def localisation_noise_px(self, window_low: typing.SupportsFloat | typing.SupportsIndex, window_high: typing.SupportsFloat | typing.SupportsIndex) -> float:
+        """
+        The per-axis localisation noise, px, of a detection through the brightness window [window_low, window_high].
+        """
     def validate(self) -> None:
         """
         Raise CffdiError naming the field that is out of range.
@@ -455,6 +463,14 @@ class GeometricDetectionConfig:
         """
     @blur_scale_px.setter
     def blur_scale_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def clipped_noise_px(self) -> float:
+        """
+        Localisation noise added at a fully clipping brightness window, px.
+        """
+    @clipped_noise_px.setter
+    def clipped_noise_px(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def gain(self) -> float:

@@ -161,7 +161,11 @@ def sample_all_in_python(
                 t if t >= 0 and t == a else -1
                 for t, a in zip(dets[1].truth_landmark, associated[1][0], strict=True)
             ]
-            pose = _pnp_pose(sim, truth[1], correct, points, np_rng) if associated[1][1] else None
+            pose = (
+                _pnp_pose(sim, truth[1], correct, points, fault, np_rng)
+                if associated[1][1]
+                else None
+            )
             if pose is not None:
                 update = correct_with_pose(prior, prior_p, pose, config.ekf.gate_chi2)
                 estimate, verdict = np.asarray(update.state), update.status
@@ -216,10 +220,11 @@ def _pnp_pose(
     state: Array,
     detected: Sequence[int],
     points: Array,
+    fault: FaultScenario,
     np_rng: np.random.Generator,
 ) -> PoseEstimate | None:
     """The pose PnP would return from the detected landmarks: the true pose with the Cramér-Rao
-    error at the detector's noise, or None where PnP fails."""
+    error at the detector's noise through the fault's window, or None where PnP fails."""
     pnp = sim.pipeline_config.pnp
     ids = [j for j in detected if j >= 0]
     if len(ids) < pnp.min_inliers:
@@ -231,7 +236,9 @@ def _pnp_pose(
     cov = pose_covariance(info, camera_points)
     if cov is None or not _is_positive_definite(cov):
         return None
-    ratio = sim.pipeline_config.detection.pixel_noise_px / pnp.pixel_sigma_px
+    window = fault.window
+    noise = sim.pipeline_config.detection.localisation_noise_px(window.low, window.high)
+    ratio = noise / pnp.pixel_sigma_px
     e = ratio * np.linalg.cholesky(cov) @ np_rng.standard_normal(6)
     return PoseEstimate(
         PoseStatus.ok, state[0:3] + e[:3], quat_multiply(attitude, quat_exp(e[3:])), cov

@@ -219,6 +219,7 @@ def build_simulation(scenario: Scenario, shape: ShapeModel | None = None) -> Sim
         max_view_angle_rad=float(np.radians(per.max_view_angle_deg)),
         gain=scenario.camera.gain,
         blur_scale_px=per.blur_scale_px,
+        clipped_noise_px=per.clipped_noise_px,
     )
     density = np.repeat(
         [

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <iterator>
 
 #include <cmath>
 #include <Eigen/Cholesky>
@@ -184,6 +185,49 @@ TEST_F(CounterfactualTests, AssociationClutterMatchesThePredictedUndetectedLandm
   EXPECT_THROW(sampler.sample(x, point, no_torque, FaultKind::None, sun, r3,
                               cffdi::PipelineHistory{0, -1.0}),
                cffdi::InvalidArgument);
+}
+
+// The share of frame k-1's associated landmarks that frame k associates too.
+class KeptAssociations : public cffdi::ReliabilityTest {
+ public:
+  std::string name() const override { return "kept_associations"; }
+  double statistic(const std::vector<const cffdi::FrameRecord*>& window,
+                   const cffdi::ReliabilityContext&) const override {
+    std::vector<int> before, after;
+    for (const int id : window[0]->landmarks) {
+      if (id >= 0) before.push_back(id);
+    }
+    for (const int id : window[1]->landmarks) {
+      if (id >= 0) after.push_back(id);
+    }
+    std::sort(before.begin(), before.end());
+    std::sort(after.begin(), after.end());
+    std::vector<int> both;
+    std::set_intersection(before.begin(), before.end(), after.begin(), after.end(),
+                          std::back_inserter(both));
+    return before.empty() ? 1.0 : static_cast<double>(both.size()) / before.size();
+  }
+};
+
+// A clutter corner is a point of the scene: while the filter follows the truth, the corner that
+// matched an undetected landmark at k-1 still matches it at k (drawn again in each frame, only
+// about half would at a clutter chance of one half), which is what the optical-flow test counts.
+TEST_F(CounterfactualTests, AssociationClutterStaysWithTheScene) {
+  auto registry = cffdi::ReliabilityRegistry(2);
+  registry.add(std::make_shared<KeptAssociations>(), 1.0);
+  CounterfactualConfig config;
+  config.samples = 50;
+  config.severity_low = 1.0;
+  CounterfactualSampler sampler(map, camera, dynamics, pipeline, registry,
+                                cffdi::IlluminationWindow{}, config);
+  // A clutter chance of one half at the 6 px gate.
+  const double density = std::log(2.0) / (M_PI * 36.0);
+  std::mt19937_64 rng(17);
+  const Eigen::MatrixXd r = sampler.sample(x, point, no_torque, FaultKind::VisuallyDeprived, sun,
+                                           rng, cffdi::PipelineHistory{0, density});
+  // r = tanh(share); the view's edge takes a landmark or two between the frames.
+  const Eigen::ArrayXd share = r.col(0).array().atanh();
+  EXPECT_GT(share.minCoeff(), 0.9) << share.transpose();
 }
 
 TEST_F(CounterfactualTests, EachFaultMovesItsTests) {

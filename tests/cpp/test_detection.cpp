@@ -156,17 +156,18 @@ TEST(DetectionGeometric, NoiselessDetectionIsTheProjectionOfTheDetectableSet) {
   }
 }
 
-TEST(DetectionGeometric, PixelNoiseHasTheConfiguredStandardDeviation) {
+// The per-axis mean and standard deviation of one landmark's detected pixel about its
+// projection, over n frames.
+void expect_pixel_noise(const GeometricDetectionConfig& c, const FaultScenario& fault,
+                        double sigma, std::uint64_t seed) {
   const auto map = single({10.0, 20.0, 1000.0}, {0.0, 0.0, -1.0}, 0.3);
   const auto cam = test_camera();
   const Eigen::Vector2d truth = cam.project(Eigen::Vector3d(10.0, 20.0, 1000.0));
-  GeometricDetectionConfig c;
-  c.pixel_noise_px = 0.5;
-  std::mt19937_64 rng(11);
+  std::mt19937_64 rng(seed);
   const int n = 20000;
   Eigen::Vector2d sum = Eigen::Vector2d::Zero(), sum2 = Eigen::Vector2d::Zero();
   for (int i = 0; i < n; ++i) {
-    const Detections d = cffdi::detect_geometric(map, cam, origin_state(), kSun, c, {}, rng);
+    const Detections d = cffdi::detect_geometric(map, cam, origin_state(), kSun, c, fault, rng);
     ASSERT_EQ(d.pixels.rows(), 1);
     const Eigen::Vector2d e = d.pixels.row(0).transpose() - truth;
     sum += e;
@@ -175,9 +176,39 @@ TEST(DetectionGeometric, PixelNoiseHasTheConfiguredStandardDeviation) {
   const Eigen::Vector2d mean = sum / n;
   const Eigen::Vector2d sd = (sum2 / n - mean.cwiseProduct(mean)).cwiseSqrt();
   for (int a = 0; a < 2; ++a) {
-    EXPECT_NEAR(mean[a], 0.0, 5.0 * 0.5 / std::sqrt(n));
-    EXPECT_NEAR(sd[a], 0.5, 0.05 * 0.5);
+    EXPECT_NEAR(mean[a], 0.0, 5.0 * sigma / std::sqrt(n));
+    EXPECT_NEAR(sd[a], sigma, 0.05 * sigma);
   }
+}
+
+TEST(DetectionGeometric, PixelNoiseHasTheConfiguredStandardDeviation) {
+  GeometricDetectionConfig c;
+  c.pixel_noise_px = 0.5;
+  expect_pixel_noise(c, {}, 0.5, 11);
+}
+
+TEST(DetectionGeometric, ClippedNoiseGrowsWithTheClippedShareOfTheBrightnessRange) {
+  GeometricDetectionConfig c;
+  c.pixel_noise_px = 0.2;
+  c.clipped_noise_px = 0.5;
+  // The healthy default window [0.08, 0.97] clips 11 % of the range; a window of width 0.2
+  // around the landmark's brightness clips 80 %.
+  cffdi::ProjectedLandmarks projected;
+  cffdi::project_landmarks(single({10.0, 20.0, 1000.0}, {0.0, 0.0, -1.0}, 0.3), test_camera(),
+                           origin_state(), kSun, c, projected);
+  ASSERT_EQ(projected.brightness.size(), 1);
+  const double b = projected.brightness[0];
+  FaultScenario narrow;
+  narrow.window = {b - 0.1, b + 0.1};
+  EXPECT_NEAR(c.localisation_noise_px(narrow.window.low, narrow.window.high), 0.2 + 0.5 * 0.8,
+              1e-12);
+  expect_pixel_noise(c, narrow, 0.6, 12);
+  expect_pixel_noise(c, {}, 0.2 + 0.5 * (1.0 - (0.97 - 0.08)), 13);
+  // Without it the window leaves the noise alone.
+  c.clipped_noise_px = 0.0;
+  expect_pixel_noise(c, narrow, 0.2, 14);
+  c.clipped_noise_px = -0.1;
+  EXPECT_THROW(c.validate(), cffdi::InvalidArgument);
 }
 
 TEST(DetectionGeometric, BlurLossFollowsTheStreakModel) {

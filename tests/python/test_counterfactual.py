@@ -22,7 +22,8 @@ from cffdi.distributions import fault_distributions, sample_reliability
 from cffdi.errors import CffdiError
 from cffdi.reference_model import sample_all_in_python
 from cffdi.sampler import FAULT_KINDS, make_sampler
-from cffdi.simulation import Simulation
+from cffdi.scenario import Scenario, with_overrides
+from cffdi.simulation import Simulation, build_simulation
 
 ZERO_P = np.zeros((12, 12))
 ZERO_U = np.zeros(3)
@@ -258,3 +259,43 @@ def test_the_drift_since_the_last_correction_follows_the_model_written_in_python
     reference = draws[0]
     se = np.sqrt((new.var(axis=0) + reference.var(axis=0)) / 80.0)
     assert (np.abs(new.mean(axis=0) - reference.mean(axis=0)) <= 5.0 * se + 0.01).all()
+
+
+def test_a_clipping_window_spreads_the_pose_in_both_writings_of_the_model(
+    default_scenario: Scenario,
+) -> None:
+    # Under severe δ3 the window clips about three quarters of the brightness range, and the
+    # detector's localisation noise (detection.localisation_noise_px) reaches the PnP pose: at
+    # 1 px of clipped noise the pose misses the prediction by several of the pose covariance's
+    # sigmas (pnp.pixel_sigma_px is 0.2 px) and the filter's gate rejects it, in C++ and in
+    # Python alike.
+    clipped = build_simulation(
+        with_overrides(default_scenario, {"perception.clipped_noise_px": 1.0})
+    )
+    plain = build_simulation(default_scenario)
+    kind = FaultKind.visually_deprived
+    prior = (1.0, 1.0)
+    n = 200
+    rejected = {}
+    for name, sim in (("plain", plain), ("clipped", clipped)):
+        sampler = make_sampler(sim, prior, n)
+        sampler.sample(sim.initial_state, ZERO_P, ZERO_U, kind, sim.sun_direction, Rng(5))
+        verdicts = np.asarray(sampler.last_update_statuses[0])
+        rejected[name] = float(np.mean(verdicts == int(UpdateStatus.rejected)))
+    assert rejected["plain"] <= 0.05
+    assert rejected["clipped"] >= 0.75
+    _, verdicts = sample_all_in_python(
+        clipped,
+        clipped.make_pipeline().registry,
+        clipped.initial_state,
+        ZERO_P,
+        ZERO_U,
+        [kind],
+        n,
+        prior,
+        Rng(6),
+        np.random.default_rng(6),
+    )
+    reference = float(np.mean(np.asarray(verdicts[0]) == int(UpdateStatus.rejected)))
+    p = 0.5 * (reference + rejected["clipped"])
+    assert abs(reference - rejected["clipped"]) <= 5.0 * np.sqrt(2.0 * p * (1.0 - p) / n) + 0.01

@@ -172,6 +172,10 @@ def test_configs_check_their_values() -> None:
     config = GeometricDetectionConfig()
     with pytest.raises(CffdiError, match="blur_scale_px"):
         config.blur_scale_px = 0.0
+    with pytest.raises(CffdiError, match="clipped_noise_px"):
+        GeometricDetectionConfig(clipped_noise_px=-0.1)
+    with pytest.raises(CffdiError, match="clipped_noise_px"):
+        config.clipped_noise_px = float("nan")
     with pytest.raises(CffdiError, match="gate_px"):
         AssociationConfig(gate_px=0.0)
     with pytest.raises(CffdiError, match="'x'"):

@@ -43,6 +43,7 @@ FROM_CORE = {
     "perception.illumination_low": _core.IlluminationWindow().low,
     "perception.illumination_high": _core.IlluminationWindow().high,
     "perception.blur_scale_px": _core.GeometricDetectionConfig().blur_scale_px,
+    "perception.clipped_noise_px": _core.GeometricDetectionConfig().clipped_noise_px,
     "perception.association_gate_px": _core.AssociationConfig().gate_px,
     "perception.ransac_threshold_px": _core.PnpConfig().ransac_threshold_px,
     "perception.ransac_iterations": _core.PnpConfig().ransac_iterations,

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <vector>
 
 #include "cffdi/camera.h"
@@ -48,12 +49,21 @@ class PredictedLandmarks {
   bool associate_own(const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels,
                      const std::vector<int>& own, double gate_px, std::vector<int>& out) const;
 
- private:
-  struct Point {
+ struct Point {
     double u, v;
     int id;  // landmark index (predictions) or detection row (detections)
   };
-  std::vector<Point> by_u_;  // the predictions, sorted by u then id
+  // The predictions, sorted by u then id.
+  const std::vector<Point>& predictions() const { return by_u_; }
+  // Landmark `id`'s predicted pixel; NaN when it is not predicted.
+  Eigen::Vector2d pixel(int id) const {
+    return id >= 0 && static_cast<std::size_t>(id) < pixel_by_id_.size()
+               ? pixel_by_id_[static_cast<std::size_t>(id)]
+               : Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  }
+
+ private:
+  std::vector<Point> by_u_;
   // Per landmark index: its predicted pixel (NaN when it is not predicted), and the distance to
   // the nearest other prediction, capped (an under-estimate keeps associate_own's proof valid).
   std::vector<Eigen::Vector2d> pixel_by_id_;

@@ -46,9 +46,11 @@
 //               "Association"): the true pose of x_k with an error
 //               N(0, R σ_d² / σ_p²), R = pose_information(...)^-1 of the detected landmarks at
 //               the refinement's assumed pixel noise σ_p (pnp.pixel_sigma_px), σ_d the detector's
-//               (detection.pixel_noise_px): the Cramér-Rao bound, which the Ceres refinement
-//               attains on inlier-only data. A pose the association does not support, or an
-//               unobservable one, fails PnP like the pipeline's and the update is skipped;
+//               through the draw's brightness window (detection.localisation_noise_px,
+//               which grows as the window clips the image): the Cramér-Rao bound, which the
+//               Ceres refinement attains on inlier-only data. A pose the association does
+//               not support, or an unobservable one, fails PnP like the pipeline's and the
+//               update is skipped;
 //   x̂_k         correct_with_pose(x̂⁻_k, P⁻_k, z_k, gate): the EKF's own update and gate. A
 //               rejected pose leaves the prediction, or, when it is the pipeline's
 //               recovery.max_rejections-th rejection in a row (`consecutive_rejections` counts
@@ -68,11 +70,19 @@
 // when it lies within g of its projection and nothing nearer claims it, and then counts in
 // s1, s4 and s5 like a feature. The model draws it: each such landmark of a draw's frame gets a
 // clutter match with probability 1 - exp(-ρ π g²), ρ the pipeline's density of unmatched
-// detections at k-1 (PipelineHistory), at a pixel uniform in the gate. The matches join the
-// records, not the pose (RANSAC rejects them). With ρ = 0, as in the geometric mode without
-// spurious features, nothing is added and no number is drawn. Left out: clutter that takes the
-// place of a detected landmark's own match (the landmark's detection is nearer, within the
-// detector's noise), and the change of ρ within one frame.
+// detections at k-1 (PipelineHistory), at a pixel uniform in the gate around its prediction.
+// A corner is a point of the scene: from k-1 to k it moves with the draw's true motion (the
+// landmark's own image motion standing in for the scene's around it), and it stays the match
+// of a landmark still undetected at k while it lies within the gate of the landmark's
+// prediction there (the same corner, matched in both frames, is what the optical-flow test
+// counts). A landmark without one at k gets a new corner only from the part of its gate that
+// its prediction has moved into against the scene, 1 - exp(-ρ A) with A the gate's area outside
+// its k-1 place: none while the filter follows the truth, the whole gate for a landmark just
+// predicted or a filter that drifts by two gates a frame, whose predictions leave the corners.
+// The matches join the records, not the pose (RANSAC rejects them). With ρ = 0, as in the
+// geometric mode without spurious features, nothing is added and no number is drawn. Left out:
+// clutter that takes the place of a detected landmark's own match (the landmark's detection is
+// nearer, within the detector's noise), and the change of ρ within one frame.
 //
 // δ1 and the disturbance torque. In the truth the disturbance drives the body rate about the
 // optical axis to the spin ω_s with the time constant of faults.h, from an onset the hypothesis
@@ -262,6 +272,7 @@ class CounterfactualSampler {
   // (pose_terms).
   State estimate_next(const ProjectedLandmarks& truth, const Detections& detections,
                       const std::vector<int>& associated, bool pose_ok,
+                      const IlluminationWindow& window,
                       const Eigen::Matrix<double, 36, Eigen::Dynamic>* terms,
                       std::mt19937_64& rng, UpdateStatus& verdict);
   // pnp.h's pose_information_term of every landmark of projected_next_[draw], one column each,
@@ -272,8 +283,11 @@ class CounterfactualSampler {
   void fill_record(FrameRecord& record, Detections detections, std::vector<int>& associated,
                    const State& estimate, double time_s) const;
   // Appends the association clutter of one frame to its detections and associations (see
-  // above).
-  void add_clutter(const ProjectedLandmarks& projected, Detections& detections,
+  // above): frame k-1 (`previous` null) keeps its corners in clutter_corner_; frame k moves
+  // them with the scene from `truth_prev` to `truth_next`, against the predictions' motion from
+  // `previous` to `predicted`.
+  void add_clutter(const PredictedLandmarks& predicted, const PredictedLandmarks* previous,
+                   const State* truth_prev, const State* truth_next, Detections& detections,
                    std::vector<int>& associated, std::mt19937_64& rng);
 
   LandmarkMap map_;
@@ -305,12 +319,16 @@ class CounterfactualSampler {
   Eigen::Matrix<double, 12, 12> prior_covariance_ = Eigen::Matrix<double, 12, 12>::Identity();
   int consecutive_rejections_ = 0;
   int frames_since_correction_ = 0;
+  double clutter_density_ = 0.0;      // ρ, the pipeline's unmatched detections per px² at k-1
   double clutter_probability_ = 0.0;  // a predicted landmark's chance of a clutter match
   // The association's predictions of candidate_ at the filter's states of k-1 and k, and the
   // draws' associations (per detection, a candidate index or -1).
   PredictedLandmarks association_prev_;
   PredictedLandmarks association_next_;
   std::vector<int> associated_prev_, associated_next_, wide_associated_, matched_ids_;
+  // Frame k-1's clutter corners by candidate index (NaN: none), and the indices that hold one.
+  std::vector<Eigen::Vector2d> clutter_corner_;
+  std::vector<int> clutter_ids_;
   Eigen::Matrix<double, Eigen::Dynamic, 3> pose_points_;  // the detected landmarks' p_C
   std::vector<Eigen::VectorXi> verdicts_;
   FrameRecord records_[2];

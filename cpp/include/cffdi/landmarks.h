@@ -48,6 +48,16 @@ struct GeometricDetectionConfig {
   double max_view_angle_rad = kDefaultMaxViewAngleRad;
   double gain = 550.0;         // the renderer's gain, for the brightness b_i
   double blur_scale_px = 1.0;  // δ1: loss probability 1 - exp(-streak / blur_scale_px)
+  // A detector whose window of detectable brightness [low, high] clips the image (δ3, and the
+  // healthy window's ends) localises every feature worse: the clipped regions are flat, and
+  // their edges enter the corner refiner's windows. The per-axis noise grows with the share of
+  // the brightness range clipped, pixel_noise_px + clipped_noise_px · (1 - (high - low)).
+  // 0 for the geometric truth, which has no such effect; the image scenarios carry the
+  // rendered corners' measured value (docs/counterfactual.md).
+  double clipped_noise_px = 0.0;
+
+  // The per-axis localisation noise of a detection through the window [low, high].
+  double localisation_noise_px(double window_low, double window_high) const;
 
   // Throws InvalidArgument for a negative noise, a view angle outside (0, π], or a non-positive
   // gain or blur scale (any of them not finite).

@@ -77,6 +77,15 @@ class PerceptionConfig:
         unit="px",
         gt=0.0,
     )
+    clipped_noise_px: float = setting(
+        DETECTION.clipped_noise_px,
+        "Localisation noise per axis that a window of detectable brightness clipping the whole"
+        " range would add to camera.pixel_noise_px: the model's detections get pixel_noise_px +"
+        " clipped_noise_px * (1 - (high - low)). 0 in the geometric mode, whose truth has no such"
+        " effect; the image scenarios carry the rendered corners' measured value.",
+        unit="px",
+        ge=0.0,
+    )
     association_gate_px: float = setting(
         ASSOCIATION.gate_px,
         "Largest distance between a detection and a predicted landmark it is matched to.",
