@@ -80,19 +80,18 @@ void project_unchecked(const LandmarkMap& map, const PinholeCamera& camera, cons
   const Eigen::Index n = map.size();
   out.state = x;
   out.ids.clear();
-  out.hidden_ids.clear();
   if (out.camera_points.rows() < n) {
     out.camera_points.resize(n, 3);
     out.pixels.resize(n, 2);
     out.brightness.resize(n);
     out.blur_survival.resize(n);
-    out.hidden_pixels.resize(n, 2);
   }
   Eigen::Index count = 0;
   for (Eigen::Index i = 0; i < n; ++i) {
     const auto iu = static_cast<std::size_t>(i);
-    const bool hidden = (use_occlusion && visibility.occluded[iu]) ||
-                        (use_shadow && visibility.shadowed[iu]);
+    if ((use_occlusion && visibility.occluded[iu]) || (use_shadow && visibility.shadowed[iu])) {
+      continue;
+    }
     const Eigen::Vector3d normal = map.normals.row(i).transpose();
     const Eigen::Vector3d d = map.points.row(i).transpose() - position;
     if (!faces_camera(normal, d, cos_max)) continue;
@@ -100,11 +99,6 @@ void project_unchecked(const LandmarkMap& map, const PinholeCamera& camera, cons
     if (p_camera.z() <= 0.0) continue;
     const Eigen::Vector2d pixel = camera.project(p_camera);
     if (!camera.in_image(pixel)) continue;
-    if (hidden) {
-      out.hidden_pixels.row(static_cast<Eigen::Index>(out.hidden_ids.size())) = pixel.transpose();
-      out.hidden_ids.push_back(static_cast<int>(i));
-      continue;
-    }
     out.ids.push_back(static_cast<int>(i));
     out.camera_points.row(count) = p_camera.transpose();
     out.pixels.row(count) = pixel.transpose();

@@ -57,11 +57,6 @@ struct ProjectedLandmarks {
   // streak of `state`'s motion (1 without exposure): it does not depend on the fault, so
   // callers that detect one state under several faults pay its exponential once.
   Eigen::VectorXd blur_survival;
-  // In view and facing, but occluded or in a cast shadow by the mesh's answers: never detected,
-  // yet the association (association.h) still predicts them, so that a corner of the image near
-  // one of their projections is matched to them (the counterfactual model's association clutter).
-  std::vector<int> hidden_ids;
-  Eigen::Matrix<double, Eigen::Dynamic, 2> hidden_pixels;  // one row per hidden id
 };
 // Fills `out` (reusing its storage).
 void project_landmarks(const LandmarkMap& map, const PinholeCamera& camera, const State& x,
