@@ -301,4 +301,14 @@ void refuse_uninitialised_instances(py::module_& m) {
   }
 }
 
+PipelineHistory history_arg(int consecutive_rejections, double clutter_density_per_px2,
+                            int frames_since_correction, const py::object& error_covariance) {
+  PipelineHistory history{consecutive_rejections, clutter_density_per_px2,
+                          frames_since_correction, std::nullopt};
+  if (!error_covariance.is_none()) {
+    history.error_covariance = matrix_arg<12, 12>(error_covariance, "error_covariance");
+  }
+  return history;
+}
+
 }  // namespace cffdi::bindings

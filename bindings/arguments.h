@@ -19,6 +19,7 @@
 
 #include "cffdi/error.h"
 #include "cffdi/faults.h"
+#include "cffdi/pipeline.h"
 
 namespace cffdi::bindings {
 
@@ -243,6 +244,11 @@ void refuse_uninitialised_instances(py::module_& m);
 
 // A non-empty sequence of FaultKind (not a string).
 std::vector<FaultKind> fault_kinds_arg(const py::handle& obj, const char* name);
+
+// The pipeline's history from the bound methods' keyword arguments; `error_covariance` is None
+// or a (12, 12) array.
+PipelineHistory history_arg(int consecutive_rejections, double clutter_density_per_px2,
+                            int frames_since_correction, const py::object& error_covariance);
 
 }  // namespace cffdi::bindings
 

@@ -170,10 +170,11 @@ caster : MeshRayCaster, optional
           [](CounterfactualSampler& s, const ArrayLike& x, const ArrayLike& covariance,
              const ArrayLike& torque, FaultKind kind, const ArrayLike& sun, std::mt19937_64& rng,
              int consecutive_rejections, double clutter_density_per_px2,
-             int frames_since_correction) {
+             int frames_since_correction, const py::object& error_covariance) {
             const BeliefArgs a = belief_args(x, covariance, torque, sun);
-            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2,
-                                                 frames_since_correction};
+            const cffdi::PipelineHistory history = cffdi::bindings::history_arg(
+                consecutive_rejections, clutter_density_per_px2, frames_since_correction,
+                error_covariance);
             const BusyGuard busy(&s, "CounterfactualSampler");
             const BusyGuard busy_rng(&rng, "Rng");
             py::gil_scoped_release release;
@@ -181,7 +182,7 @@ caster : MeshRayCaster, optional
           },
           py::arg("x_prev_estimate"), py::arg("covariance"), py::arg("torque"), py::arg("kind"),
           py::arg("sun_direction"), py::arg("rng"), py::arg("consecutive_rejections") = 0,
-          py::arg("clutter_density_per_px2") = 0.0, py::arg("frames_since_correction") = 0,
+          py::arg("clutter_density_per_px2") = 0.0, py::arg("frames_since_correction") = 0, py::arg("error_covariance") = py::none(),
           (std::string(R"doc(Draws of the normalised tests r under do(u), do(kind); releases the GIL.
 
 Parameters
@@ -202,6 +203,10 @@ frames_since_correction : int
     Frames in a row up to frame k-1 at which no pose corrected the filter
     (PerceptionPipeline.frames_since_correction): how long the truth may have drifted from
     the estimate under a disturbance the filter does not model.
+error_covariance : (12, 12) array_like, optional
+    The covariance of the estimate's error at frame k-1 (PerceptionPipeline.error_covariance):
+    where the draws put the truth about the estimate, while the filter's gains and gate keep
+    `covariance` (they differ after a filter restart). None: `covariance` for both.
 
 Returns
 -------
@@ -214,11 +219,12 @@ Returns
           [](CounterfactualSampler& s, const ArrayLike& x, const ArrayLike& covariance,
              const ArrayLike& torque, const py::object& hypotheses, const ArrayLike& sun,
              std::mt19937_64& rng, int consecutive_rejections, double clutter_density_per_px2,
-             int frames_since_correction) {
+             int frames_since_correction, const py::object& error_covariance) {
             const BeliefArgs a = belief_args(x, covariance, torque, sun);
             const std::vector<FaultKind> h = cffdi::bindings::fault_kinds_arg(hypotheses, "hypotheses");
-            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2,
-                                                 frames_since_correction};
+            const cffdi::PipelineHistory history = cffdi::bindings::history_arg(
+                consecutive_rejections, clutter_density_per_px2, frames_since_correction,
+                error_covariance);
             const BusyGuard busy(&s, "CounterfactualSampler");
             const BusyGuard busy_rng(&rng, "Rng");
             py::gil_scoped_release release;
@@ -227,7 +233,7 @@ Returns
           py::arg("x_prev_estimate"), py::arg("covariance"), py::arg("torque"),
           py::arg("hypotheses"), py::arg("sun_direction"), py::arg("rng"),
           py::arg("consecutive_rejections") = 0, py::arg("clutter_density_per_px2") = 0.0,
-          py::arg("frames_since_correction") = 0,
+          py::arg("frames_since_correction") = 0, py::arg("error_covariance") = py::none(),
           (std::string(R"doc(Draws under each hypothesis, with common belief draws; releases the GIL.
 
 The N belief samples are drawn once and shared by every hypothesis, so the differences
@@ -242,6 +248,7 @@ rng : Rng
 consecutive_rejections : int
 clutter_density_per_px2 : float
 frames_since_correction : int
+error_covariance : (12, 12) array_like, optional
     As in sample.
 
 Returns

@@ -101,6 +101,10 @@ update_status : UpdateStatus or int, optional
 frames_since_correction : int
     Frames in a row up to frame k-1 at which no pose corrected the filter
     (PerceptionPipeline.frames_since_correction).
+error_covariance : (12, 12) array_like, optional
+    The covariance of the estimate's error at frame k-1 (PerceptionPipeline.error_covariance):
+    where the draws put the truth about the estimate, while the filter's gains and gate keep
+    `covariance` (they differ after a filter restart). None: `covariance` for both.
 
 Returns
 -------
@@ -133,6 +137,8 @@ weights : (M,) array_like, optional
     Weights of the faults (>= 0, summing to 1); None takes passive.weights.
 frames_since_correction : int
     Frames in a row without a pose correcting the filter, up to the belief's frame.
+error_covariance : (12, 12) array_like, optional
+    The covariance of the estimate's error at the belief's frame; None: `covariance`.
 
 Returns
 -------
@@ -158,6 +164,7 @@ torques : (K, 3) array_like, optional
 consecutive_rejections : int
 clutter_density_per_px2 : float
 frames_since_correction : int
+error_covariance : (12, 12) array_like, optional
     As in step.
 )doc";
 
@@ -347,15 +354,16 @@ config : DiagnoserConfig
           [](Diagnoser& d, const ArrayLike& x, const ArrayLike& covariance, const ArrayLike& torque,
              const ArrayLike& r, const ArrayLike& sun, std::mt19937_64& rng,
              int consecutive_rejections, double clutter_density_per_px2,
-             const py::object& update_status, int frames_since_correction) {
+             const py::object& update_status, int frames_since_correction, const py::object& error_covariance) {
             const cffdi::State belief = vector_arg<13>(x, "x_prev_estimate");
             const Eigen::Matrix<double, 12, 12> p = matrix_arg<12, 12>(covariance, "covariance");
             const Eigen::Vector3d u = vector_arg<3>(torque, "torque");
             const Eigen::VectorXd observed = dynamic_vector_arg(r, "r");
             const Eigen::Vector3d s = vector_arg<3>(sun, "sun_direction");
             const std::optional<UpdateStatus> verdict = update_status_arg(update_status);
-            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2,
-                                                 frames_since_correction};
+            const cffdi::PipelineHistory history = cffdi::bindings::history_arg(
+                consecutive_rejections, clutter_density_per_px2, frames_since_correction,
+                error_covariance);
             const BusyGuard busy(&d, "Diagnoser");
             const BusyGuard busy_rng(&rng, "Rng");
             py::gil_scoped_release release;
@@ -364,21 +372,22 @@ config : DiagnoserConfig
           py::arg("x_prev_estimate"), py::arg("covariance"), py::arg("torque"), py::arg("r"),
           py::arg("sun_direction"), py::arg("rng"), py::arg("consecutive_rejections") = 0,
           py::arg("clutter_density_per_px2") = 0.0,
-          py::arg("update_status") = py::none(), py::arg("frames_since_correction") = 0, kStepDoc)
+          py::arg("update_status") = py::none(), py::arg("frames_since_correction") = 0, py::arg("error_covariance") = py::none(), kStepDoc)
       .def(
           "score_control",
           [](Diagnoser& d, const ArrayLike& x, const ArrayLike& covariance, const ArrayLike& torque,
              const ArrayLike& sun, std::mt19937_64& rng, int consecutive_rejections,
              double clutter_density_per_px2, const py::object& weights,
-             int frames_since_correction) {
+             int frames_since_correction, const py::object& error_covariance) {
             const cffdi::State belief = vector_arg<13>(x, "x_estimate");
             const Eigen::Matrix<double, 12, 12> p = matrix_arg<12, 12>(covariance, "covariance");
             const Eigen::Vector3d u = vector_arg<3>(torque, "torque");
             const Eigen::Vector3d s = vector_arg<3>(sun, "sun_direction");
             std::optional<Eigen::VectorXd> w;
             if (!weights.is_none()) w = dynamic_vector_arg(weights, "weights");
-            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2,
-                                                 frames_since_correction};
+            const cffdi::PipelineHistory history = cffdi::bindings::history_arg(
+                consecutive_rejections, clutter_density_per_px2, frames_since_correction,
+                error_covariance);
             const BusyGuard busy(&d, "Diagnoser");
             const BusyGuard busy_rng(&rng, "Rng");
             py::gil_scoped_release release;
@@ -387,12 +396,12 @@ config : DiagnoserConfig
           py::arg("x_estimate"), py::arg("covariance"), py::arg("torque"),
           py::arg("sun_direction"), py::arg("rng"), py::arg("consecutive_rejections") = 0,
           py::arg("clutter_density_per_px2") = 0.0, py::arg("weights") = py::none(),
-          py::arg("frames_since_correction") = 0, kScoreDoc)
+          py::arg("frames_since_correction") = 0, py::arg("error_covariance") = py::none(), kScoreDoc)
       .def(
           "fit_effect_distribution",
           [](Diagnoser& d, const ArrayLike& x, const ArrayLike& covariance, const ArrayLike& sun,
              const std::mt19937_64& rng, const py::object& torques, int consecutive_rejections,
-             double clutter_density_per_px2, int frames_since_correction) {
+             double clutter_density_per_px2, int frames_since_correction, const py::object& error_covariance) {
             const cffdi::State belief = vector_arg<13>(x, "x_estimate");
             const Eigen::Matrix<double, 12, 12> p = matrix_arg<12, 12>(covariance, "covariance");
             const Eigen::Vector3d s = vector_arg<3>(sun, "sun_direction");
@@ -403,8 +412,9 @@ config : DiagnoserConfig
                   "argument 'torques': the ED needs at least one admissible torque; none given "
                   "and config.admissible_torques is empty");
             }
-            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2,
-                                                 frames_since_correction};
+            const cffdi::PipelineHistory history = cffdi::bindings::history_arg(
+                consecutive_rejections, clutter_density_per_px2, frames_since_correction,
+                error_covariance);
             const BusyGuard busy(&d, "Diagnoser");
             const BusyGuard busy_rng(&rng, "Rng");
             py::gil_scoped_release release;
@@ -412,7 +422,7 @@ config : DiagnoserConfig
           },
           py::arg("x_estimate"), py::arg("covariance"), py::arg("sun_direction"), py::arg("rng"),
           py::arg("torques") = py::none(), py::arg("consecutive_rejections") = 0,
-          py::arg("clutter_density_per_px2") = 0.0, py::arg("frames_since_correction") = 0,
+          py::arg("clutter_density_per_px2") = 0.0, py::arg("frames_since_correction") = 0, py::arg("error_covariance") = py::none(),
           kFitEdDoc)
       // Everything that step() writes with the GIL released is read or reset under the guard.
       .def("reset", guarded(&Diagnoser::reset, "Diagnoser"),

@@ -122,10 +122,17 @@ tangent-space Jacobian; update_pose() fuses a PoseEstimate (Joseph form, chi-squ
            py::arg_v("config", EkfConfig{}, "EkfConfig()"))
       .def(
           "initialize",
-          [](Ekf& e, const ArrayLike& x, const ArrayLike& covariance) {
-            e.initialize(vector_arg<13>(x, "x"), matrix_arg<12, 12>(covariance, "covariance"));
+          [](Ekf& e, const ArrayLike& x, const ArrayLike& covariance,
+             const py::object& error_covariance) {
+            const auto p = matrix_arg<12, 12>(covariance, "covariance");
+            if (error_covariance.is_none()) {
+              e.initialize(vector_arg<13>(x, "x"), p);
+            } else {
+              e.initialize(vector_arg<13>(x, "x"), p,
+                           matrix_arg<12, 12>(error_covariance, "error_covariance"));
+            }
           },
-          py::arg("x"), py::arg("covariance"),
+          py::arg("x"), py::arg("covariance"), py::arg("error_covariance") = py::none(),
           R"doc(Start the filter.
 
 Parameters
@@ -134,6 +141,10 @@ x : (13,) array_like
     Initial state [p, v, q, omega]; q must be a unit quaternion.
 covariance : (12, 12) array_like
     Symmetric positive definite error-state covariance.
+error_covariance : (12, 12) array_like, optional
+    The covariance of the estimate's actual error, where it differs from `covariance` (a
+    restart that inflates the filter's on purpose); None: `covariance`. Symmetric positive
+    definite.
 )doc")
       .def(
           "predict",
@@ -160,6 +171,10 @@ UpdateStatus
       .def_property_readonly(
           "covariance", [](const Ekf& e) { return Matrix12d(e.covariance()); },
           "Error-state covariance (12, 12).")
+      .def_property_readonly(
+          "error_covariance", [](const Ekf& e) { return Matrix12d(e.error_covariance()); },
+          "Covariance (12, 12) of the estimate's actual error: propagated and updated with the "
+          "filter's own transitions and gains, from initialize's error_covariance.")
       .def_property_readonly("initialized", &Ekf::initialized, "Whether initialize() was called.")
       .def_property_readonly("last_innovation_chi2", &Ekf::last_innovation_chi2,
                              "Squared Mahalanobis distance of the last update's innovation; NaN "

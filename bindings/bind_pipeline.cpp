@@ -107,6 +107,8 @@ reset_rate_sigma : float
       .def_readonly("prior", &FrameResult::prior, "EKF prediction for this frame (13,).")
       .def_readonly("estimate", &FrameResult::estimate, "EKF state after the update (13,).")
       .def_readonly("covariance", &FrameResult::covariance, "EKF error-state covariance (12, 12).")
+      .def_readonly("error_covariance", &FrameResult::error_covariance,
+                    "Covariance (12, 12) of the estimate's actual error (Ekf.error_covariance).")
       .def_readonly("landmarks", &FrameResult::landmarks,
                     "Per detection: the associated landmark index or -1.")
       .def_readonly("recovery_gate", &FrameResult::recovery_gate,
@@ -203,6 +205,10 @@ FrameResult
           "update, no restart); 0 when the last frame's did.")
       .def_property_readonly("covariance", guarded(&PerceptionPipeline::covariance, kName),
                              "EKF covariance (12, 12).")
+      .def_property_readonly(
+          "error_covariance", guarded(&PerceptionPipeline::error_covariance, kName),
+          "Covariance (12, 12) of the estimate's actual error: the EKF covariance without the "
+          "restarts' reset rate sigma (Ekf.error_covariance).")
       .def_property_readonly("registry", &PerceptionPipeline::registry, "The ReliabilityRegistry.")
       .def_property_readonly("camera", &PerceptionPipeline::camera, "The PinholeCamera.");
 }

@@ -94,6 +94,9 @@ weights : (M,) array_like, optional
     Weights of the faults (>= 0, summing to 1); None takes diagnoser.passive.weights.
 frames_since_correction : int
     Frames in a row without a pose correcting the filter (kept through the tree).
+error_covariance : (12, 12) array_like, optional
+    The covariance of the estimate's error at the root (PerceptionPipeline.error_covariance);
+    deeper nodes use their predicted covariance. None: `covariance`.
 
 Returns
 -------
@@ -301,14 +304,15 @@ controller : NadirPointingController
           [](MctsPlanner& planner, Diagnoser& diagnoser, const ArrayLike& x,
              const ArrayLike& covariance, const ArrayLike& sun, int consecutive_rejections,
              double clutter_density_per_px2, const py::object& weights,
-             int frames_since_correction) {
+             int frames_since_correction, const py::object& error_covariance) {
             const cffdi::State estimate = vector_arg<13>(x, "x_estimate");
             const Eigen::Matrix<double, 12, 12> p = matrix_arg<12, 12>(covariance, "covariance");
             const Eigen::Vector3d s = vector_arg<3>(sun, "sun_direction");
             std::optional<Eigen::VectorXd> w;
             if (!weights.is_none()) w = dynamic_vector_arg(weights, "weights");
-            const cffdi::PipelineHistory history{consecutive_rejections, clutter_density_per_px2,
-                                                 frames_since_correction};
+            const cffdi::PipelineHistory history = cffdi::bindings::history_arg(
+                consecutive_rejections, clutter_density_per_px2, frames_since_correction,
+                error_covariance);
             const BusyGuard busy(&planner, "MctsPlanner");
             const BusyGuard busy_diagnoser(&diagnoser, "Diagnoser");
             py::gil_scoped_release release;
@@ -317,7 +321,7 @@ controller : NadirPointingController
           py::arg("diagnoser"), py::arg("x_estimate"), py::arg("covariance"),
           py::arg("sun_direction"), py::arg("consecutive_rejections") = 0,
           py::arg("clutter_density_per_px2") = 0.0, py::arg("weights") = py::none(),
-          py::arg("frames_since_correction") = 0, kPlanDoc)
+          py::arg("frames_since_correction") = 0, py::arg("error_covariance") = py::none(), kPlanDoc)
       .def(
           "tree",
           [](const MctsPlanner& planner) {

@@ -19,11 +19,11 @@ using Covariance = Eigen::Matrix<double, 12, 12>;
 // A square root L (L L^T = P) of a symmetric positive semi-definite covariance. Cholesky first
 // (the usual, strictly positive-definite EKF covariance); a semi-definite P, such as the point
 // belief P = 0 or a filter that is certain of some block, falls back to the eigen-decomposition.
-Covariance covariance_root(const Covariance& p) {
-  CFFDI_CHECK(p.allFinite(), "covariance contains NaN or infinity");
+Covariance covariance_root(const Covariance& p, const char* name) {
+  CFFDI_CHECK(p.allFinite(), name << " contains NaN or infinity");
   const double scale = std::max(1.0, p.cwiseAbs().maxCoeff());
   CFFDI_CHECK((p - p.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * scale,
-              "covariance must be symmetric (to 1e-9 relative)");
+              name << " must be symmetric (to 1e-9 relative)");
   const Covariance sym = 0.5 * (p + p.transpose());
   const Eigen::LLT<Covariance> llt(sym);
   if (llt.info() == Eigen::Success) return llt.matrixL();
@@ -32,7 +32,7 @@ Covariance covariance_root(const Covariance& p) {
   // Round-off makes the zero eigenvalues of a semi-definite P slightly negative; a clearly
   // negative one is a caller's error.
   CFFDI_CHECK(lambda.minCoeff() >= -1e-12 * scale,
-              "covariance must be positive semi-definite, its smallest eigenvalue is "
+              name << " must be positive semi-definite, its smallest eigenvalue is "
                   << lambda.minCoeff());
   return eig.eigenvectors() * lambda.cwiseMax(0.0).cwiseSqrt().asDiagonal();
 }
@@ -326,7 +326,12 @@ void CounterfactualSampler::draw_belief(const State& x_prev_estimate, const Cova
   history.validate();
   State mean = x_prev_estimate;
   mean.segment<4>(kAttitude) = quat_normalize(mean.segment<4>(kAttitude));
-  const Covariance root = covariance_root(covariance);
+  const Covariance filter_root = covariance_root(covariance, "covariance");
+  // The truth lies about the estimate by the estimate's error, which the filter's covariance
+  // overstates after a restart (PipelineHistory::error_covariance).
+  const Covariance root = history.error_covariance
+                              ? covariance_root(*history.error_covariance, "error_covariance")
+                              : filter_root;
   estimate_prev_ = mean;
   consecutive_rejections_ = history.consecutive_rejections;
   frames_since_correction_ = history.frames_since_correction;

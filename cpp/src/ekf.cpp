@@ -70,6 +70,11 @@ Ekf::Ekf(const Dynamics& dynamics, const EkfConfig& config) : dynamics_(dynamics
 }
 
 void Ekf::initialize(const State& x, const Eigen::Matrix<double, 12, 12>& covariance) {
+  initialize(x, covariance, covariance);
+}
+
+void Ekf::initialize(const State& x, const Eigen::Matrix<double, 12, 12>& covariance,
+                     const Eigen::Matrix<double, 12, 12>& error_covariance) {
   CFFDI_CHECK(x.allFinite(), "EKF initial state must be finite");
   // Round-off (a float32 round trip) is normalised away; anything further is a caller's bug.
   const double qn = x.segment<4>(kAttitude).norm();
@@ -77,9 +82,12 @@ void Ekf::initialize(const State& x, const Eigen::Matrix<double, 12, 12>& covari
               "EKF initial attitude must be a unit quaternion, norm " << qn);
   CFFDI_CHECK(symmetric_positive_definite(covariance),
               "EKF initial covariance must be finite, symmetric and positive definite");
+  CFFDI_CHECK(symmetric_positive_definite(error_covariance),
+              "EKF initial error covariance must be finite, symmetric and positive definite");
   x_ = x;
   x_.segment<4>(kAttitude) /= qn;
   p_ = 0.5 * (covariance + covariance.transpose());
+  error_p_ = 0.5 * (error_covariance + error_covariance.transpose());
   initialized_ = true;
   last_chi2_ = std::numeric_limits<double>::quiet_NaN();
 }
@@ -116,11 +124,15 @@ void Ekf::predict(const Eigen::Vector3d& torque, double dt) {
   Eigen::Matrix<double, 12, 12> p = phi * p_ * phi.transpose();
   p.diagonal() += q;
   p = 0.5 * (p + p.transpose()).eval();
-  if (!x1.allFinite() || !p.allFinite()) {
+  Eigen::Matrix<double, 12, 12> e = phi * error_p_ * phi.transpose();
+  e.diagonal() += q;
+  e = 0.5 * (e + e.transpose()).eval();
+  if (!x1.allFinite() || !p.allFinite() || !e.allFinite()) {
     throw Error("EKF predict produced a non-finite state or covariance");
   }
   x_ = x1;
   p_ = p;
+  error_p_ = e;
 }
 
 namespace {
@@ -213,17 +225,22 @@ UpdateStatus Ekf::update_pose(const PoseEstimate& pose) {
   // Jacobian G = diag(I, I, J_r(δθ̂), I). It is I - [δθ̂]x / 2 to first order: negligible for
   // small corrections, but exact costs nothing.
   const Eigen::Matrix3d g = right_jacobian(dx.segment<3>(kTangentAttitude));
-  p.block<3, 12>(kTangentAttitude, 0) = g * p.block<3, 12>(kTangentAttitude, 0);
-  p.block<12, 3>(0, kTangentAttitude) = p.block<12, 3>(0, kTangentAttitude) * g.transpose();
-  p = 0.5 * (p + p.transpose()).eval();
+  Eigen::Matrix<double, 12, 12> e =
+      ikh * error_p_ * ikh.transpose() + k * innovation.meas_cov * k.transpose();
+  for (Eigen::Matrix<double, 12, 12>* m : {&p, &e}) {
+    m->block<3, 12>(kTangentAttitude, 0) = g * m->block<3, 12>(kTangentAttitude, 0);
+    m->block<12, 3>(0, kTangentAttitude) = m->block<12, 3>(0, kTangentAttitude) * g.transpose();
+    *m = 0.5 * (*m + m->transpose()).eval();
+  }
 
   const State x = state_plus(x_, dx);
-  if (!x.allFinite() || !p.allFinite()) {
+  if (!x.allFinite() || !p.allFinite() || !e.allFinite()) {
     last_chi2_ = std::numeric_limits<double>::quiet_NaN();
     return UpdateStatus::Skipped;
   }
   x_ = x;
   p_ = p;
+  error_p_ = e;
   return UpdateStatus::Accepted;
 }
 

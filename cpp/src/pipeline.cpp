@@ -97,9 +97,20 @@ void PerceptionPipeline::reset_filter(const PoseEstimate& pose) {
   p.block<12, 3>(0, kTangentRate).setZero();
   p.block<3, 3>(kTangentPosition, kTangentPosition) = pose.covariance.topLeftCorner<3, 3>();
   p.block<3, 3>(kTangentAttitude, kTangentAttitude) = pose.covariance.bottomRightCorner<3, 3>();
+  // The restart keeps the rate, so the rate's error is what it was, and so are its correlations
+  // with the velocity: only the filter's own covariance takes the reset sigma.
+  Eigen::Matrix<double, 12, 12> error = p;
+  error.block<3, 3>(kTangentRate, kTangentRate) =
+      ekf_.error_covariance().block<3, 3>(kTangentRate, kTangentRate);
+  error.block<3, 3>(kTangentRate, kTangentVelocity) =
+      ekf_.error_covariance().block<3, 3>(kTangentRate, kTangentVelocity);
+  error.block<3, 3>(kTangentVelocity, kTangentRate) =
+      ekf_.error_covariance().block<3, 3>(kTangentVelocity, kTangentRate);
+  error.block<3, 3>(kTangentVelocity, kTangentVelocity) =
+      ekf_.error_covariance().block<3, 3>(kTangentVelocity, kTangentVelocity);
   const double s = config_.recovery.reset_rate_sigma;
   p.block<3, 3>(kTangentRate, kTangentRate) = Eigen::Matrix3d::Identity() * s * s;
-  ekf_.initialize(restart, p);
+  ekf_.initialize(restart, p, error);
   consecutive_rejections_ = 0;
 }
 
@@ -136,6 +147,7 @@ FrameResult PerceptionPipeline::process(const Eigen::Matrix<double, Eigen::Dynam
   }
   out.estimate = ekf_.state();
   out.covariance = ekf_.covariance();
+  out.error_covariance = ekf_.error_covariance();
 
   FrameRecord record;
   record.time_s = time_s;

@@ -334,8 +334,15 @@ Plan MctsPlanner::plan(Diagnoser& diagnoser, const State& estimate, const Covari
                                               const Eigen::Vector3d& u) {
     return sampler.predict_belief(x, p, {u});
   };
-  const EdgeReward reward = [&diagnoser, &sun, &history, &w](const EdgeQuery& q) {
-    return diagnoser.score_control(q.estimate, q.covariance, q.torque, sun, q.rng, history, w).ei;
+  // Beyond the first frame the belief is the filter's prediction, with only its own covariance
+  // propagated: the estimate's error covariance of k-1 holds at the root alone.
+  PipelineHistory ahead = history;
+  ahead.error_covariance.reset();
+  const EdgeReward reward = [&diagnoser, &sun, &history, &ahead, &w](const EdgeQuery& q) {
+    return diagnoser
+        .score_control(q.estimate, q.covariance, q.torque, sun, q.rng, q.depth == 0 ? history : ahead,
+                       w)
+        .ei;
   };
   return plan(estimate, covariance, predict, reward);
 }

@@ -1514,7 +1514,7 @@ class Ekf:
     """
     def __init__(self, dynamics: Dynamics, config: EkfConfig = ...) -> None:
         ...
-    def initialize(self, x: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike) -> None:
+    def initialize(self, x: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, error_covariance: typing.Any = None) -> None:
         """
         Start the filter.
         
@@ -1524,6 +1524,10 @@ class Ekf:
             Initial state [p, v, q, omega]; q must be a unit quaternion.
         covariance : (12, 12) array_like
             Symmetric positive definite error-state covariance.
+        error_covariance : (12, 12) array_like, optional
+            The covariance of the estimate's actual error, where it differs from `covariance` (a
+            restart that inflates the filter's on purpose); None: `covariance`. Symmetric positive
+            definite.
         """
     def predict(self, torque: numpy.typing.ArrayLike, dt: typing.SupportsFloat | typing.SupportsIndex) -> None:
         """
@@ -1547,6 +1551,11 @@ class Ekf:
     def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 12]"]:
         """
         Error-state covariance (12, 12).
+        """
+    @property
+    def error_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 12]"]:
+        """
+        Covariance (12, 12) of the estimate's actual error: propagated and updated with the filter's own transitions and gains, from initialize's error_covariance.
         """
     @property
     def initialized(self) -> bool:
@@ -1912,6 +1921,11 @@ class FrameResult:
         Number of detections.
         """
     @property
+    def error_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 12]"]:
+        """
+        Covariance (12, 12) of the estimate's actual error (Ekf.error_covariance).
+        """
+    @property
     def estimate(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[13, 1]"]:
         """
         EKF state after the update (13,).
@@ -2016,6 +2030,11 @@ class PerceptionPipeline:
     def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 12]"]:
         """
         EKF covariance (12, 12).
+        """
+    @property
+    def error_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 12]"]:
+        """
+        Covariance (12, 12) of the estimate's actual error: the EKF covariance without the restarts' reset rate sigma (Ekf.error_covariance).
         """
     @property
     def estimate(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[13, 1]"]:
@@ -2158,7 +2177,7 @@ class CounterfactualSampler:
         tuple of (13,) ndarray and (12, 12) ndarray
             The predicted state and covariance.
         """
-    def sample(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, kind: FaultKind, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+    def sample(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, kind: FaultKind, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0, error_covariance: typing.Any = None) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
         """
         Draws of the normalised tests r under do(u), do(kind); releases the GIL.
         
@@ -2187,13 +2206,17 @@ class CounterfactualSampler:
             Frames in a row up to frame k-1 at which no pose corrected the filter
             (PerceptionPipeline.frames_since_correction): how long the truth may have drifted from
             the estimate under a disturbance the filter does not model.
+        error_covariance : (12, 12) array_like, optional
+            The covariance of the estimate's error at frame k-1 (PerceptionPipeline.error_covariance):
+            where the draws put the truth about the estimate, while the filter's gains and gate keep
+            `covariance` (they differ after a filter restart). None: `covariance` for both.
         
         Returns
         -------
         (N, D) ndarray
             One row per draw, D = registry.size.
         """
-    def sample_all(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, hypotheses: typing.Any, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+    def sample_all(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, hypotheses: typing.Any, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0, error_covariance: typing.Any = None) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
         """
         Draws under each hypothesis, with common belief draws; releases the GIL.
         
@@ -2216,6 +2239,7 @@ class CounterfactualSampler:
         consecutive_rejections : int
         clutter_density_per_px2 : float
         frames_since_correction : int
+        error_covariance : (12, 12) array_like, optional
             As in sample.
         
         Returns
@@ -3022,7 +3046,7 @@ class Diagnoser:
         """
     def __repr__(self) -> str:
         ...
-    def fit_effect_distribution(self, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, torques: typing.Any = None, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
+    def fit_effect_distribution(self, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, torques: typing.Any = None, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0, error_covariance: typing.Any = None) -> None:
         """
         Fit the ED for a belief without a step; releases the GIL.
         
@@ -3043,13 +3067,14 @@ class Diagnoser:
         consecutive_rejections : int
         clutter_density_per_px2 : float
         frames_since_correction : int
+        error_covariance : (12, 12) array_like, optional
             As in step.
         """
     def reset(self) -> None:
         """
         Uniform weights, nothing declared (a new episode).
         """
-    def score_control(self, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, weights: typing.Any = None, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0) -> ControlScore:
+    def score_control(self, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, weights: typing.Any = None, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0, error_covariance: typing.Any = None) -> ControlScore:
         """
         EI of one control without an FDI step; releases the GIL.
         
@@ -3077,12 +3102,14 @@ class Diagnoser:
             Weights of the faults (>= 0, summing to 1); None takes passive.weights.
         frames_since_correction : int
             Frames in a row without a pose correcting the filter, up to the belief's frame.
+        error_covariance : (12, 12) array_like, optional
+            The covariance of the estimate's error at the belief's frame; None: `covariance`.
         
         Returns
         -------
         ControlScore
         """
-    def step(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, r: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, update_status: typing.Any = None, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0) -> DiagnosisStep:
+    def step(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, r: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, update_status: typing.Any = None, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0, error_covariance: typing.Any = None) -> DiagnosisStep:
         """
         One FDI step; releases the GIL.
         
@@ -3113,6 +3140,10 @@ class Diagnoser:
         frames_since_correction : int
             Frames in a row up to frame k-1 at which no pose corrected the filter
             (PerceptionPipeline.frames_since_correction).
+        error_covariance : (12, 12) array_like, optional
+            The covariance of the estimate's error at frame k-1 (PerceptionPipeline.error_covariance):
+            where the draws put the truth about the estimate, while the filter's gains and gate keep
+            `covariance` (they differ after a filter restart). None: `covariance` for both.
         
         Returns
         -------
@@ -3431,7 +3462,7 @@ class MctsPlanner:
         """
         A copy of node `index` of the last plan's tree (0: the root).
         """
-    def plan(self, diagnoser: Diagnoser, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, weights: typing.Any = None, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0) -> Plan:
+    def plan(self, diagnoser: Diagnoser, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, weights: typing.Any = None, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0, error_covariance: typing.Any = None) -> Plan:
         """
         One plan at the EKF belief; releases the GIL.
         
@@ -3458,6 +3489,9 @@ class MctsPlanner:
             Weights of the faults (>= 0, summing to 1); None takes diagnoser.passive.weights.
         frames_since_correction : int
             Frames in a row without a pose correcting the filter (kept through the tree).
+        error_covariance : (12, 12) array_like, optional
+            The covariance of the estimate's error at the root (PerceptionPipeline.error_covariance);
+            deeper nodes use their predicted covariance. None: `covariance`.
         
         Returns
         -------

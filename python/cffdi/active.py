@@ -99,6 +99,7 @@ class ActiveControl:
         consecutive_rejections: int = 0,
         clutter_density_per_px2: float = 0.0,
         frames_since_correction: int = 0,
+        error_covariance: NDArray[np.float64] | None = None,
     ) -> Perturbation:
         """The perturbation over the next frame, from the belief at the frame just observed."""
         if not self.probing(step):
@@ -115,6 +116,7 @@ class ActiveControl:
                 consecutive_rejections=consecutive_rejections,
                 clutter_density_per_px2=clutter_density_per_px2,
                 frames_since_correction=frames_since_correction,
+                error_covariance=error_covariance,
             )
             torque = np.asarray(plan.perturbation, dtype=np.float64)
         return Perturbation(torque, 1e3 * (time.perf_counter() - t0), True)

@@ -59,6 +59,7 @@ def predict(
         consecutive_rejections=step.consecutive_rejections,
         clutter_density_per_px2=step.clutter_density_per_px2,
         frames_since_correction=step.frames_since_correction,
+        error_covariance=step.error_covariance,
     )
     return np.stack([np.asarray(s, dtype=np.float64) for s in samples])
 

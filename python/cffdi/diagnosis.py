@@ -82,6 +82,7 @@ class EpisodeDiagnoser:
         update_status: int | None = None,
         clutter_density_per_px2: float = 0.0,
         frames_since_correction: int = 0,
+        error_covariance: NDArray[np.float64] | None = None,
     ) -> DiagnosisStep:
         """One FDI step: the belief at k-1, the torque applied since, the observed r' at k.
 
@@ -89,7 +90,8 @@ class EpisodeDiagnoser:
         `update_status` its EKF's verdict on the pose at k (an UpdateStatus value; None leaves
         it out of the evidence), `clutter_density_per_px2` its unmatched detections per square
         pixel at k-1, `frames_since_correction` the frames in a row up to k-1 at which no pose
-        corrected its filter. `isolated` indexes :attr:`hypotheses`.
+        corrected its filter, `error_covariance` the covariance of its estimate's error at k-1
+        (None: `covariance`). `isolated` indexes :attr:`hypotheses`.
         """
         if self.core is None:
             kind = threshold_baseline(r)
@@ -115,6 +117,7 @@ class EpisodeDiagnoser:
             clutter_density_per_px2=clutter_density_per_px2,
             update_status=update_status,
             frames_since_correction=frames_since_correction,
+            error_covariance=error_covariance,
         )
 
     def isolated_kind(self, step: DiagnosisStep) -> FaultKind:

@@ -112,6 +112,7 @@ class FdiStepInput:
     consecutive_rejections: int = 0  # the pipeline's gate rejections in a row up to k-1
     clutter_density_per_px2: float = 0.0  # its unmatched detections per square pixel at k-1
     frames_since_correction: int = 0  # its frames in a row up to k-1 without a pose correction
+    error_covariance: NDArray[np.float64] | None = None  # its estimate's error covariance at k-1
 
 
 def tracking_error(sim: Simulation, x: NDArray[np.float64]) -> float:
@@ -178,7 +179,7 @@ def run_episode(
     clock = _Clock()
     torque = np.zeros(3)
     mean_torque = np.zeros(3)
-    belief = (pipeline.estimate.copy(), pipeline.covariance.copy(), 0, 0.0, 0)
+    belief = (pipeline.estimate.copy(), pipeline.covariance.copy(), 0, 0.0, 0, None)
     disable = None if progress is None else not progress
     for k in tqdm(range(sim.frame_count), desc="episode", unit="frame", disable=disable):
         t = k * sim.steps_per_frame * sim.dynamics_dt_s
@@ -208,6 +209,7 @@ def run_episode(
                 int(result.update),
                 clutter_density_per_px2=belief[3],
                 frames_since_correction=belief[4],
+                error_covariance=belief[5],
             )
             clock.fdi.append(1e3 * (time.perf_counter() - t0))
         if on_fdi_step is not None and fdi_step:
@@ -222,6 +224,7 @@ def run_episode(
                     belief[2],
                     belief[3],
                     belief[4],
+                    None if belief[5] is None else belief[5].copy(),
                 )
             )
         if control is not None and diagnoser is not None and diagnosis is not None:
@@ -233,6 +236,7 @@ def run_episode(
                 pipeline.consecutive_rejections,
                 pipeline.clutter_density_per_px2,
                 pipeline.frames_since_correction,
+                np.asarray(result.error_covariance),
             )
             if perturbation.probing:
                 clock.planning.append(perturbation.planning_ms)
@@ -243,6 +247,7 @@ def run_episode(
             pipeline.consecutive_rejections,
             pipeline.clutter_density_per_px2,
             pipeline.frames_since_correction,
+            np.asarray(result.error_covariance),
         )
         if k + 1 < sim.frame_count:
             x, torque, mean_torque = _fly_one_frame(

@@ -60,6 +60,7 @@ def sample_all_in_python(
     np_rng: np.random.Generator,
     consecutive_rejections: int = 0,
     frames_since_correction: int = 0,
+    error_covariance: Array | None = None,
 ) -> tuple[list[Array], list[NDArray[np.int_]]]:
     """counterfactual.h's model from the bound pieces: N belief draws shared by the hypotheses,
     the filter's prediction once, the mesh's answers once at the mean positions; per draw a
@@ -75,7 +76,10 @@ def sample_all_in_python(
     mean = np.array(x, dtype=np.float64)
     mean[6:10] = quat_normalize(mean[6:10])
     sym = 0.5 * (covariance + covariance.T)
-    root = _covariance_root(sym)
+    # The draws spread by the estimate's error, the filter's gains and gate by its own P.
+    root = _covariance_root(
+        sym if error_covariance is None else 0.5 * (error_covariance + error_covariance.T)
+    )
     ekf = Ekf(sim.dynamics, config.ekf)
     # The filter refuses a semi-definite P; the floor is far below any real uncertainty.
     ekf.initialize(mean, sym if _is_positive_definite(sym) else sym + 1e-12 * np.eye(12))

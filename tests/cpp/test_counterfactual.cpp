@@ -490,6 +490,36 @@ std::shared_ptr<const cffdi::MeshRayCaster> sphere_caster(bool blocker) {
 // turned away from the estimate, and its detections leave the association's gates, so fewer of
 // them count as features (r1 rises) than when the filter was corrected at k-1. A hypothesis whose
 // truth keeps the filter's own model (δ0) reads nothing of the history.
+TEST_F(CounterfactualTests, AfterARestartTheTruthSpreadsByTheEstimatesErrorNotTheResetSigma) {
+  // A restart leaves the filter's rate sigma at recovery.reset_rate_sigma (0.3 rad/s, 1.7° of
+  // attitude a frame), so that it can learn a new motion; the truth's rate is as close to the
+  // kept one as before. Drawn from the filter's covariance, the truth turns out of the gate and
+  // the features are lost; drawn from the estimate's error covariance, they stay as at a point
+  // belief, while the filter's own covariance still sets its gain and gate.
+  CounterfactualConfig config;
+  config.samples = 100;
+  auto sampler = make(config);
+  Covariance reset = point;
+  reset.diagonal().segment<3>(cffdi::kTangentRate).setConstant(
+      pipeline.recovery.reset_rate_sigma * pipeline.recovery.reset_rate_sigma);
+  Covariance error = point;
+  error.diagonal().segment<3>(cffdi::kTangentRate).setConstant(1e-4 * 1e-4);
+  cffdi::PipelineHistory history;
+  history.error_covariance = error;
+  std::mt19937_64 a(6), b(6), c(6);
+  const double kept = column_means(sampler.sample(x, error, no_torque, FaultKind::None, sun, a))[0];
+  const double honest =
+      column_means(sampler.sample(x, reset, no_torque, FaultKind::None, sun, b, history))[0];
+  const double inflated =
+      column_means(sampler.sample(x, reset, no_torque, FaultKind::None, sun, c))[0];
+  EXPECT_NEAR(honest, kept, 0.02) << "r1 with the error covariance " << honest;
+  EXPECT_GT(inflated, kept + 0.2) << "r1 drawn from the reset covariance " << inflated;
+  history.error_covariance->operator()(0, 1) = 1.0;
+  std::mt19937_64 d(6);
+  EXPECT_THROW(sampler.sample(x, reset, no_torque, FaultKind::None, sun, d, history),
+               cffdi::InvalidArgument);
+}
+
 TEST_F(CounterfactualTests, DriftSinceTheLastCorrectionLosesFeatures) {
   CounterfactualConfig config;
   config.samples = 200;

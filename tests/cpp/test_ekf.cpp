@@ -136,6 +136,73 @@ TEST(Ekf, ConvergesOnAnOrbitWithNoisyPoses) {
   EXPECT_LT((ekf.state().segment<3>(kVelocity) - truth.segment<3>(kVelocity)).norm(), 0.05);
 }
 
+TEST(Ekf, ErrorCovarianceIsTheSpreadOfTheErrorOfAnInflatedFilter) {
+  // A filter started with its rate sigma inflated (as a restart does) spreads its attitude
+  // while it only predicts, and takes larger gains than the truth's spread warrants when a pose
+  // comes; error_covariance follows both from the truth's spread. Over many truths drawn from
+  // it, the estimate's errors have that covariance, not the filter's: after two frames without
+  // a pose, and after three more with one.
+  const Dynamics d = make_dynamics();
+  EkfConfig config;
+  config.process_noise_density.setZero();  // the truths below have no process noise
+  config.gate_chi2 = 1e12;                 // every pose is fused: the gate is not under test
+  const State start = orbit_state();
+  Eigen::Matrix<double, 12, 1> sd;
+  sd << Eigen::Vector3d::Constant(2.0), Eigen::Vector3d::Constant(0.01),
+      Eigen::Vector3d::Constant(2e-3), Eigen::Vector3d::Constant(1e-3);
+  const Matrix12d error = sd.cwiseProduct(sd).asDiagonal();
+  Matrix12d inflated = error;
+  inflated.diagonal().segment<3>(kTangentRate).setConstant(0.3 * 0.3);
+  const Matrix12d root = error.llt().matrixL();
+  std::mt19937_64 rng(31);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const int trials = 2000;
+  const int checks[2] = {2, 5};  // frames flown when the errors are compared
+  Matrix12d spread[2] = {Matrix12d::Zero(), Matrix12d::Zero()};
+  Matrix12d predicted[2], filter[2];
+  for (int trial = 0; trial < trials; ++trial) {
+    StateTangent xi;
+    for (int i = 0; i < 12; ++i) xi[i] = n(rng);
+    State truth = state_plus(start, root * xi);
+    Ekf ekf(d, config);
+    ekf.initialize(start, inflated, error);
+    int check = 0;
+    for (int frame = 0; frame < checks[1]; ++frame) {
+      for (int k = 0; k < 5; ++k) {
+        const Eigen::Vector3d u = torque_at((frame * 5 + k) * 0.02);
+        truth = d.step(truth, u, 0.02);
+        ekf.predict(u, 0.02);
+      }
+      if (frame >= checks[0]) {
+        ASSERT_EQ(ekf.update_pose(measure(truth, 2.0, 2e-3, rng)), UpdateStatus::Accepted);
+      }
+      if (frame + 1 == checks[check]) {
+        const StateTangent e = state_difference(truth, ekf.state());
+        spread[check] += e * e.transpose() / trials;
+        // The same in every trial: the covariances depend on no draw.
+        predicted[check] = ekf.error_covariance();
+        filter[check] = ekf.covariance();
+        ++check;
+      }
+    }
+  }
+  for (int c = 0; c < 2; ++c) {
+    for (int i = 0; i < 12; ++i) {
+      // 2000 draws estimate a variance to 3 %; 15 % is 5 standard errors.
+      EXPECT_NEAR(spread[c](i, i) / predicted[c](i, i), 1.0, 0.15)
+          << "after " << checks[c] << " frames, tangent component " << i;
+    }
+    EXPECT_TRUE(spd(predicted[c]));
+  }
+  // Without a pose the filter's attitude spreads with its inflated rate; the truth's does not.
+  EXPECT_GT(filter[0](kTangentAttitude, kTangentAttitude),
+            100.0 * spread[0](kTangentAttitude, kTangentAttitude));
+  Ekf ekf(d, config);
+  Matrix12d asym = error;
+  asym(0, 1) = 1.0;
+  EXPECT_THROW(ekf.initialize(start, inflated, asym), InvalidArgument);
+}
+
 TEST(Ekf, CovarianceStaysSymmetricPositiveDefiniteOver2000Frames) {
   const Dynamics d = make_dynamics();
   Ekf ekf(d, EkfConfig{});

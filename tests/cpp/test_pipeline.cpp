@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "cffdi/control.h"
@@ -137,6 +138,45 @@ TEST(Pipeline, FramesSinceCorrectionCountsTheFramesWithoutAPose) {
   EXPECT_EQ(pipeline.frames_since_correction(), 1);
   pipeline.initialize(x, Eigen::Matrix<double, 12, 12>::Identity() * 1e-6);
   EXPECT_EQ(pipeline.frames_since_correction(), 0);
+}
+
+TEST(Pipeline, ARestartInflatesTheFiltersRateSigmaButNotTheErrorCovariance) {
+  // A filter 4 m off a truth it is certain of rejects the true poses, and the second rejection
+  // restarts it at the pose. The reset rate sigma lets it learn a new motion; the rate it kept
+  // is as close to the truth's as before, which the error covariance keeps.
+  const World w;
+  PerceptionPipeline pipeline = make_pipeline(w);
+  const State x = w.start();
+  const Eigen::Matrix<double, 12, 12> certain = Eigen::Matrix<double, 12, 12>::Identity() * 1e-8;
+  pipeline.initialize(state_plus(x, (StateTangent() << 4.0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+                                        .finished()),
+                      certain);
+  EXPECT_EQ(pipeline.error_covariance(), pipeline.covariance());
+  std::mt19937_64 rng(4);
+  const PipelineConfig config;
+  FrameResult r;
+  for (int k = 1; k <= config.recovery.max_rejections; ++k) {
+    const Detections seen =
+        detect_geometric(w.map, w.camera, x, w.sun, config.detection, FaultScenario{}, rng);
+    r = pipeline.process(seen.pixels, 0.1 * k);
+    ASSERT_EQ(r.update, UpdateStatus::Rejected) << "frame " << k;
+  }
+  ASSERT_TRUE(r.filter_reset);
+  const double s = config.recovery.reset_rate_sigma;
+  const auto rate = [](const Eigen::Matrix<double, 12, 12>& p) {
+    return p.block<3, 3>(kTangentRate, kTangentRate);
+  };
+  EXPECT_EQ(rate(pipeline.covariance()), Eigen::Matrix3d::Identity() * s * s);
+  EXPECT_LT(rate(pipeline.error_covariance()).maxCoeff(), 1e-7);
+  EXPECT_EQ(r.error_covariance, pipeline.error_covariance());
+  ASSERT_TRUE(pipeline.history().error_covariance.has_value());
+  EXPECT_EQ(*pipeline.history().error_covariance, pipeline.error_covariance());
+  // The pose blocks are the pose's own in both.
+  const auto pose_blocks = [](const Eigen::Matrix<double, 12, 12>& p) {
+    return std::make_pair(Eigen::Matrix3d(p.topLeftCorner<3, 3>()),
+                          Eigen::Matrix3d(p.block<3, 3>(kTangentAttitude, kTangentAttitude)));
+  };
+  EXPECT_EQ(pose_blocks(pipeline.covariance()), pose_blocks(pipeline.error_covariance()));
 }
 
 TEST(Pipeline, BlankImagesGiveNoFeaturesAndNoPose) {

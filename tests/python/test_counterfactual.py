@@ -261,6 +261,53 @@ def test_the_drift_since_the_last_correction_follows_the_model_written_in_python
     assert (np.abs(new.mean(axis=0) - reference.mean(axis=0)) <= 5.0 * se + 0.01).all()
 
 
+def test_after_a_restart_the_truth_spreads_by_the_estimates_error_in_both_writings(
+    default_simulation: Simulation,
+) -> None:
+    # Right after a restart the filter's rate sigma is the reset's 0.3 rad/s, which turns a truth
+    # drawn from it by degrees a frame and out of the association's gate; the pipeline's error
+    # covariance keeps the rate as certain as it was, and the features stay associated.
+    sim = default_simulation
+    sigma = sim.pipeline_config.recovery.reset_rate_sigma
+    reset = np.diag(np.r_[np.full(9, 1e-10), np.full(3, sigma**2)])
+    error = np.diag(np.r_[np.full(9, 1e-10), np.full(3, 1e-8)])
+    prior = (MILD_SEVERITY, 1.0)
+    n = 80
+    sampler = make_sampler(sim, prior, n)
+    kind = FaultKind.none
+    inflated = sampler.sample(sim.initial_state, reset, ZERO_U, kind, sim.sun_direction, Rng(4))
+    honest = sampler.sample(
+        sim.initial_state, reset, ZERO_U, kind, sim.sun_direction, Rng(4), error_covariance=error
+    )
+    assert honest[:, 0].mean() < inflated[:, 0].mean() - 0.2
+    draws, _ = sample_all_in_python(
+        sim,
+        sim.make_pipeline().registry,
+        sim.initial_state,
+        reset,
+        ZERO_U,
+        [kind],
+        n,
+        prior,
+        Rng(4),
+        np.random.default_rng(4),
+        error_covariance=error,
+    )
+    reference = draws[0]
+    se = np.sqrt((honest.var(axis=0) + reference.var(axis=0)) / n)
+    assert (np.abs(honest.mean(axis=0) - reference.mean(axis=0)) <= 5.0 * se + 0.01).all()
+    with pytest.raises(CffdiError, match="error_covariance"):
+        sampler.sample(
+            sim.initial_state,
+            reset,
+            ZERO_U,
+            kind,
+            sim.sun_direction,
+            Rng(4),
+            error_covariance=np.zeros((3, 3)),
+        )
+
+
 def test_a_clipping_window_spreads_the_pose_in_both_writings_of_the_model(
     default_scenario: Scenario,
 ) -> None:

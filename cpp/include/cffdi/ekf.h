@@ -56,13 +56,24 @@ class Ekf {
  public:
   Ekf(const Dynamics& dynamics, const EkfConfig& config);
 
-  // Throws InvalidArgument for a non-finite state or a covariance that is not SPD.
+  // Throws InvalidArgument for a non-finite state or a covariance that is not SPD. The error
+  // covariance starts as `covariance`, or as `error_covariance` when one is given (a restart
+  // whose covariance is a deliberate inflation, see error_covariance()).
   void initialize(const State& x, const Eigen::Matrix<double, 12, 12>& covariance);
+  void initialize(const State& x, const Eigen::Matrix<double, 12, 12>& covariance,
+                  const Eigen::Matrix<double, 12, 12>& error_covariance);
   void predict(const Eigen::Vector3d& torque, double dt);
   UpdateStatus update_pose(const PoseEstimate& pose);
 
   const State& state() const { return x_; }
   const Eigen::Matrix<double, 12, 12>& covariance() const { return p_; }
+  // The covariance of the estimate's actual error under the filter's own model: propagated and
+  // updated with the filter's transitions and gains (Joseph form), like covariance(), but
+  // started from the error covariance given to initialize. The two differ only after a
+  // restart that inflates the filter's covariance on purpose (the pipeline's reset rate sigma,
+  // which lets the filter learn a new motion): the gains follow the inflated one, the truth's
+  // distribution about the estimate this one.
+  const Eigen::Matrix<double, 12, 12>& error_covariance() const { return error_p_; }
   bool initialized() const { return initialized_; }
   // Squared Mahalanobis distance of the last pose update's innovation (NaN when that update was
   // skipped, and before the first one).
@@ -73,6 +84,7 @@ class Ekf {
   EkfConfig config_;
   State x_ = State::Zero();
   Eigen::Matrix<double, 12, 12> p_ = Eigen::Matrix<double, 12, 12>::Identity();
+  Eigen::Matrix<double, 12, 12> error_p_ = Eigen::Matrix<double, 12, 12>::Identity();
   bool initialized_ = false;
   double last_chi2_ = 0.0;
 };

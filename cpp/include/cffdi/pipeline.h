@@ -23,6 +23,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <deque>
+#include <optional>
 #include <vector>
 
 #include "cffdi/association.h"
@@ -84,6 +85,9 @@ struct FrameResult {
   State prior = State::Zero();     // the EKF's prediction for this frame
   State estimate = State::Zero();  // the EKF's state after the update
   Eigen::Matrix<double, 12, 12> covariance = Eigen::Matrix<double, 12, 12>::Identity();
+  // The covariance of the estimate's actual error (Ekf::error_covariance): `covariance` without
+  // the restarts' reset rate sigma.
+  Eigen::Matrix<double, 12, 12> error_covariance = Eigen::Matrix<double, 12, 12>::Identity();
   std::vector<int> landmarks;  // per detection: associated landmark or -1
   bool recovery_gate = false;  // the association needed the recovery gate
   bool filter_reset = false;   // the EKF restarted at this frame's pose
@@ -104,6 +108,12 @@ struct PipelineHistory {
   // restart): 0 when frame k-1 was corrected. Meanwhile the filter only predicted, so under a
   // disturbance it does not model (δ1's spin) the truth has drifted from its estimate.
   int frames_since_correction = 0;
+  // The covariance of the estimate's error at k-1 (Ekf::error_covariance), where the truth
+  // lies about the estimate; the filter's own covariance, which sets its gains and gate, is the
+  // belief's. They differ after a restart, whose reset rate sigma lets the filter learn a new
+  // motion but says nothing of how far the truth's rate is from the kept one. Empty: the
+  // belief's covariance.
+  std::optional<Eigen::Matrix<double, 12, 12>> error_covariance = std::nullopt;
   // Throws InvalidArgument for a negative count or a density that is negative or not finite.
   void validate() const;
 };
@@ -128,11 +138,14 @@ class PerceptionPipeline {
   int consecutive_rejections() const { return consecutive_rejections_; }
   // Frames in a row without a pose correcting the filter, up to the last frame.
   int frames_since_correction() const { return frames_since_correction_; }
-  // The restart counter, the last frame's unmatched detections per square pixel and the frames
-  // since the filter's last correction.
+  // The restart counter, the last frame's unmatched detections per square pixel, the frames
+  // since the filter's last correction and the estimate's error covariance.
   PipelineHistory history() const {
-    return {consecutive_rejections_, clutter_density_, frames_since_correction_};
+    return {consecutive_rejections_, clutter_density_, frames_since_correction_,
+            ekf_.error_covariance()};
   }
+  // The covariance of the estimate's actual error (Ekf::error_covariance).
+  const Eigen::Matrix<double, 12, 12>& error_covariance() const { return ekf_.error_covariance(); }
   const LandmarkMap& map() const { return map_; }
   const PinholeCamera& camera() const { return camera_; }
   const ReliabilityRegistry& registry() const { return registry_; }
