@@ -182,7 +182,8 @@ caster : MeshRayCaster, optional
           },
           py::arg("x_prev_estimate"), py::arg("covariance"), py::arg("torque"), py::arg("kind"),
           py::arg("sun_direction"), py::arg("rng"), py::arg("consecutive_rejections") = 0,
-          py::arg("clutter_density_per_px2") = 0.0, py::arg("frames_since_correction") = 0, py::arg("error_covariance") = py::none(),
+          py::arg("clutter_density_per_px2") = 0.0, py::arg("frames_since_correction") = 0,
+          py::arg("error_covariance") = py::none(),
           (std::string(R"doc(Draws of the normalised tests r under do(u), do(kind); releases the GIL.
 
 Parameters

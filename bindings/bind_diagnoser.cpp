@@ -354,7 +354,8 @@ config : DiagnoserConfig
           [](Diagnoser& d, const ArrayLike& x, const ArrayLike& covariance, const ArrayLike& torque,
              const ArrayLike& r, const ArrayLike& sun, std::mt19937_64& rng,
              int consecutive_rejections, double clutter_density_per_px2,
-             const py::object& update_status, int frames_since_correction, const py::object& error_covariance) {
+             const py::object& update_status, int frames_since_correction,
+             const py::object& error_covariance) {
             const cffdi::State belief = vector_arg<13>(x, "x_prev_estimate");
             const Eigen::Matrix<double, 12, 12> p = matrix_arg<12, 12>(covariance, "covariance");
             const Eigen::Vector3d u = vector_arg<3>(torque, "torque");
@@ -372,7 +373,8 @@ config : DiagnoserConfig
           py::arg("x_prev_estimate"), py::arg("covariance"), py::arg("torque"), py::arg("r"),
           py::arg("sun_direction"), py::arg("rng"), py::arg("consecutive_rejections") = 0,
           py::arg("clutter_density_per_px2") = 0.0,
-          py::arg("update_status") = py::none(), py::arg("frames_since_correction") = 0, py::arg("error_covariance") = py::none(), kStepDoc)
+          py::arg("update_status") = py::none(), py::arg("frames_since_correction") = 0,
+          py::arg("error_covariance") = py::none(), kStepDoc)
       .def(
           "score_control",
           [](Diagnoser& d, const ArrayLike& x, const ArrayLike& covariance, const ArrayLike& torque,
@@ -396,12 +398,14 @@ config : DiagnoserConfig
           py::arg("x_estimate"), py::arg("covariance"), py::arg("torque"),
           py::arg("sun_direction"), py::arg("rng"), py::arg("consecutive_rejections") = 0,
           py::arg("clutter_density_per_px2") = 0.0, py::arg("weights") = py::none(),
-          py::arg("frames_since_correction") = 0, py::arg("error_covariance") = py::none(), kScoreDoc)
+          py::arg("frames_since_correction") = 0, py::arg("error_covariance") = py::none(),
+          kScoreDoc)
       .def(
           "fit_effect_distribution",
           [](Diagnoser& d, const ArrayLike& x, const ArrayLike& covariance, const ArrayLike& sun,
              const std::mt19937_64& rng, const py::object& torques, int consecutive_rejections,
-             double clutter_density_per_px2, int frames_since_correction, const py::object& error_covariance) {
+             double clutter_density_per_px2, int frames_since_correction,
+             const py::object& error_covariance) {
             const cffdi::State belief = vector_arg<13>(x, "x_estimate");
             const Eigen::Matrix<double, 12, 12> p = matrix_arg<12, 12>(covariance, "covariance");
             const Eigen::Vector3d s = vector_arg<3>(sun, "sun_direction");
@@ -422,7 +426,8 @@ config : DiagnoserConfig
           },
           py::arg("x_estimate"), py::arg("covariance"), py::arg("sun_direction"), py::arg("rng"),
           py::arg("torques") = py::none(), py::arg("consecutive_rejections") = 0,
-          py::arg("clutter_density_per_px2") = 0.0, py::arg("frames_since_correction") = 0, py::arg("error_covariance") = py::none(),
+          py::arg("clutter_density_per_px2") = 0.0, py::arg("frames_since_correction") = 0,
+          py::arg("error_covariance") = py::none(),
           kFitEdDoc)
       // Everything that step() writes with the GIL released is read or reset under the guard.
       .def("reset", guarded(&Diagnoser::reset, "Diagnoser"),

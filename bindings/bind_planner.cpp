@@ -321,7 +321,8 @@ controller : NadirPointingController
           py::arg("diagnoser"), py::arg("x_estimate"), py::arg("covariance"),
           py::arg("sun_direction"), py::arg("consecutive_rejections") = 0,
           py::arg("clutter_density_per_px2") = 0.0, py::arg("weights") = py::none(),
-          py::arg("frames_since_correction") = 0, py::arg("error_covariance") = py::none(), kPlanDoc)
+          py::arg("frames_since_correction") = 0, py::arg("error_covariance") = py::none(),
+          kPlanDoc)
       .def(
           "tree",
           [](const MctsPlanner& planner) {

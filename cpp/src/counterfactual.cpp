@@ -326,6 +326,7 @@ void CounterfactualSampler::draw_belief(const State& x_prev_estimate, const Cova
   history.validate();
   State mean = x_prev_estimate;
   mean.segment<4>(kAttitude) = quat_normalize(mean.segment<4>(kAttitude));
+  // Checked whichever covariance spreads the draws: the filter's sets the emulated gain and gate.
   const Covariance filter_root = covariance_root(covariance, "covariance");
   // The truth lies about the estimate by the estimate's error, which the filter's covariance
   // overstates after a restart (PipelineHistory::error_covariance).

@@ -339,10 +339,8 @@ Plan MctsPlanner::plan(Diagnoser& diagnoser, const State& estimate, const Covari
   PipelineHistory ahead = history;
   ahead.error_covariance.reset();
   const EdgeReward reward = [&diagnoser, &sun, &history, &ahead, &w](const EdgeQuery& q) {
-    return diagnoser
-        .score_control(q.estimate, q.covariance, q.torque, sun, q.rng, q.depth == 0 ? history : ahead,
-                       w)
-        .ei;
+    const PipelineHistory& known = q.depth == 0 ? history : ahead;
+    return diagnoser.score_control(q.estimate, q.covariance, q.torque, sun, q.rng, known, w).ei;
   };
   return plan(estimate, covariance, predict, reward);
 }

@@ -227,6 +227,7 @@ def run_episode(
                     None if belief[5] is None else belief[5].copy(),
                 )
             )
+        error_covariance = np.asarray(result.error_covariance)
         if control is not None and diagnoser is not None and diagnosis is not None:
             perturbation = control.choose(
                 diagnoser.core,
@@ -236,7 +237,7 @@ def run_episode(
                 pipeline.consecutive_rejections,
                 pipeline.clutter_density_per_px2,
                 pipeline.frames_since_correction,
-                np.asarray(result.error_covariance),
+                error_covariance,
             )
             if perturbation.probing:
                 clock.planning.append(perturbation.planning_ms)
@@ -247,7 +248,7 @@ def run_episode(
             pipeline.consecutive_rejections,
             pipeline.clutter_density_per_px2,
             pipeline.frames_since_correction,
-            np.asarray(result.error_covariance),
+            error_covariance,
         )
         if k + 1 < sim.frame_count:
             x, torque, mean_torque = _fly_one_frame(

@@ -4,11 +4,12 @@
 // the hypotheses with their severity prior.
 //
 //   abduction   the EKF belief at frame k-1, N(x̂_{k-1}, P) with P over the tangent space
-//               [δp, δv, δθ, δω] of geometry.h, or, when the pipeline reports the covariance of
-//               its estimate's error (PipelineHistory::error_covariance), the truth about x̂_{k-1}
-//               spread by that one while the filter keeps P for its gain and gate: after a
-//               restart P carries the reset rate sigma, which lets the filter learn a new motion,
-//               and a truth drawn from it would turn by degrees a frame that nothing turns;
+//               [δp, δv, δθ, δω] of geometry.h; when the pipeline reports the covariance of
+//               its estimate's error (PipelineHistory::error_covariance), the truth about
+//               x̂_{k-1} is spread by that one while the filter keeps P for its gain and gate:
+//               after a restart P carries the reset rate sigma, which lets the filter learn a
+//               new motion, and a truth drawn from it would turn by degrees a frame that
+//               nothing turns;
 //   action      the torque u (body frame, N m) held over the frame, and do(δ_j);
 //   prediction  for each of N draws:
 //                 the true state x_{k-1} = x̂_{k-1} ⊕ L ξ, ξ ~ N(0, I_12), L L^T = P (or the
