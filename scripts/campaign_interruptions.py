@@ -3,10 +3,11 @@
 Each round starts the command line in its own process group and, after a random delay, sends
 one of: SIGINT to the group (Ctrl-C), SIGKILL to the main process, SIGKILL to the group. It
 then checks that no process of the group is alive 10 s later (workers must die with the
-campaign), that Ctrl-C exits with status 130 and one line on stderr, and finally reruns the
-command to completion: results.csv must hold every episode exactly once, each with the values
-of an uninterrupted run (wall-clock cells aside). A results.csv truncated at every byte offset
-of its last row must likewise be read as the finished rows and resumed to the same file.
+campaign), that Ctrl-C exits with status 130 and one line on stderr (unless the campaign had
+finished), and finally reruns the command to completion: results.csv must hold every episode
+exactly once, each with the values of an uninterrupted run (wall-clock cells aside). A
+results.csv truncated at every byte offset of its last row must likewise be read as the
+finished rows and resumed to the same file.
 
     python scripts/campaign_interruptions.py --rounds 5 --seeds 4 --fly-every-offset
 
@@ -86,13 +87,18 @@ def interrupt(argv: list[str], kill: str, delay_s: float) -> list[str]:
         os.kill(proc.pid, signal.SIGKILL)
     else:
         os.killpg(proc.pid, signal.SIGKILL)
-    _, err = proc.communicate(timeout=60)
+    out, err = proc.communicate(timeout=60)
     problems = []
-    if kill == "sigint-group" and proc.returncode in (0, 130):
-        # 0: it finished before the signal came.
-        if proc.returncode == 130 and len(err.strip().splitlines()) != 1:
+    # Finished before the signal came: status 0, or killed by SIGINT while the interpreter
+    # exits, after the campaign's last line (the signal's default action once Python has
+    # given its handler back; a shell reads it as 130 too).
+    finished = proc.returncode == 0 or (
+        proc.returncode == -signal.SIGINT and out.rstrip().endswith("confusion.png")
+    )
+    if kill == "sigint-group" and proc.returncode == 130:
+        if len(err.strip().splitlines()) != 1:
             problems.append(f"{kill} at {delay_s:.2f} s: stderr is not one line:\n{err}")
-    elif kill == "sigint-group":
+    elif kill == "sigint-group" and not finished:
         problems.append(f"{kill} at {delay_s:.2f} s: exit status {proc.returncode}:\n{err}")
     if "Traceback" in err:
         problems.append(f"{kill} at {delay_s:.2f} s: a traceback:\n{err}")
