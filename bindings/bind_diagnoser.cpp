@@ -297,7 +297,8 @@ ei : float
                     "0: none; else the index 1..M of the isolated hypothesis.")
       .def_readonly("weights", &DiagnosisStep::weights, "w_1..w_M after the update, (M,).")
       .def_readonly("log_likelihoods", &DiagnosisStep::log_likelihoods,
-                    "log p(r' | delta_j) for j = 0..M as weighed (verdict and outliers), (M + 1,).")
+                    "log p(r' | delta_j) for j = 0..M as weighed (the outcome with its verdict, "
+                    "and the outliers), (M + 1,).")
       .def_readonly("max_log_likelihood_ratio", &DiagnosisStep::max_log_likelihood_ratio,
                     "max_j log(p_j / p_0).")
       .def_readonly("ei", &DiagnosisStep::ei, "EI_w of the applied torque.")
@@ -326,11 +327,12 @@ ei : float
   py::class_<Diagnoser>(m, "Diagnoser", R"doc(Passive FDI (PF), one step per camera frame (diagnoser.h).
 
 The counterfactual sampler predicts r under every hypothesis delta_0..delta_M from the EKF
-belief and the applied torque; the densities fitted to the draws weigh the observed r' and
-the EKF's verdict into likelihood ratios against delta_0 (detection) and Bayes weights over the
-faults (isolation); the weighted EI of the applied torque is measured against the effect
-distribution over the admissible torques. Not thread-safe: one Diagnoser per thread (a call
-while another thread's step runs raises CffdiError).
+belief and the applied torque; the frame's outcome (each test at 0, at 1 or inside [0, 1], and
+the EKF's verdict), counted among the draws, and the densities fitted to the draws of that
+outcome weigh the observed r' into likelihood ratios against delta_0 (detection) and Bayes
+weights over the faults (isolation); the weighted EI of the applied torque is measured against
+the effect distribution over the admissible torques. Not thread-safe: one Diagnoser per thread
+(a call while another thread's step runs raises CffdiError).
 )doc")
       .def(py::init([](const cffdi::CounterfactualSampler& sampler, const py::object& hypotheses,
                        const DiagnoserConfig& config) {

@@ -163,7 +163,6 @@ Diagnoser::Diagnoser(CounterfactualSampler sampler, std::vector<FaultKind> hypot
   const std::size_t h = hypotheses_.size();
   samples_.samples.reserve(h);
   models_.reserve(h);
-  kdes_.reserve(h);
   candidates_.resize(static_cast<std::size_t>(controls));
   candidate_models_.reserve(static_cast<std::size_t>(controls));
   log_likelihoods_.resize(static_cast<Eigen::Index>(h));
@@ -190,17 +189,11 @@ DiagnosisStep Diagnoser::step(const State& belief, const Eigen::Matrix<double, 1
   const std::mt19937_64 common = rng;
   sample_hypotheses(belief, covariance, torque, sun, rng, history);
   const Eigen::VectorXd point = (observed.array() * inverse_noise_).matrix();
-  weigh(point);
-
+  std::optional<int> verdict;
   if (observed_update.has_value() && config_.weigh_update_status) {
-    const int verdict = static_cast<int>(*observed_update);
-    const auto& statuses = sampler_.last_update_statuses();
-    for (std::size_t j = 0; j < statuses.size(); ++j) {
-      const auto hits = static_cast<double>((statuses[j].array() == verdict).count());
-      log_likelihoods_[static_cast<Eigen::Index>(j)] +=
-          std::log((hits + 1.0) / (static_cast<double>(statuses[j].size()) + 3.0));
-    }
+    verdict = static_cast<int>(*observed_update);
   }
+  weigh(point, verdict);
   for (Eigen::Index j = 0; j < log_likelihoods_.size(); ++j) {
     log_likelihoods_[j] = log_add_exp(log_inlier_ + log_likelihoods_[j], log_outlier_);
   }
@@ -265,21 +258,60 @@ void Diagnoser::sample_hypotheses(const State& belief,
   }
 }
 
-void Diagnoser::weigh(const Eigen::VectorXd& observed) {
-  const std::size_t h = samples_.samples.size();
-  if (config_.density == DensityModel::Gaussian) {
-    for (std::size_t j = 0; j < h; ++j) {
-      log_likelihoods_[static_cast<Eigen::Index>(j)] = predictive_log_density(
-          models_[j], static_cast<int>(samples_.samples[j].rows()), observed);
+Diagnoser::End Diagnoser::end_of(double scaled, Eigen::Index test) const {
+  if (scaled == 0.0) return End::Lower;
+  if (scaled == inverse_noise_[test]) return End::Upper;  // r = 1 scales exactly to 1 / eps_r
+  return End::Inside;
+}
+
+void Diagnoser::weigh(const Eigen::VectorXd& observed, std::optional<int> verdict) {
+  const Eigen::Index tests = observed.size();
+  std::vector<End> seen(static_cast<std::size_t>(tests));
+  std::vector<Eigen::Index> inside;
+  for (Eigen::Index d = 0; d < tests; ++d) {
+    seen[static_cast<std::size_t>(d)] = end_of(observed[d], d);
+    if (seen[static_cast<std::size_t>(d)] == End::Inside) inside.push_back(d);
+  }
+  const auto& statuses = sampler_.last_update_statuses();
+  for (std::size_t j = 0; j < samples_.samples.size(); ++j) {
+    const Eigen::MatrixXd& draws = samples_.samples[j];
+    const auto count = static_cast<double>(draws.rows());
+    std::vector<Eigen::Index> same;
+    for (Eigen::Index i = 0; i < draws.rows(); ++i) {
+      bool match = !verdict.has_value() || statuses[j][i] == *verdict;
+      for (Eigen::Index d = 0; match && d < tests; ++d) {
+        match = end_of(draws(i, d), d) == seen[static_cast<std::size_t>(d)];
+      }
+      if (match) same.push_back(i);
     }
-    return;
+    double l = 0.0;
+    if (same.empty()) {
+      // No draw has the outcome: every test by the density of all draws, and the verdict by
+      // its own count.
+      l = density_log_likelihood(draws, observed);
+      if (verdict.has_value()) {
+        const auto hits = static_cast<double>((statuses[j].array() == *verdict).count());
+        l += std::log((hits + 1.0) / (count + 3.0));
+      }
+    } else {
+      l = std::log((static_cast<double>(same.size()) + 1.0) / (count + 2.0));
+      if (!inside.empty()) {
+        const Eigen::MatrixXd fit = same.size() >= 2 ? Eigen::MatrixXd(draws(same, inside))
+                                                     : Eigen::MatrixXd(draws(Eigen::all, inside));
+        l += density_log_likelihood(fit, observed(inside));
+      }
+    }
+    log_likelihoods_[static_cast<Eigen::Index>(j)] = l;
   }
-  kdes_.clear();
-  const Eigen::MatrixXd point = observed.transpose();
-  for (std::size_t j = 0; j < h; ++j) {
-    kdes_.push_back(fit_kde(samples_.samples[j], bandwidth_, kde_config_.regularization));
-    log_likelihoods_[static_cast<Eigen::Index>(j)] = kdes_.back().log_density(point)(0);
+}
+
+double Diagnoser::density_log_likelihood(const Eigen::MatrixXd& draws,
+                                         const Eigen::VectorXd& point) const {
+  if (config_.density == DensityModel::Gaussian) {
+    return predictive_log_density(diagonal_gaussian(draws), static_cast<int>(draws.rows()), point);
   }
+  const double h = scott_factor(static_cast<int>(draws.rows()), static_cast<int>(draws.cols()));
+  return fit_kde(draws, h, 1.0 / (h * h)).log_density(point.transpose())(0);
 }
 
 Eigen::VectorXd Diagnoser::fault_information(std::mt19937_64& rng) {

@@ -2993,7 +2993,7 @@ class DiagnosisStep:
     @property
     def log_likelihoods(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
         """
-        log p(r' | delta_j) for j = 0..M as weighed (verdict and outliers), (M + 1,).
+        log p(r' | delta_j) for j = 0..M as weighed (the outcome with its verdict, and the outliers), (M + 1,).
         """
     @property
     def max_log_likelihood_ratio(self) -> float:
@@ -3026,11 +3026,12 @@ class Diagnoser:
     Passive FDI (PF), one step per camera frame (diagnoser.h).
     
     The counterfactual sampler predicts r under every hypothesis delta_0..delta_M from the EKF
-    belief and the applied torque; the densities fitted to the draws weigh the observed r' and
-    the EKF's verdict into likelihood ratios against delta_0 (detection) and Bayes weights over the
-    faults (isolation); the weighted EI of the applied torque is measured against the effect
-    distribution over the admissible torques. Not thread-safe: one Diagnoser per thread (a call
-    while another thread's step runs raises CffdiError).
+    belief and the applied torque; the frame's outcome (each test at 0, at 1 or inside [0, 1], and
+    the EKF's verdict), counted among the draws, and the densities fitted to the draws of that
+    outcome weigh the observed r' into likelihood ratios against delta_0 (detection) and Bayes
+    weights over the faults (isolation); the weighted EI of the applied torque is measured against
+    the effect distribution over the admissible torques. Not thread-safe: one Diagnoser per thread
+    (a call while another thread's step runs raises CffdiError).
     """
     def __init__(self, sampler: CounterfactualSampler, hypotheses: typing.Any, config: DiagnoserConfig = ...) -> None:
         """

@@ -240,28 +240,82 @@ TEST_F(DiagnoserTests, TheSameSeedGivesTheSameSteps) {
   }
 }
 
-TEST_F(DiagnoserTests, LogLikelihoodsAreTheDensitiesVerdictAndOutlierMixture) {
-  const DiagnoserConfig c;
-  Diagnoser d(sampler(), kAll, c);
-  CounterfactualSampler reference = sampler();
-  std::mt19937_64 rng(21), world(22);
-  const auto [r, verdict] = observe(FaultKind::SensorDamage, world);
-  std::mt19937_64 copy = rng;
-  const DiagnosisStep s = d.step(x, covariance, torque, r, sun, rng, {}, verdict);
-  const auto draws = reference.sample_all(x, covariance, torque, kAll, sun, copy);
-  const Eigen::ArrayXd noise = c.test_noise.array();
-  const double log_outlier = std::log(c.outlier_weight) + noise.log().sum();
-  for (std::size_t j = 0; j < kAll.size(); ++j) {
-    const Eigen::MatrixXd scaled = draws[j].array().rowwise() / noise.transpose();
-    double l = reference_predictive(scaled, Eigen::VectorXd(r.array() / noise));
-    const auto& v = reference.last_update_statuses()[j];
-    l += std::log(((v.array() == static_cast<int>(verdict)).count() + 1.0) / (v.size() + 3.0));
-    const double inlier = std::log(1.0 - c.outlier_weight) + l;
-    const double expected = std::max(inlier, log_outlier) +
-                            std::log1p(std::exp(-std::abs(inlier - log_outlier)));
-    EXPECT_NEAR(s.log_likelihoods[static_cast<Eigen::Index>(j)], expected, 1e-9) << j;
+// The frame's outcome under the draws r (in units of r): each test at 0, at 1 or inside, and
+// the verdict, counted among the draws with Laplace's rule; then the predictive density of the
+// tests inside, fitted to the draws of that outcome, or to all draws when only one shares it.
+// When none does, the density of all tests and the verdict's own count.
+double reference_outcome_likelihood(const Eigen::MatrixXd& draws, const Eigen::VectorXi& verdicts,
+                                    const Eigen::VectorXd& r, int verdict,
+                                    const Eigen::ArrayXd& noise, int* shared) {
+  const auto end = [](double value) { return value == 0.0 ? 0 : value == 1.0 ? 2 : 1; };
+  std::vector<Eigen::Index> inside;
+  for (Eigen::Index d = 0; d < r.size(); ++d) {
+    if (end(r[d]) == 1) inside.push_back(d);
   }
-  EXPECT_TRUE(copy == rng);  // a one-component ED: the EI draws nothing
+  std::vector<Eigen::Index> same;
+  for (Eigen::Index i = 0; i < draws.rows(); ++i) {
+    bool match = verdicts[i] == verdict;
+    for (Eigen::Index d = 0; d < r.size(); ++d) match = match && end(draws(i, d)) == end(r[d]);
+    if (match) same.push_back(i);
+  }
+  const double n = static_cast<double>(same.size());
+  *shared = static_cast<int>(same.size());
+  if (same.empty()) {
+    const Eigen::MatrixXd scaled = draws.array().rowwise() / noise.transpose();
+    const double hits = static_cast<double>((verdicts.array() == verdict).count());
+    return reference_predictive(scaled, Eigen::VectorXd(r.array() / noise)) +
+           std::log((hits + 1.0) / (static_cast<double>(draws.rows()) + 3.0));
+  }
+  double l = std::log((n + 1.0) / (static_cast<double>(draws.rows()) + 2.0));
+  if (inside.empty()) return l;
+  const std::size_t rows = same.size() >= 2 ? same.size() : static_cast<std::size_t>(draws.rows());
+  Eigen::MatrixXd fit(rows, inside.size());
+  Eigen::VectorXd point(inside.size());
+  for (std::size_t c = 0; c < inside.size(); ++c) {
+    point[c] = r[inside[c]] / noise[inside[c]];
+    for (std::size_t i = 0; i < rows; ++i) {
+      const Eigen::Index row = same.size() >= 2 ? same[i] : static_cast<Eigen::Index>(i);
+      fit(i, c) = draws(row, inside[c]) / noise[inside[c]];
+    }
+  }
+  return l + reference_predictive(fit, point);
+}
+
+TEST_F(DiagnoserTests, LogLikelihoodsAreTheOutcomesCountTheDensityInsideAndTheOutlierMixture) {
+  CounterfactualSampler reference = sampler();
+  std::mt19937_64 world(22);
+  const auto [damaged, verdict] = observe(FaultKind::SensorDamage, world);
+  // A lost track: no feature associated (r1 = 1, r4 = r5 = 0), none stationary, no pose.
+  Eigen::VectorXd lost(6);
+  lost << 1.0, 0.0, 0.3, 0.0, 0.0, 0.2;
+  // With the default outlier weight, and one small enough that no likelihood falls below it.
+  DiagnoserConfig tiny;
+  tiny.outlier_weight = 1e-300;
+  int shared = 0, unshared = 0;
+  for (const auto& [r, v] : {std::pair{damaged, verdict}, std::pair{lost, UpdateStatus::Skipped}}) {
+    for (const DiagnoserConfig& c : {DiagnoserConfig{}, tiny}) {
+      Diagnoser d(sampler(), kAll, c);
+      std::mt19937_64 rng(21);
+      std::mt19937_64 copy = rng;
+      const DiagnosisStep s = d.step(x, covariance, torque, r, sun, rng, {}, v);
+      const auto draws = reference.sample_all(x, covariance, torque, kAll, sun, copy);
+      const Eigen::ArrayXd noise = c.test_noise.array();
+      const double log_outlier = std::log(c.outlier_weight) + noise.log().sum();
+      for (std::size_t j = 0; j < kAll.size(); ++j) {
+        int same = 0;
+        const double l = reference_outcome_likelihood(
+            draws[j], reference.last_update_statuses()[j], r, static_cast<int>(v), noise, &same);
+        (same > 0 ? shared : unshared) += 1;
+        const double inlier = std::log(1.0 - c.outlier_weight) + l;
+        const double expected = std::max(inlier, log_outlier) +
+                                std::log1p(std::exp(-std::abs(inlier - log_outlier)));
+        EXPECT_NEAR(s.log_likelihoods[static_cast<Eigen::Index>(j)], expected, 1e-9) << j;
+      }
+      EXPECT_TRUE(copy == rng);  // a one-component ED: the EI draws nothing
+    }
+  }
+  EXPECT_GT(shared, 0);  // both ways of weighing are checked
+  EXPECT_GT(unshared, 0);
 }
 
 TEST_F(DiagnoserTests, TheEffectDistributionIsTheMixtureOverTheAdmissibleTorques) {

@@ -71,10 +71,30 @@ class _Reference:
             if self.config.density == DensityModel.Gaussian
             else _kde_log_density
         )
-        ell = np.array([density(s, r / self.noise) for s in scaled])
-        ell += [np.log((np.sum(v == verdict) + 1.0) / (len(v) + 3.0)) for v in verdicts]
+        # The frame's outcome (each test at 0, at 1 or inside, and the verdict) by its count,
+        # then the tests inside under the draws of that outcome (all draws if only one); an
+        # outcome no draw has: every test's density over all draws, and the verdict's count.
+        ends = np.where(r == 0.0, 0, np.where(r == 1.0, 2, 1))
+        inside = ends == 1
+        ell = []
+        for d, v in zip(draws, verdicts, strict=True):
+            v = np.asarray(v).ravel()
+            same = np.all(np.where(d == 0.0, 0, np.where(d == 1.0, 2, 1)) == ends, axis=1)
+            same &= v == verdict
+            if not same.any():
+                ell.append(
+                    density(d / self.noise, r / self.noise)
+                    + np.log((np.sum(v == verdict) + 1.0) / (len(v) + 3.0))
+                )
+                continue
+            fit = d[same] if same.sum() >= 2 else d
+            ell.append(
+                np.log((same.sum() + 1.0) / (len(d) + 2.0))
+                + density(fit[:, inside] / self.noise[inside], r[inside] / self.noise[inside])
+            )
         eps = self.config.outlier_weight
-        return np.logaddexp(np.log1p(-eps) + ell, np.log(eps) + np.sum(np.log(self.noise))), scaled
+        log_outlier = np.log(eps) + np.sum(np.log(self.noise))
+        return np.logaddexp(np.log1p(-eps) + np.array(ell), log_outlier), scaled
 
     def step(self, ell: Array) -> tuple[bool, int, Array]:
         self.declared = self.declared or bool(np.max(ell[1:] - ell[0]) > np.log(self.config.tau))

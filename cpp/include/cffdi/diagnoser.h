@@ -19,13 +19,27 @@
 //                           an observation beyond the draws' extremes as if their tails were
 //                           known, and one frame then moves the weights by tens of nats); the EI
 //                           keeps the Gaussian, whose KLs are closed-form;
-//                 Kde       kernels h² Σ + I, h Scott's factor for N draws (the regularization
-//                           1/h² that fit_kde adds to Σ before scaling by h², density.h);
-//               ℓ_j = log p(r' / eps_r | δ_j);
-//   the verdict the EKF's gate gave the frame's pose (accepted, rejected, skipped), when given
-//               and weigh_update_status is on, adds log((n_j + 1) / (N + 3)), n_j the draws of
-//               δ_j with that verdict (add-one smoothing over the three verdicts: a verdict no
-//               draw reached is unlikely, not impossible);
+//                 Kde       kernels h² Σ + I, h Scott's factor for the draws and tests it is
+//                           fitted to (the regularization 1/h² that fit_kde adds to Σ before
+//                           scaling by h², density.h);
+//   the outcome every test r_d lies in [0, 1] and has its ends as atoms: r1 = 1 and r4 = r5 = 0
+//               when no feature is associated, r2 = 0 without a stationary detection, r3 or r6
+//               = 1 once tanh saturates. A density over draws that sit on an atom scores the
+//               observation on it by the noise floor, 1e-3 wide, and a hypothesis whose draws
+//               all sit there gains ~6 nats per such test over one whose draws only mostly do:
+//               a lost track (every feature gone, no pose) then went to whichever hypothesis
+//               lost its features most uniformly, not most often. So the frame's outcome, each
+//               test at 0, at 1 or inside, with the verdict the EKF's gate gave the frame's
+//               pose (accepted, rejected, skipped) when given and weigh_update_status is on,
+//               weighs by its count when n_j >= 1 draws of δ_j share it: log((n_j + 1) / (N +
+//               2)) (Laplace's rule), and the density covers the tests inside only, fitted to
+//               those n_j draws (to all N when only one does):
+//               ℓ_j = log P(outcome | δ_j) + log p(r'_inside / eps_r | outcome, δ_j).
+//               When no draw shares it, the density of every test over all draws scores it, and
+//               the verdict adds log((v_j + 1) / (N + 3)), v_j the draws with that verdict: an
+//               outcome the model never reaches (r2 = 0 under δ2, whose draws all see stuck
+//               pixels) keeps the density's verdict on how far the draws are from it, which a
+//               count of 30 caps at log 32 = 3.5 nats;
 //   outliers    every density is mixed with a uniform component over [0, 1]^D in units of r,
 //               ℓ_j <- logaddexp(log(1 - ε) + ℓ_j, log ε + Σ_d log eps_r,d), ε = outlier_weight,
 //               so that a frame no hypothesis explains (the one after a filter restart, whose
@@ -199,8 +213,13 @@ class Diagnoser {
   void sample_hypotheses(const State& belief, const Eigen::Matrix<double, 12, 12>& covariance,
                          const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
                          std::mt19937_64& rng, const PipelineHistory& history);
-  // ℓ_j of the observation (in units of eps_r) under samples_ (the Kde fits happen here).
-  void weigh(const Eigen::VectorXd& observed);
+  // ℓ_j of the observation (in units of eps_r) and the verdict, when weighed, under samples_.
+  void weigh(const Eigen::VectorXd& observed, std::optional<int> verdict);
+  // Where a test's value (in units of eps_r) lies in [0, 1 / eps_r]: at an end or inside.
+  enum class End { Lower, Inside, Upper };
+  End end_of(double scaled, Eigen::Index test) const;
+  // log p(point) under the density model fitted to `draws` (both in units of eps_r).
+  double density_log_likelihood(const Eigen::MatrixXd& draws, const Eigen::VectorXd& point) const;
   // EI(u | δ_j) of samples_ against ed_.
   Eigen::VectorXd fault_information(std::mt19937_64& rng);
   void scale(Eigen::MatrixXd& samples) const;
@@ -218,7 +237,6 @@ class Diagnoser {
   Eigen::ArrayXd inverse_noise_;
   HypothesisSamples samples_;                 // in units of eps_r
   std::vector<GaussianModel> models_;         // Gaussian
-  std::vector<KernelDensity> kdes_;           // Kde
   std::vector<Eigen::MatrixXd> candidates_;   // δ_0 draws per admissible torque
   std::vector<GaussianModel> candidate_models_;
   EffectDistribution ed_;
