@@ -286,9 +286,11 @@ void Diagnoser::weigh(const Eigen::VectorXd& observed, std::optional<int> verdic
     }
     double l = 0.0;
     if (same.empty()) {
-      // No draw has the outcome: every test by the density of all draws, and the verdict by
-      // its own count.
-      l = density_log_likelihood(draws, observed);
+      // No draw has the outcome: every test by the density of all draws (the Gaussian fitted in
+      // sample_hypotheses), and the verdict by its own count.
+      l = config_.density == DensityModel::Gaussian
+              ? predictive_log_density(models_[j], static_cast<int>(draws.rows()), observed)
+              : density_log_likelihood(draws, observed);
       if (verdict.has_value()) {
         const auto hits = static_cast<double>((statuses[j].array() == *verdict).count());
         l += std::log((hits + 1.0) / (count + 3.0));
