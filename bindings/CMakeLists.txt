@@ -26,4 +26,4 @@ pybind11_add_module(_core MODULE
   bind_planner.cpp
 )
 target_link_libraries(_core PRIVATE cffdi::core cffdi_options)
-install(TARGETS _core DESTINATION cffdi)
+install(TARGETS _core DESTINATION cffdi COMPONENT python)

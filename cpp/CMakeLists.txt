@@ -35,22 +35,22 @@ target_link_libraries(cffdi_core
   PRIVATE embree $<BUILD_INTERFACE:cffdi_options>)
 target_compile_features(cffdi_core PUBLIC cxx_std_17)
 
-# The C++ package (find_package(cffdi) / cffdi::core) is for C++ users; a Python wheel carries
-# only the extension module, which links the library statically.
-if(NOT SKBUILD)
-  include(CMakePackageConfigHelpers)
-  install(TARGETS cffdi_core EXPORT cffdiTargets
-    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-    INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-  install(DIRECTORY include/cffdi DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-  install(EXPORT cffdiTargets NAMESPACE cffdi::
-    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cffdi)
-  configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/cffdiConfig.cmake.in
-    ${CMAKE_CURRENT_BINARY_DIR}/cffdiConfig.cmake
-    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cffdi)
-  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/cffdiConfigVersion.cmake
-    COMPATIBILITY SameMinorVersion)
-  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cffdiConfig.cmake
-    ${CMAKE_CURRENT_BINARY_DIR}/cffdiConfigVersion.cmake
-    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cffdi)
-endif()
+# The C++ package (find_package(cffdi) / cffdi::core) is for C++ users, in the install
+# component `cpp`; a Python wheel installs only the component `python` (pyproject.toml), the
+# extension module, which links the library statically. The editable build's tree installs the
+# package too (cmake --install BUILD --component cpp), so a checkout builds the library once.
+include(CMakePackageConfigHelpers)
+install(TARGETS cffdi_core EXPORT cffdiTargets COMPONENT cpp
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/cffdi DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT cpp)
+install(EXPORT cffdiTargets NAMESPACE cffdi::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cffdi COMPONENT cpp)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/cffdiConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/cffdiConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cffdi)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/cffdiConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cffdiConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/cffdiConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cffdi COMPONENT cpp)

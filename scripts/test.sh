@@ -23,10 +23,9 @@ ASAN_OPTIONS=detect_leaks=1 build/asan/examples/closed_loop --active --fault dyn
   --severity 0.35 3 5 >/dev/null
 
 step "C++ package: install, then build the example against it with find_package(cffdi)"
-cmake -S . -B build/cpp -G Ninja -DCFFDI_BUILD_PYTHON=OFF -DCFFDI_BUILD_TESTS=OFF \
-  -DCFFDI_BUILD_EXAMPLES=OFF -DCMAKE_INSTALL_PREFIX="$PWD/build/prefix" >/dev/null
-cmake --build build/cpp -j "$JOBS"
-cmake --install build/cpp >/dev/null
+# The editable install's build holds the Release library already: install its C++ component.
+rm -rf build/prefix
+cmake --install "$CFFDI_PY_BUILD_DIR" --component cpp --prefix "$PWD/build/prefix" >/dev/null
 cmake -S examples -B build/example -G Ninja -DCMAKE_PREFIX_PATH="$PWD/build/prefix" >/dev/null
 cmake --build build/example -j "$JOBS"
 build/example/closed_loop 20 0 | tail -n 3
