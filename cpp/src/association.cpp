@@ -101,6 +101,16 @@ bool PredictedLandmarks::associate_own(const Eigen::Matrix<double, Eigen::Dynami
   int previous = -1;
   for (std::size_t j = 0; j < own.size(); ++j) {
     const int id = own[j];
+    if (id == -1) {
+      // A detection of no landmark with no prediction within the gate matches nothing, and no
+      // prediction can prefer it: one within the gate of a prediction needs the search.
+      const Eigen::Index row = static_cast<Eigen::Index>(j);
+      const Point p{pixels(row, 0), pixels(row, 1), -1};
+      if (!std::isfinite(p.u) || !std::isfinite(p.v) || nearest_within(p, by_u_, gate_px) >= 0) {
+        return false;
+      }
+      continue;
+    }
     if (id <= previous || id >= static_cast<int>(pixel_by_id_.size())) return false;
     previous = id;
     const double d = offset(j);
@@ -109,6 +119,7 @@ bool PredictedLandmarks::associate_own(const Eigen::Matrix<double, Eigen::Dynami
     largest = std::max(largest, d);
   }
   for (std::size_t j = 0; j < own.size(); ++j) {
+    if (own[j] == -1) continue;
     if (!(offset(j) + largest < spacing_by_id_[static_cast<std::size_t>(own[j])])) return false;
   }
   out = own;

@@ -144,11 +144,15 @@ bool CounterfactualSampler::associate_frame(const Detections& detections,
                                             std::vector<int>& associated) {
   const double gate = pipeline_.association.gate_px;
   if (predicted.associate_own(detections.pixels, detections.truth_landmark, gate, associated)) {
-    // Every detection is its own landmark's match at this gate and at the wider one alike.
-    return pose_supported(detections, associated);
+    if (pose_supported(detections, associated)) return true;
+    // Without detections of no landmark the wider gate pairs the same; a spurious one far from
+    // every prediction at this gate may be near one at the wider gate.
+    const auto& own = detections.truth_landmark;
+    if (std::find(own.begin(), own.end(), -1) == own.end()) return false;
+  } else {
+    predicted.associate(detections.pixels, gate, associated);
+    if (pose_supported(detections, associated)) return true;
   }
-  predicted.associate(detections.pixels, gate, associated);
-  if (pose_supported(detections, associated)) return true;
   if (pipeline_.recovery.gate_px <= pipeline_.association.gate_px) return false;
   predicted.associate(detections.pixels, pipeline_.recovery.gate_px, wide_associated_);
   if (!pose_supported(detections, wide_associated_)) return false;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <set>
 
@@ -155,6 +156,7 @@ TEST(Association, OwnLandmarksShortcutGivesTheSearchsAnswer) {
   const cffdi::PredictedLandmarks predicted(map, cam, x, config);
   std::bernoulli_distribution keep(0.3);
   int proved = 0;
+  int proved_with_spurious = 0;
   int trials = 0;
   for (const double sigma : {0.2, 1.0, 3.0, 6.0}) {
     std::normal_distribution<double> noise(0.0, sigma);
@@ -169,11 +171,19 @@ TEST(Association, OwnLandmarksShortcutGivesTheSearchsAnswer) {
             (cam.project(pc) + Eigen::Vector2d(noise(rng), noise(rng))).transpose();
         own.push_back(i);
       }
+      // Detections of no landmark (a damaged sensor's spurious pixels) anywhere in the image.
+      for (int k = 0; k < trial % 4; ++k) {
+        std::uniform_real_distribution<double> u(0.0, cam.width()), v(0.0, cam.height());
+        pixels.conservativeResize(pixels.rows() + 1, 2);
+        pixels.row(pixels.rows() - 1) << u(rng), v(rng);
+        own.push_back(-1);
+      }
       std::vector<int> fast, searched;
       predicted.associate(pixels, config.gate_px, searched);
       ++trials;
       if (predicted.associate_own(pixels, own, config.gate_px, fast)) {
         ++proved;
+        if (trial % 4 > 0) ++proved_with_spurious;
         EXPECT_EQ(fast, searched) << "sigma " << sigma << " trial " << trial;
       }
     }
@@ -181,8 +191,10 @@ TEST(Association, OwnLandmarksShortcutGivesTheSearchsAnswer) {
   // The cloud is crowded (a tenth of the frames are proved, at the lowest noise), so both
   // answers are compared on proved frames and the crowded ones are refused.
   EXPECT_GT(proved, 10);
+  EXPECT_GT(proved_with_spurious, 5);
   EXPECT_LT(proved, trials);
-  // A detection of no landmark, or ids out of order, are not proved.
+  // A detection of no landmark within the gate of a prediction, or ids out of order, are not
+  // proved.
   Pixels two(2, 2);
   two << 100.0, 100.0, 200.0, 200.0;
   std::vector<int> out;
@@ -208,6 +220,34 @@ TEST(Association, OwnLandmarksShortcutAnswersSparseFrames) {
   ASSERT_TRUE(predicted.associate_own(d.pixels, d.truth_landmark, config.gate_px, fast));
   EXPECT_EQ(fast, searched);
   EXPECT_EQ(fast, d.truth_landmark);
+
+  // A detection of no landmark halfway between two neighbours (12.5 px from each) matches
+  // nothing: still proved. One on a prediction could be its match: the search decides.
+  const auto& predictions = predicted.predictions();
+  ASSERT_GE(predictions.size(), 2u);
+  Pixels with(d.pixels.rows() + 1, 2);
+  with.topRows(d.pixels.rows()) = d.pixels;
+  std::vector<int> own = d.truth_landmark;
+  own.push_back(-1);
+  const Eigen::Vector2d first = predicted.pixel(predictions[0].id);
+  double nearest = std::numeric_limits<double>::infinity();
+  Eigen::Vector2d between = first;
+  for (const auto& q : predictions) {
+    const Eigen::Vector2d other(q.u, q.v);
+    const double distance = (other - first).norm();
+    if (q.id != predictions[0].id && distance < nearest) {
+      nearest = distance;
+      between = 0.5 * (first + other);
+    }
+  }
+  ASSERT_GT(nearest, 2.0 * config.gate_px);
+  with.row(with.rows() - 1) = between.transpose();
+  predicted.associate(with, config.gate_px, searched);
+  ASSERT_TRUE(predicted.associate_own(with, own, config.gate_px, fast));
+  EXPECT_EQ(fast, searched);
+  EXPECT_EQ(fast.back(), -1);
+  with.row(with.rows() - 1) = (first + Eigen::Vector2d(1.0, 0.0)).transpose();
+  EXPECT_FALSE(predicted.associate_own(with, own, config.gate_px, fast));
 }
 
 TEST(Association, IgnoresLandmarksFacingAwayAtThePrediction) {

@@ -39,13 +39,17 @@ class PredictedLandmarks {
   void associate(const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels, double gate_px,
                  std::vector<int>& out) const;
   // The same answer without the search, for detections whose landmarks are known (`own`, one
-  // index per row, increasing): each detection is paired with its own landmark's prediction
-  // when the geometry proves that this is what associate() returns, that is when every
-  // detection lies within the gate of its own prediction and, with d its offset and d_max the
-  // frame's largest, d + d_max is less than its prediction's distance to the nearest other
-  // prediction (then no other prediction or detection can be nearer). Returns false, leaving
-  // `out` unspecified, when it cannot prove it (a detection of no landmark, one whose landmark
-  // is not predicted, crowded predictions): call associate() then.
+  // index per row, increasing over the rows that have one; -1 for a detection of no landmark):
+  // each detection is paired with its own landmark's prediction when the geometry proves that
+  // this is what associate() returns, that is when every detection of a landmark lies within
+  // the gate of its own prediction and, with d its offset and d_max the frame's largest, d +
+  // d_max is less than its prediction's distance to the nearest other prediction (then no
+  // other prediction or detection of a landmark can be nearer), and no detection of no
+  // landmark lies within the gate of any prediction (then it matches nothing and is nobody's
+  // nearest). Returns false, leaving `out` unspecified, when it cannot prove it (a detection of
+  // no landmark near a prediction, one whose landmark is not predicted, crowded predictions):
+  // call associate() then. A proof at one gate holds at a wider one only without detections
+  // of no landmark.
   bool associate_own(const Eigen::Matrix<double, Eigen::Dynamic, 2>& pixels,
                      const std::vector<int>& own, double gate_px, std::vector<int>& out) const;
 
