@@ -2,19 +2,18 @@
 mild dynamic-scene case 0.3 s after the fault's onset, flown without FDI, the scenario's
 Diagnoser (30 draws per hypothesis over δ0..δ3, the mesh's visibility).
 
-- The pieces of an edge: Diagnoser.score_control (sample_all and the EI against the ED),
-  one frame of the EKF's prediction (predict_belief), and the ED the plan fits at its root over
-  the nine applied torques.
+- The pieces of an edge: Diagnoser.score_control (sample_all and the EI against the ED of the
+  scored belief) and one frame of the EKF's prediction (predict_belief).
 - A plan at the default budget (PlannerConfig()). Target: 100 ms, the FDI step's period.
 - A depth-3 plan of 256 simulations, widening α = 0.5, at the default hold. Target: 100 ms.
 - The same depth-3 search in plain Python (the MCTS below, calling the bound EI scoring and
-  belief prediction with planner.cpp's streams for the ED and the depths, so that an edge's
+  belief prediction with planner.cpp's streams for the depths, so that an edge's
   reward is the C++ one bit for bit; only the widening order is numpy's), timed in the same
   run, and the ratio; the largest difference of the root edges' rewards between the two.
 
-The default budget in planner.h was chosen from these figures: an edge costs about 7 ms, almost
-all of it the sampler's, so a plan within 100 ms scores about a dozen edges, one level over the
-nine perturbations. Medians over rounds; asserts nothing.
+The default budget in planner.h was chosen from these figures: an edge costs a few ms, almost
+all of it the sampler's (about 7 ms then, 2.7 ms now), so a plan within 100 ms scores one level
+over the nine perturbations. Medians over rounds; asserts nothing.
 
     taskset -c 0 python benchmarks/bench_planner.py [--rounds R] [--scenario FILE]
 """
@@ -150,17 +149,6 @@ class PythonMcts:
         self.sun = self.sim.sun_direction
         self.rejections = step.consecutive_rejections
         self.weights = np.asarray(self.diagnoser.passive.weights)
-        applied = np.array([self.applied(step.belief, k) for k in range(len(self.u))])
-        # The streams of planner.cpp: the depths 0..k-1, the widening order, then the ED.
-        ed_rng = Rng(stream_seed(self.c.seed, self.plans, WIDENING_STREAM + 1))
-        self.diagnoser.fit_effect_distribution(
-            step.belief,
-            step.covariance,
-            self.sun,
-            ed_rng,
-            torques=applied,
-            consecutive_rejections=self.rejections,
-        )
         self.order_rng = np.random.default_rng(
             stream_seed(self.c.seed, self.plans, WIDENING_STREAM)
         )
@@ -210,12 +198,6 @@ def main() -> None:
     applied = np.array(
         [sim.dynamics.saturate(sim.controller.torque(x) + u) for u in defaults.perturbations]
     )
-    ed = median_ms(
-        lambda: diagnoser.fit_effect_distribution(
-            x, p, sun, Rng(0), applied, step.consecutive_rejections
-        ),
-        args.rounds,
-    )
     rng = Rng(1)
     score = median_ms(
         lambda: diagnoser.score_control(x, p, applied[1], sun, rng, step.consecutive_rejections),
@@ -224,7 +206,6 @@ def main() -> None:
     predict = median_ms(
         lambda: diagnoser.sampler.predict_belief(x, p, applied[:1]), 10 * args.rounds
     )
-    print(f"ED at the root, {len(applied)} torques           {ed:8.2f} ms")
     print(f"score_control (one edge's EI)            {score:8.2f} ms")
     print(f"predict_belief, one frame                {predict:8.2f} ms")
 

@@ -114,8 +114,9 @@ DiagnosisStep
 constexpr const char* kScoreDoc = R"doc(EI of one control without an FDI step; releases the GIL.
 
 Samples every hypothesis at the belief under the torque and measures EI(u | delta_j) and EI_w
-against the ED last fitted (by a step or fit_effect_distribution), with the current weights or
-the given ones. The weights and the detection are left as they are (diagnoser.h).
+as a step there would: against the ED of that belief (delta_0 at the torque, or the mixture
+over config.admissible_torques), with the current weights or the given ones. The weights and the
+detection are left as they are (diagnoser.h).
 
 Parameters
 ----------
@@ -128,7 +129,7 @@ torque : (3,) array_like
 sun_direction : (3,) array_like
     Towards the sun, asteroid frame.
 rng : Rng
-    Advanced by the hypotheses' draws and the KL draws.
+    Advanced by the hypotheses' draws and the KL draws; the ED's candidates draw from copies.
 consecutive_rejections : int
     Poses the pipeline's EKF gate rejected in a row up to the belief's frame.
 clutter_density_per_px2 : float
@@ -143,29 +144,6 @@ error_covariance : (12, 12) array_like, optional
 Returns
 -------
 ControlScore
-)doc";
-
-constexpr const char* kFitEdDoc = R"doc(Fit the ED for a belief without a step; releases the GIL.
-
-The fault-free draws at each torque, each from a copy of rng (common belief draws; rng does not
-advance), mixed as a step mixes them; the result replaces effect_distribution and is what
-score_control measures against.
-
-Parameters
-----------
-x_estimate : (13,) array_like
-covariance : (12, 12) array_like
-sun_direction : (3,) array_like
-rng : Rng
-    Copied, not advanced.
-torques : (K, 3) array_like, optional
-    The admissible torques, K >= 1; None takes config.admissible_torques (which must not be
-    empty).
-consecutive_rejections : int
-clutter_density_per_px2 : float
-frames_since_correction : int
-error_covariance : (12, 12) array_like, optional
-    As in step.
 )doc";
 
 }  // namespace
@@ -402,35 +380,6 @@ config : DiagnoserConfig
           py::arg("clutter_density_per_px2") = 0.0, py::arg("weights") = py::none(),
           py::arg("frames_since_correction") = 0, py::arg("error_covariance") = py::none(),
           kScoreDoc)
-      .def(
-          "fit_effect_distribution",
-          [](Diagnoser& d, const ArrayLike& x, const ArrayLike& covariance, const ArrayLike& sun,
-             const std::mt19937_64& rng, const py::object& torques, int consecutive_rejections,
-             double clutter_density_per_px2, int frames_since_correction,
-             const py::object& error_covariance) {
-            const cffdi::State belief = vector_arg<13>(x, "x_estimate");
-            const Eigen::Matrix<double, 12, 12> p = matrix_arg<12, 12>(covariance, "covariance");
-            const Eigen::Vector3d s = vector_arg<3>(sun, "sun_direction");
-            const Torques u = torques.is_none() ? d.config().admissible_torques
-                                                : rows_arg<3>(torques, "torques");
-            if (u.rows() == 0) {
-              throw InvalidArgument(
-                  "argument 'torques': the ED needs at least one admissible torque; none given "
-                  "and config.admissible_torques is empty");
-            }
-            const cffdi::PipelineHistory history = cffdi::bindings::history_arg(
-                consecutive_rejections, clutter_density_per_px2, frames_since_correction,
-                error_covariance);
-            const BusyGuard busy(&d, "Diagnoser");
-            const BusyGuard busy_rng(&rng, "Rng");
-            py::gil_scoped_release release;
-            d.fit_effect_distribution(belief, p, u, s, rng, history);
-          },
-          py::arg("x_estimate"), py::arg("covariance"), py::arg("sun_direction"), py::arg("rng"),
-          py::arg("torques") = py::none(), py::arg("consecutive_rejections") = 0,
-          py::arg("clutter_density_per_px2") = 0.0, py::arg("frames_since_correction") = 0,
-          py::arg("error_covariance") = py::none(),
-          kFitEdDoc)
       // Everything that step() writes with the GIL released is read or reset under the guard.
       .def("reset", guarded(&Diagnoser::reset, "Diagnoser"),
            "Uniform weights, nothing declared (a new episode).")
@@ -448,7 +397,7 @@ config : DiagnoserConfig
           "The PassiveFdi with its weights (a copy).")
       .def_property_readonly(
           "effect_distribution", guarded(&Diagnoser::effect_distribution, "Diagnoser"),
-          "The last step's EffectDistribution, in units of test_noise (a copy).")
+          "The EffectDistribution of the last step or score_control, in units of test_noise (a copy).")
       .def("__repr__", [](const Diagnoser& d) {
         std::ostringstream o;
         o << "Diagnoser(hypotheses=" << d.hypotheses().size()

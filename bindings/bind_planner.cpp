@@ -71,15 +71,15 @@ PlannerConfig config_from_state(const py::tuple& t) {
 
 constexpr const char* kPlanDoc = R"doc(One plan at the EKF belief; releases the GIL.
 
-Fits the Diagnoser's ED at the root (over its admissible torques, or over the root's applied
-torques of the perturbations when it has none), then runs the MCTS with the reward
-EI_w - lambda P, the Diagnoser's EI with the root's weights at every depth (planner.h).
-Advances the plan counter of the common random numbers.
+Runs the MCTS with the reward EI_w - lambda P: the Diagnoser's score_control at each edge's
+scored frame (the EI a step there would report, against that belief's ED), with the root's
+weights at every depth (planner.h). Advances the plan counter of the common random numbers.
 
 Parameters
 ----------
 diagnoser : Diagnoser
-    Scores the edges; its weights are the root's unless `weights` is given. Its ED is replaced.
+    Scores the edges; its weights are the root's unless `weights` is given. Its ED is the last
+    edge's afterwards.
 x_estimate : (13,) array_like
     The EKF's estimate at the FDI step, [p, v, q, omega].
 covariance : (12, 12) array_like

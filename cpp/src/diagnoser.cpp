@@ -154,10 +154,10 @@ Diagnoser::Diagnoser(CounterfactualSampler sampler, std::vector<FaultKind> hypot
   }
   log_outlier_ += log_noise;
 
-  bandwidth_ = scott_factor(draws, tests);
+  const double bandwidth = scott_factor(draws, tests);
   kde_config_.model = DensityModel::Kde;
   kde_config_.kl_draws = config_.kl_draws;
-  kde_config_.regularization = 1.0 / (bandwidth_ * bandwidth_);
+  kde_config_.regularization = 1.0 / (bandwidth * bandwidth);
   const auto controls = static_cast<int>(config_.admissible_torques.rows());
 
   const std::size_t h = hypotheses_.size();
@@ -199,16 +199,7 @@ DiagnosisStep Diagnoser::step(const State& belief, const Eigen::Matrix<double, 1
   }
 
   // After the verdicts are read: the candidates' sampler calls replace them.
-  if (config_.admissible_torques.rows() == 0) {
-    if (config_.density == DensityModel::Gaussian) {
-      ed_.model = DensityModel::Gaussian;
-      ed_.mixture = mixture_of({models_.front()});
-    } else {
-      ed_ = cffdi::effect_distribution({samples_.samples.front()}, kde_config_);
-    }
-  } else {
-    fit_effect_distribution(belief, covariance, config_.admissible_torques, sun, common, history);
-  }
+  fit_effect_distribution(belief, covariance, sun, common, history);
 
   PassiveFdiResult result = passive_.step(log_likelihoods_);
   if (!result.declared) passive_.reset();
@@ -229,16 +220,14 @@ ControlScore Diagnoser::score_control(const State& belief,
                                       const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
                                       std::mt19937_64& rng, const PipelineHistory& history,
                                       const std::optional<Eigen::VectorXd>& weights) {
-  if (ed_.dimension() == 0) {
-    throw Error(
-        "score_control: no effect distribution yet; run a step or fit_effect_distribution first");
-  }
   if (weights.has_value()) {
     CFFDI_CHECK(weights->size() == fault_count(),
                 "weights: expected " << fault_count() << " values (one per fault), got "
                                      << weights->size());
   }
+  const std::mt19937_64 common = rng;
   sample_hypotheses(belief, covariance, torque, sun, rng, history);
+  fit_effect_distribution(belief, covariance, sun, common, history);
   ControlScore out;
   out.fault_ei = fault_information(rng);
   out.ei = weighted_ei(out.fault_ei, weights.has_value() ? *weights : passive_.weights());
@@ -324,18 +313,23 @@ Eigen::VectorXd Diagnoser::fault_information(std::mt19937_64& rng) {
 
 void Diagnoser::fit_effect_distribution(const State& belief,
                                         const Eigen::Matrix<double, 12, 12>& covariance,
-                                        const Eigen::Matrix<double, Eigen::Dynamic, 3>& torques,
                                         const Eigen::Vector3d& sun,
-                                        const std::mt19937_64& rng,
+                                        const std::mt19937_64& common,
                                         const PipelineHistory& history) {
+  const Eigen::Matrix<double, Eigen::Dynamic, 3>& torques = config_.admissible_torques;
   const Eigen::Index controls = torques.rows();
-  CFFDI_CHECK(controls >= 1, "torques: the ED needs at least one admissible torque, got none");
-  for (Eigen::Index k = 0; k < controls; ++k) {
-    CFFDI_CHECK(torques.row(k).allFinite(), "torques[" << k << "] must be finite");
+  if (controls == 0) {
+    if (config_.density == DensityModel::Gaussian) {
+      ed_.model = DensityModel::Gaussian;
+      ed_.mixture = mixture_of({models_.front()});
+    } else {
+      ed_ = cffdi::effect_distribution({samples_.samples.front()}, kde_config_);
+    }
+    return;
   }
   candidates_.resize(static_cast<std::size_t>(controls));
   for (Eigen::Index k = 0; k < controls; ++k) {
-    std::mt19937_64 restart = rng;
+    std::mt19937_64 restart = common;
     const Eigen::Vector3d u = torques.row(k).transpose();
     Eigen::MatrixXd& draws = candidates_[static_cast<std::size_t>(k)];
     draws = sampler_.sample(belief, covariance, u, FaultKind::None, sun, restart, history);

@@ -316,19 +316,6 @@ Plan MctsPlanner::plan(Diagnoser& diagnoser, const State& estimate, const Covari
   CFFDI_CHECK(w.allFinite() && (w.array() >= 0.0).all() && std::abs(w.sum() - 1.0) <= 1e-9,
               "weights: must be finite, >= 0 and sum to 1");
 
-  const Eigen::Matrix<double, Eigen::Dynamic, 3>& admissible =
-      diagnoser.config().admissible_torques;
-  const std::mt19937_64 ed_rng(stream_seed(config_.seed, plans_, kWideningStream + 1));
-  if (admissible.rows() > 0) {
-    diagnoser.fit_effect_distribution(estimate, covariance, admissible, sun, ed_rng, history);
-  } else {
-    Eigen::Matrix<double, Eigen::Dynamic, 3> applied(config_.perturbations.rows(), 3);
-    for (Eigen::Index k = 0; k < applied.rows(); ++k) {
-      applied.row(k) = applied_torque(estimate, static_cast<int>(k)).transpose();
-    }
-    diagnoser.fit_effect_distribution(estimate, covariance, applied, sun, ed_rng, history);
-  }
-
   const CounterfactualSampler& sampler = diagnoser.sampler();
   const BeliefPrediction predict = [&sampler](const State& x, const Covariance& p,
                                               const Eigen::Vector3d& u) {

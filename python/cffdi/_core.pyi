@@ -3047,30 +3047,6 @@ class Diagnoser:
         """
     def __repr__(self) -> str:
         ...
-    def fit_effect_distribution(self, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, torques: typing.Any = None, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0, error_covariance: typing.Any = None) -> None:
-        """
-        Fit the ED for a belief without a step; releases the GIL.
-        
-        The fault-free draws at each torque, each from a copy of rng (common belief draws; rng does not
-        advance), mixed as a step mixes them; the result replaces effect_distribution and is what
-        score_control measures against.
-        
-        Parameters
-        ----------
-        x_estimate : (13,) array_like
-        covariance : (12, 12) array_like
-        sun_direction : (3,) array_like
-        rng : Rng
-            Copied, not advanced.
-        torques : (K, 3) array_like, optional
-            The admissible torques, K >= 1; None takes config.admissible_torques (which must not be
-            empty).
-        consecutive_rejections : int
-        clutter_density_per_px2 : float
-        frames_since_correction : int
-        error_covariance : (12, 12) array_like, optional
-            As in step.
-        """
     def reset(self) -> None:
         """
         Uniform weights, nothing declared (a new episode).
@@ -3080,8 +3056,9 @@ class Diagnoser:
         EI of one control without an FDI step; releases the GIL.
         
         Samples every hypothesis at the belief under the torque and measures EI(u | delta_j) and EI_w
-        against the ED last fitted (by a step or fit_effect_distribution), with the current weights or
-        the given ones. The weights and the detection are left as they are (diagnoser.h).
+        as a step there would: against the ED of that belief (delta_0 at the torque, or the mixture
+        over config.admissible_torques), with the current weights or the given ones. The weights and the
+        detection are left as they are (diagnoser.h).
         
         Parameters
         ----------
@@ -3094,7 +3071,7 @@ class Diagnoser:
         sun_direction : (3,) array_like
             Towards the sun, asteroid frame.
         rng : Rng
-            Advanced by the hypotheses' draws and the KL draws.
+            Advanced by the hypotheses' draws and the KL draws; the ED's candidates draw from copies.
         consecutive_rejections : int
             Poses the pipeline's EKF gate rejected in a row up to the belief's frame.
         clutter_density_per_px2 : float
@@ -3158,7 +3135,7 @@ class Diagnoser:
     @property
     def effect_distribution(self) -> EffectDistribution:
         """
-        The last step's EffectDistribution, in units of test_noise (a copy).
+        The EffectDistribution of the last step or score_control, in units of test_noise (a copy).
         """
     @property
     def fault_count(self) -> int:
@@ -3467,15 +3444,15 @@ class MctsPlanner:
         """
         One plan at the EKF belief; releases the GIL.
         
-        Fits the Diagnoser's ED at the root (over its admissible torques, or over the root's applied
-        torques of the perturbations when it has none), then runs the MCTS with the reward
-        EI_w - lambda P, the Diagnoser's EI with the root's weights at every depth (planner.h).
-        Advances the plan counter of the common random numbers.
+        Runs the MCTS with the reward EI_w - lambda P: the Diagnoser's score_control at each edge's
+        scored frame (the EI a step there would report, against that belief's ED), with the root's
+        weights at every depth (planner.h). Advances the plan counter of the common random numbers.
         
         Parameters
         ----------
         diagnoser : Diagnoser
-            Scores the edges; its weights are the root's unless `weights` is given. Its ED is replaced.
+            Scores the edges; its weights are the root's unless `weights` is given. Its ED is the last
+            edge's afterwards.
         x_estimate : (13,) array_like
             The EKF's estimate at the FDI step, [p, v, q, omega].
         covariance : (12, 12) array_like

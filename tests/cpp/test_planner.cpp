@@ -400,8 +400,8 @@ TEST_F(DiagnoserPlannerTests, ScoreControlIsTheStepsEi) {
   std::mt19937_64 rng(5);
   std::mt19937_64 copy = rng;
   const cffdi::DiagnosisStep s = d.step(x, covariance, u, observed, sun, rng);
-  // Scoring the same draws against the step's ED gives the step's EI: per fault, and weighted
-  // with the step's posterior weights (the step weighs its EI after its update).
+  // Scoring the same draws gives the step's EI: per fault, and weighted with the step's
+  // posterior weights (the step weighs its EI after its update).
   const cffdi::ControlScore score = d.score_control(x, covariance, u, sun, copy, {}, s.weights);
   ASSERT_EQ(score.fault_ei.size(), 3);
   for (Eigen::Index j = 0; j < 3; ++j) EXPECT_EQ(score.fault_ei[j], s.fault_ei[j]) << j;
@@ -419,19 +419,41 @@ TEST_F(DiagnoserPlannerTests, ScoreControlIsTheStepsEi) {
                InvalidArgument);
 }
 
-TEST_F(DiagnoserPlannerTests, ScoringNeedsAnEffectDistribution) {
-  Diagnoser d = diagnoser();
-  std::mt19937_64 rng(1);
-  EXPECT_THROW(d.score_control(x, covariance, Eigen::Vector3d::Zero(), sun, rng), cffdi::Error);
-  EXPECT_THROW(d.fit_effect_distribution(x, covariance,
-                                         Eigen::Matrix<double, Eigen::Dynamic, 3>(0, 3), sun, rng),
-               InvalidArgument);
-  d.fit_effect_distribution(x, covariance, cffdi::admissible_perturbations(dynamics.spacecraft().max_torque_nm, 1), sun, rng);
-  EXPECT_EQ(d.effect_distribution().mixture.components.size(), 5u);
-  const cffdi::ControlScore s = d.score_control(x, covariance, Eigen::Vector3d::Zero(), sun, rng);
-  EXPECT_EQ(s.fault_ei.size(), 3);
-  EXPECT_TRUE(s.fault_ei.allFinite());
-  EXPECT_GT(s.ei, 0.0);
+TEST_F(DiagnoserPlannerTests, ScoringFitsTheEffectDistributionOfTheScoredBelief) {
+  // A score is the EI a step at that belief and torque reports, whatever was fitted before it:
+  // an ED fitted at another belief (a step elsewhere) must not leak into it.
+  const Eigen::Vector3d u(0.01, 0.0, 0.0);
+  State elsewhere = x;
+  elsewhere.segment<3>(cffdi::kRate) += Eigen::Vector3d(0.0, 0.0, 0.05);
+  for (const int levels : {0, 1}) {
+    DiagnoserConfig dc;
+    if (levels > 0) {
+      dc.admissible_torques =
+          cffdi::admissible_perturbations(dynamics.spacecraft().max_torque_nm, levels);
+    }
+    Diagnoser stepped = diagnoser(dc);
+    std::mt19937_64 world(6);
+    CounterfactualSampler healthy = stepped.sampler();
+    const Eigen::VectorXd observed =
+        healthy.sample(x, covariance, u, FaultKind::None, sun, world).colwise().mean();
+    std::mt19937_64 rng(5);
+    const cffdi::DiagnosisStep s = stepped.step(x, covariance, u, observed, sun, rng);
+    ASSERT_FALSE(s.declared);
+
+    Diagnoser fresh = diagnoser(dc);
+    std::mt19937_64 same(5);
+    const cffdi::ControlScore first = fresh.score_control(x, covariance, u, sun, same);
+    std::mt19937_64 other(9);
+    fresh.step(elsewhere, covariance, Eigen::Vector3d(0.0, 0.0, -0.01), observed, sun, other);
+    std::mt19937_64 again(5);
+    const cffdi::ControlScore after = fresh.score_control(x, covariance, u, sun, again);
+    for (Eigen::Index j = 0; j < 3; ++j) {
+      EXPECT_EQ(first.fault_ei[j], s.fault_ei[j]) << levels << " " << j;
+      EXPECT_EQ(after.fault_ei[j], s.fault_ei[j]) << levels << " " << j;
+    }
+    EXPECT_EQ(fresh.effect_distribution().mixture.components.size(),
+              levels > 0 ? 5u : 1u);
+  }
 }
 
 TEST_F(DiagnoserPlannerTests, PlansWithTheDiagnosersEiDeterministically) {

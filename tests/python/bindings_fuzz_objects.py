@@ -68,7 +68,6 @@ def _scored() -> Any:
     diagnoser = _diagnoser()
     sun = _simulation().sun_direction
     covariance = np.eye(12) * 1e-6
-    diagnoser.fit_effect_distribution(_state(), covariance, sun, _core.Rng(0), np.zeros((1, 3)))
     return diagnoser.score_control(_state(), covariance, np.zeros(3), sun, _core.Rng(0))
 
 

@@ -136,17 +136,6 @@ def test_score_control_shapes_and_errors(
     default_simulation: Simulation, diagnoser: Diagnoser, step: FdiStepInput
 ) -> None:
     sun = default_simulation.sun_direction
-    with pytest.raises(CffdiError, match="effect distribution"):
-        diagnoser.score_control(step.belief, step.covariance, np.zeros(3), sun, Rng(0))
-    with pytest.raises(CffdiError, match="torques"):
-        diagnoser.fit_effect_distribution(step.belief, step.covariance, sun, Rng(0))
-    diagnoser.fit_effect_distribution(
-        step.belief,
-        step.covariance,
-        sun,
-        Rng(0),
-        torques=admissible_perturbations(np.full(3, 0.01)),
-    )
     score = diagnoser.score_control(step.belief, step.covariance, np.zeros(3), sun, Rng(1))
     assert isinstance(score, ControlScore)
     fault_ei = np.asarray(score.fault_ei)
@@ -292,7 +281,13 @@ def test_a_plan_releases_the_gil(
 
 
 def _held_ei(
-    sim: Simulation, diagnoser: Diagnoser, step: FdiStepInput, u: Array, hold: int, seed: int
+    sim: Simulation,
+    diagnoser: Diagnoser,
+    step: FdiStepInput,
+    u: Array,
+    hold: int,
+    seed: int,
+    weights: Array,
 ) -> float:
     """EI_w of perturbation u held for `hold` frames, as the planner scores an edge."""
     x, p = step.belief, step.covariance
@@ -301,33 +296,51 @@ def _held_ei(
         x, p = diagnoser.sampler.predict_belief(x, p, torque[None, :])
     torque = sim.dynamics.saturate(sim.controller.torque(x) + u)
     return diagnoser.score_control(
-        x, p, torque, sim.sun_direction, Rng(seed), step.consecutive_rejections
+        x, p, torque, sim.sun_direction, Rng(seed), step.consecutive_rejections, weights=weights
     ).ei
 
 
-def test_the_chosen_perturbation_tells_a_mild_dynamic_scene_apart(
+def test_the_plan_keeps_clear_of_the_perturbations_that_cost_information(
     repo_root: Path, default_simulation: Simulation
 ) -> None:
-    # Mild Case 1, 0.3 s after onset (as tests/python/test_ei_controls.py): the default plan's
-    # u* against the null perturbation, both held as the plan holds an edge and scored against
-    # the plan's ED, paired over seeds other than the plan's. Measured: u* gains about 2e4 nats
-    # of EI_w at a standard error of about 1e3; asserted at three standard errors.
+    # Mild Case 1, 0.3 s after onset, with δ1 and δ3 equally likely (what a declaration that has
+    # not yet isolated leaves). Held five frames and paired over seeds other than the plan's,
+    # a torque about x costs about a third of EI_w (-3.5e3 to -4.1e3 nats of 1e4, standard
+    # errors 0.5e3 to 0.7e3): it turns the camera under every hypothesis and blurs the features
+    # δ1's spin would blur. About z no perturbation differs from the null one by more than about
+    # two standard errors. The plan's u* must not lose to the null perturbation by more than
+    # three standard errors, and must beat the worst of the set by more than three.
     scenario = load_scenario(repo_root / "scenarios" / "case1_dynamic_scene_mild.toml")
     sim = build_simulation(scenario, shape=default_simulation.shape)
     step = belief_at(sim, scenario.fault.onset_s + 0.3)
     diagnoser = make_diagnoser(sim)
+    weights = np.array([0.5, 0.0, 0.5])
     planner = MctsPlanner(PlannerConfig(), sim.controller)
     plan = planner.plan(
-        diagnoser, step.belief, step.covariance, sim.sun_direction, step.consecutive_rejections
+        diagnoser,
+        step.belief,
+        step.covariance,
+        sim.sun_direction,
+        step.consecutive_rejections,
+        weights=weights,
     )
-    assert plan.best != 0
     hold = planner.config.hold_frames
-    gain = np.array(
-        [
-            _held_ei(sim, diagnoser, step, np.asarray(plan.perturbation), hold, seed)
-            - _held_ei(sim, diagnoser, step, np.zeros(3), hold, seed)
-            for seed in range(100, 108)
-        ]
-    )
-    standard_error = gain.std(ddof=1) / np.sqrt(gain.size)
-    assert gain.mean() > 3.0 * standard_error, (gain, standard_error)
+    u = np.asarray(planner.config.perturbations)
+
+    def gains(v: Array) -> Array:
+        return np.array(
+            [
+                _held_ei(sim, diagnoser, step, np.asarray(v), hold, seed, weights)
+                - _held_ei(sim, diagnoser, step, np.zeros(3), hold, seed, weights)
+                for seed in range(100, 108)
+            ]
+        )
+
+    def standard_error(g: Array) -> float:
+        return float(g.std(ddof=1) / np.sqrt(g.size))
+
+    chosen = gains(plan.perturbation)
+    assert chosen.mean() > -3.0 * max(standard_error(chosen), 1e-9), chosen
+    worst = min((gains(v) for v in u), key=lambda g: float(g.mean()))
+    margin = chosen - worst
+    assert margin.mean() > 3.0 * standard_error(margin), (chosen, worst)

@@ -59,11 +59,14 @@
 //               torques the ED is δ_0 at the applied torque. The ED is fitted once per step;
 //               EI_w(u) = Σ_i w_i (D_detect^i + D_isolate^i) of the applied torque is measured
 //               against it with this step's weights (information.h's information_metrics).
-// Scoring a control without a step (score_control): the same draws, fits and information
-// metrics as the step's EI, at any belief and torque, with the current weights (or given ones)
-// and against the ED last fitted, by a step or by fit_effect_distribution for a belief. The MCTS
-// planner (planner.h) fits the ED once per plan at the root and scores every tree edge so;
-// step() computes its own EI through the same code.
+// Scoring a control without a step (score_control): the EI a step at that belief and torque
+// would report, with the current weights (or given ones): the same draws, the ED fitted at that
+// belief as the step fits it (δ_0 at the scored torque, or the admissible mixture), the same
+// information metrics. The MCTS planner (planner.h) scores every tree edge so. An ED fitted
+// once at another belief is no baseline for it: at a belief a few frames ahead every
+// hypothesis' draws, δ_0's included, have moved from that ED by the motion the control made, so
+// D_detect rewarded the largest slews (a fault-free state: +7 % EI for the wheels' full torque
+// held five frames against the plan's root ED, within ±0.5 % against its own; docs/active.md).
 // Random draws, in order: sample_all, then the detection KLs' draws against a Gaussian ED of
 // more than one component (information_metrics); the candidates' draws come from copies.
 //
@@ -173,23 +176,12 @@ class Diagnoser {
                      const PipelineHistory& history = {},
                      std::optional<UpdateStatus> observed_update = std::nullopt);
 
-  // Fits the ED of eq. (ED) for a belief without a step, as step() does: the δ0 draws at each of
-  // `torques` (K x 3, K >= 1, body frame, N m), each from a copy of `rng` (so every torque sees
-  // the same belief draws, and the caller's generator does not advance). The result replaces
-  // effect_distribution() and is what score_control measures against. Throws InvalidArgument
-  // for no torques or a torque that is not finite; the sampler's checks apply to the rest.
-  void fit_effect_distribution(const State& belief,
-                               const Eigen::Matrix<double, 12, 12>& covariance,
-                               const Eigen::Matrix<double, Eigen::Dynamic, 3>& torques,
-                               const Eigen::Vector3d& sun, const std::mt19937_64& rng,
-                               const PipelineHistory& history = {});
-
   // EI(u | δ_j) and EI_w of holding `torque` over the frame from the belief (x̂, P), against the
-  // ED last fitted, without touching the weights or the detection. `weights` (M values, >= 0,
-  // summing to 1) replace the current weights passive().weights() in EI_w. Draws, in order:
-  // sample_all, then the KL draws, as the step's. Throws Error before any ED is fitted, and
-  // InvalidArgument for bad weights; the sampler's checks apply to the belief, torque, sun and
-  // history.
+  // ED of that belief as step() fits it, without touching the weights or the detection.
+  // `weights` (M values, >= 0, summing to 1) replace the current weights passive().weights() in
+  // EI_w. Draws, in order: sample_all, then the KL draws, as the step's; the ED's candidates
+  // draw from copies of `rng` taken before sample_all. Throws InvalidArgument for bad weights;
+  // the sampler's checks apply to the belief, torque, sun and history.
   ControlScore score_control(const State& belief, const Eigen::Matrix<double, 12, 12>& covariance,
                              const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
                              std::mt19937_64& rng, const PipelineHistory& history = {},
@@ -205,7 +197,7 @@ class Diagnoser {
   // admissible torques.
   const CounterfactualSampler& sampler() const { return sampler_; }
   const PassiveFdi& passive() const { return passive_; }
-  // The last fitted ED (by a step or fit_effect_distribution), in units of eps_r; empty before.
+  // The last fitted ED (by a step or score_control), in units of eps_r; empty before.
   const EffectDistribution& effect_distribution() const { return ed_; }
 
  private:
@@ -220,6 +212,13 @@ class Diagnoser {
   End end_of(double scaled, Eigen::Index test) const;
   // log p(point) under the density model fitted to `draws` (both in units of eps_r).
   double density_log_likelihood(const Eigen::MatrixXd& draws, const Eigen::VectorXd& point) const;
+  // The ED of eq. (ED) at the belief into ed_: δ_0 of samples_ without admissible torques, else
+  // the δ_0 draws at each admissible torque, each from a copy of `common` (so every torque sees
+  // the belief draws of samples_, and no caller's generator advances).
+  void fit_effect_distribution(const State& belief,
+                               const Eigen::Matrix<double, 12, 12>& covariance,
+                               const Eigen::Vector3d& sun, const std::mt19937_64& common,
+                               const PipelineHistory& history);
   // EI(u | δ_j) of samples_ against ed_.
   Eigen::VectorXd fault_information(std::mt19937_64& rng);
   void scale(Eigen::MatrixXd& samples) const;
@@ -230,7 +229,6 @@ class Diagnoser {
   PassiveFdi passive_;
   double log_inlier_ = 0.0;   // log(1 - ε)
   double log_outlier_ = 0.0;  // log ε + Σ log eps_r
-  double bandwidth_ = 1.0;    // Scott's factor for N draws
   InformationConfig kde_config_;
 
   // Reused buffers.

@@ -19,11 +19,11 @@
 // child holds the belief after all hold_frames frames.
 //
 // Reward of an edge, R = EI_w(u') - λ P(u'):
-//   EI_w    Diagnoser::score_control at the scored frame's belief and applied torque, against
-//           the ED fitted once per plan at the root belief (Diagnoser::fit_effect_distribution,
-//           over the Diagnoser's admissible torques when it has some, else over the root's
-//           applied torques saturate(torque(x̂) + δu_k) of U), so that every node is measured
-//           against one baseline;
+//   EI_w    Diagnoser::score_control at the scored frame's belief and applied torque: the EI a
+//           step there would report, against the ED of that belief (δ_0 at the applied torque,
+//           or the mixture over the Diagnoser's admissible torques when it has some). One ED
+//           fitted at the root would be no baseline a few frames ahead, where the control has
+//           moved every hypothesis' draws from it (diagnoser.h);
 //   weights the root's (the Diagnoser's current weights, or the caller's) at every depth: the
 //           paper's w' inside the tree is not defined further, and a Bayes update needs an
 //           observation the tree does not have;
@@ -57,8 +57,8 @@
 // the sampler's and the EI's (draw matrices, small fits).
 //
 // Cost. A new node at depth d costs its edge (hold_frames predictions, one score_control:
-// sample_all over δ0..δM) and, below depth k, its rollout's k - d edges; plus the ED at the
-// root (K sampler calls). benchmarks/bench_planner.py measures a plan.
+// sample_all over δ0..δM, and K further δ0 calls when the Diagnoser has K admissible torques)
+// and, below depth k, its rollout's k - d edges. benchmarks/bench_planner.py measures a plan.
 // Not thread-safe: one planner (and one Diagnoser) per thread.
 #pragma once
 
@@ -87,15 +87,15 @@ Eigen::Matrix<double, Eigen::Dynamic, 3> admissible_perturbations(
 
 struct PlannerConfig {
   // The default budget is measured (benchmarks/bench_planner.py, one core, the mild
-  // dynamic-scene case at 30 draws per hypothesis): an edge costs 5-7 ms, almost all of it
-  // score_control's sample_all over δ0..δ3 (4.4-5.6 ms; the four frames of the EKF's
-  // prediction 0.6 ms), the root's ED over nine torques 10 ms. Within the 100 ms of an FDI
-  // step that is about a dozen edges: one level over the nine perturbations (depth 1,
-  // 9 simulations, α = 1 scores each once: 40-80 ms a plan), not two (a second level costs an
-  // edge per node and one per rollout; depth 3 with 256 simulations scores about 230 edges,
-  // 1.0-1.5 s). hold_frames 5: at that state a perturbation held one frame changes EI_w
-  // by at most 1.5e3 nats of 4.9e5 (paired standard errors 0.2-0.8e3), held five frames by up
-  // to 2.2e4 nats (standard errors 0.5-1.5e3), which the plan can tell apart.
+  // dynamic-scene case at 30 draws per hypothesis): an edge costs about 2.7 ms, almost all of
+  // it score_control's sample_all over δ0..δ3 (2.3 ms; the four frames of the EKF's prediction
+  // 0.4 ms). Within the 100 ms of an FDI step that is a few dozen edges at most: one level over
+  // the nine perturbations (depth 1, 9 simulations, α = 1 scores each once: about 22 ms a
+  // plan), not two (a second level costs an edge per node and one per rollout; depth 3 with
+  // 256 simulations scores about 240 edges, 0.6 s). hold_frames 5: at that state, with δ1 and
+  // δ3 equally weighted, a torque about x held five frames costs 3.5e3-4.1e3 of 9.6e3 nats
+  // (paired standard errors 0.5e3-0.7e3), which the plan avoids; on the seeds 300-349 of the
+  // six fault cases a hold of one frame did no better in any case (docs/active.md).
   int depth = 1;             // k, tree levels below the root
   int simulations = 9;       // simulations per plan (>= 1), and the node pool's size - 1
   double time_budget_ms = 0.0;  // wall clock per plan, anytime; 0: none
@@ -171,8 +171,8 @@ class MctsPlanner {
   // Throws InvalidArgument for an invalid config.
   MctsPlanner(const PlannerConfig& config, const NadirPointingController& controller);
 
-  // One plan at the EKF belief (x̂, P) at the FDI step: fits the Diagnoser's ED at the root,
-  // then searches with the Diagnoser's EI as the reward (see the header comment). `weights`
+  // One plan at the EKF belief (x̂, P) at the FDI step: searches with the Diagnoser's EI of
+  // each edge's scored frame as the reward (see the header comment). `weights`
   // (M values) replace the Diagnoser's current weights. The history is the pipeline's at the
   // root and is kept through the tree. Advances the plan counter. Throws InvalidArgument for a
   // belief or covariance that is not finite and the Diagnoser's and sampler's errors.
