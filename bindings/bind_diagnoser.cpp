@@ -55,7 +55,7 @@ std::optional<UpdateStatus> update_status_arg(const py::handle& obj) {
 
 py::tuple config_state(const DiagnoserConfig& c) {
   return py::make_tuple(c.tau, c.weight_floor, c.outlier_weight, c.test_noise, c.density,
-                        c.kl_draws, c.weigh_update_status, c.admissible_torques);
+                        c.kl_draws, c.weigh_update_status, c.admissible_torques, c.cumulative);
 }
 
 DiagnoserConfig config_from_state(const py::tuple& t) {
@@ -68,6 +68,7 @@ DiagnoserConfig config_from_state(const py::tuple& t) {
   c.kl_draws = t[5].cast<int>();
   c.weigh_update_status = t[6].cast<bool>();
   c.admissible_torques = torques_arg(t[7]);
+  c.cumulative = t[8].cast<bool>();
   c.validate();
   return c;
 }
@@ -157,9 +158,11 @@ unpickling run validate(), so a refused value changes nothing.
 )doc")
       .def(py::init([](double tau, double weight_floor, double outlier_weight,
                        const py::object& test_noise, DensityModel density, int kl_draws,
-                       bool weigh_update_status, const py::object& admissible_torques) {
+                       bool weigh_update_status, const py::object& admissible_torques,
+                       bool cumulative) {
              DiagnoserConfig c;
              c.tau = tau;
+             c.cumulative = cumulative;
              c.weight_floor = weight_floor;
              c.outlier_weight = outlier_weight;
              if (!test_noise.is_none()) c.test_noise = test_noise_arg(test_noise);
@@ -177,11 +180,12 @@ unpickling run validate(), so a refused value changes nothing.
            py::arg_v("density", defaults.density, "DensityModel.Gaussian"),
            py::arg("kl_draws") = defaults.kl_draws,
            py::arg("weigh_update_status") = defaults.weigh_update_status,
-           py::arg("admissible_torques") = py::none(),
+           py::arg("admissible_torques") = py::none(), py::arg("cumulative") = defaults.cumulative,
            R"doc(Parameters
 ----------
 tau : float
-    Likelihood-ratio threshold (> 1): a fault is declared when max_j p_j / p_0 > tau.
+    Likelihood-ratio threshold (> 1): a fault is declared when max_j p_j / p_0 > tau, p_j
+    accumulated over the frames since the likeliest onset when `cumulative`.
 weight_floor : float
     Smallest hypothesis weight, in (0, 1); M * weight_floor < 1 is checked by the Diagnoser.
 outlier_weight : float
@@ -196,6 +200,8 @@ weigh_update_status : bool
     Whether the EKF's verdict on the frame's pose weighs as evidence.
 admissible_torques : (K, 3) array_like, optional
     The admissible torques of the ED (body frame, N m); None or K = 0: the applied torque.
+cumulative : bool
+    Page's CUSUM on each log likelihood ratio (True) or the paper's test of one step (False).
 )doc")
       .def_property(
           "tau", [](const DiagnoserConfig& c) { return c.tau; },
@@ -225,9 +231,13 @@ admissible_torques : (K, 3) array_like, optional
           "admissible_torques", [](const DiagnoserConfig& c) { return c.admissible_torques; },
           validated_setter(&DiagnoserConfig::admissible_torques, torques_arg),
           "The admissible torques of the ED, (K, 3), N m; K = 0: the applied torque.")
+      .def_property(
+          "cumulative", [](const DiagnoserConfig& c) { return c.cumulative; },
+          validated_setter(&DiagnoserConfig::cumulative),
+          "Page's CUSUM on each log likelihood ratio, or one step's test (False).")
       .def("validate", &DiagnoserConfig::validate,
            "Raise CffdiError naming the field that is out of range.")
-      .def(cffdi::bindings::checked_state_pickle("DiagnoserConfig", 8, &config_state,
+      .def(cffdi::bindings::checked_state_pickle("DiagnoserConfig", 9, &config_state,
                                                  &config_from_state))
       .def("__repr__", [](const DiagnoserConfig& c) {
         std::ostringstream s;
@@ -236,7 +246,8 @@ admissible_torques : (K, 3) array_like, optional
           << ", density=" << (c.density == DensityModel::Gaussian ? "Gaussian" : "Kde")
           << ", kl_draws=" << c.kl_draws
           << ", weigh_update_status=" << (c.weigh_update_status ? "True" : "False")
-          << ", admissible_torques=" << c.admissible_torques.rows() << ")";
+          << ", admissible_torques=" << c.admissible_torques.rows()
+          << ", cumulative=" << (c.cumulative ? "True" : "False") << ")";
         return s.str();
       });
 

@@ -50,19 +50,24 @@ Eigen::VectorXd log_likelihoods_arg(const ArrayLike& obj) {
 void bind_fdi(py::module_& m) {
   py::class_<PassiveFdiConfig> passive(m, "PassiveFdiConfig", "Threshold, weight floor and latching of the passive FDI.");
   passive
-      .def(py::init([](double tau, double weight_floor, int clear_after) {
+      .def(py::init([](double tau, double weight_floor, int clear_after, bool cumulative) {
              return validated(PassiveFdiConfig{log_arg(tau, "tau"),
-                                               log_arg(weight_floor, "weight_floor"), clear_after});
+                                               log_arg(weight_floor, "weight_floor"), clear_after,
+                                               cumulative});
            }),
            py::arg("tau") = 100.0, py::arg("weight_floor") = 1e-6, py::arg("clear_after") = 0,
+           py::arg("cumulative") = PassiveFdiConfig{}.cumulative,
            R"doc(Parameters
 ----------
 tau : float
-    Likelihood-ratio threshold (> 0): a fault is declared when max_j p_j / p_0 > tau.
+    Likelihood-ratio threshold (> 0): a fault is declared when max_j S_j > log tau.
 weight_floor : float
     Lowest weight, in (0, 1); M * weight_floor < 1 is checked by PassiveFdi.
 clear_after : int
     Consecutive steps below tau that clear a declared fault; 0 latches the declaration.
+cumulative : bool
+    S_j is Page's CUSUM max(0, S_j + log(p_j / p_0)) over the steps (True), or this step's
+    log(p_j / p_0) alone, the paper's test (False).
 )doc")
       .def_property(
           "tau", [](const PassiveFdiConfig& c) { return std::exp(c.log_tau); },
@@ -73,24 +78,30 @@ clear_after : int
       .def("validate", &PassiveFdiConfig::validate,
            "Raise CffdiError naming the field that is out of range.")
       .def(checked_pickle("PassiveFdiConfig", &PassiveFdiConfig::log_tau,
-                          &PassiveFdiConfig::log_weight_floor, &PassiveFdiConfig::clear_after));
+                          &PassiveFdiConfig::log_weight_floor, &PassiveFdiConfig::clear_after,
+                          &PassiveFdiConfig::cumulative));
   checked_field(passive, "log_tau", &PassiveFdiConfig::log_tau, "log tau (finite).");
   checked_field(passive, "log_weight_floor", &PassiveFdiConfig::log_weight_floor,
                 "log of the lowest weight (< 0).");
   checked_field(passive, "clear_after", &PassiveFdiConfig::clear_after,
                 "Steps below tau that clear a declaration (0: latch).");
+  checked_field(passive, "cumulative", &PassiveFdiConfig::cumulative,
+                "The test on Page's CUSUM of each log ratio (True) or on one step's (False).");
   passive
       .def("__repr__", [](const PassiveFdiConfig& c) {
         std::ostringstream s;
         s << "PassiveFdiConfig(tau=" << std::exp(c.log_tau)
           << ", weight_floor=" << std::exp(c.log_weight_floor)
-          << ", clear_after=" << c.clear_after << ")";
+          << ", clear_after=" << c.clear_after
+          << ", cumulative=" << (c.cumulative ? "True" : "False") << ")";
         return s.str();
       });
 
   py::class_<PassiveFdiResult>(m, "PassiveFdiResult", "What one passive FDI step decided.")
       .def_readonly("detected", &PassiveFdiResult::detected,
-                    "This step's test: max_j log(p_j / p_0) > log tau.")
+                    "This step's test: detection_statistic > log tau.")
+      .def_readonly("detection_statistic", &PassiveFdiResult::detection_statistic,
+                    "max_j S_j (cumulative) or this step's max_j log(p_j / p_0).")
       .def_readonly("declared", &PassiveFdiResult::declared,
                     "A fault is declared (latched unless clear_after > 0).")
       .def_readonly("best", &PassiveFdiResult::best, "j* = argmax_j p_j / p_0, in 1..M.")
@@ -147,7 +158,10 @@ Returns
 -------
 PassiveFdiResult
 )doc")
-      .def("reset", &PassiveFdi::reset, "Back to uniform weights, nothing declared.")
+      .def("reset", &PassiveFdi::reset,
+           "Back to uniform weights, the cumulative sums at 0, nothing declared.")
+      .def("reset_weights", &PassiveFdi::reset_weights,
+           "Back to uniform weights alone; the cumulative sums and the declaration stay.")
       .def(
           "set_weights",
           [](PassiveFdi& f, const ArrayLike& w) { f.set_weights(dynamic_vector_arg(w, "weights")); },
@@ -160,6 +174,10 @@ PassiveFdiResult
       .def_property_readonly(
           "log_weights", [](const PassiveFdi& f) { return Eigen::VectorXd(f.log_weights()); },
           "log w_1..log w_M, shape (M,).")
+      .def_property_readonly(
+          "cumulative_log_likelihood_ratios",
+          [](const PassiveFdi& f) { return Eigen::VectorXd(f.cumulative_log_likelihood_ratios()); },
+          "S_1..S_M after the last step, shape (M,) (zeros when not cumulative).")
       .def_property_readonly("declared", &PassiveFdi::declared, "A fault is declared.")
       .def_property_readonly("steps", &PassiveFdi::steps, "Steps taken since the last reset.")
       .def_property_readonly("most_likely", &PassiveFdi::most_likely,

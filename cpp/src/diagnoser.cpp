@@ -104,6 +104,7 @@ PassiveFdi make_passive(const DiagnoserConfig& config, int faults) {
   PassiveFdiConfig c;
   c.log_tau = std::log(config.tau);
   c.log_weight_floor = std::log(config.weight_floor);
+  c.cumulative = config.cumulative;
   return PassiveFdi(faults, c);
 }
 
@@ -202,7 +203,9 @@ DiagnosisStep Diagnoser::step(const State& belief, const Eigen::Matrix<double, 1
   fit_effect_distribution(belief, covariance, sun, common, history);
 
   PassiveFdiResult result = passive_.step(log_likelihoods_);
-  if (!result.declared) passive_.reset();
+  // The weights restart; the cumulative test keeps the evidence of the frames since the
+  // likeliest onset.
+  if (!result.declared) passive_.reset_weights();
 
   DiagnosisStep out;
   out.fault_ei = fault_information(rng);

@@ -1,5 +1,6 @@
 #include "cffdi/fdi.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -48,14 +49,20 @@ PassiveFdi::PassiveFdi(int fault_count, const PassiveFdiConfig& config) : config
                   << -std::log(static_cast<double>(fault_count)) << ", got "
                   << config_.log_weight_floor);
   log_weights_.resize(fault_count);
+  cumulative_.resize(fault_count);
   reset();
 }
 
 void PassiveFdi::reset() {
-  log_weights_.setConstant(-std::log(static_cast<double>(log_weights_.size())));
+  reset_weights();
+  cumulative_.setZero();
   declared_ = false;
   quiet_steps_ = 0;
   steps_ = 0;
+}
+
+void PassiveFdi::reset_weights() {
+  log_weights_.setConstant(-std::log(static_cast<double>(log_weights_.size())));
 }
 
 void PassiveFdi::floor_and_normalise() {
@@ -101,7 +108,18 @@ PassiveFdiResult PassiveFdi::step(const Eigen::VectorXd& log_likelihoods) {
   Eigen::Index best = 0;
   out.max_log_likelihood_ratio = out.log_likelihood_ratios.maxCoeff(&best);
   out.best = static_cast<int>(best) + 1;
-  out.detected = out.max_log_likelihood_ratio > config_.log_tau;
+  if (config_.cumulative) {
+    for (Eigen::Index j = 0; j < m; ++j) {
+      const double lambda = out.log_likelihood_ratios[j];
+      // A hypothesis that cannot explain this frame starts again from 0, even after a frame
+      // that only it explained (S = +inf, where S + λ would be NaN).
+      cumulative_[j] = lambda == -kInf ? 0.0 : std::max(0.0, cumulative_[j] + lambda);
+    }
+    out.detection_statistic = cumulative_.maxCoeff();
+  } else {
+    out.detection_statistic = out.max_log_likelihood_ratio;
+  }
+  out.detected = out.detection_statistic > config_.log_tau;
 
   // eq. (weight) in log space; the evidence is the normaliser, so all -inf carries none.
   const Eigen::VectorXd joint = log_weights_ + faults;

@@ -2652,18 +2652,21 @@ class PassiveFdiConfig:
     """
     Threshold, weight floor and latching of the passive FDI.
     """
-    def __getstate__(self) -> tuple[float, float, int]:
+    def __getstate__(self) -> tuple[float, float, int, bool]:
         ...
-    def __init__(self, tau: typing.SupportsFloat | typing.SupportsIndex = 100.0, weight_floor: typing.SupportsFloat | typing.SupportsIndex = 1e-06, clear_after: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
+    def __init__(self, tau: typing.SupportsFloat | typing.SupportsIndex = 100.0, weight_floor: typing.SupportsFloat | typing.SupportsIndex = 1e-06, clear_after: typing.SupportsInt | typing.SupportsIndex = 0, cumulative: bool = True) -> None:
         """
         Parameters
         ----------
         tau : float
-            Likelihood-ratio threshold (> 0): a fault is declared when max_j p_j / p_0 > tau.
+            Likelihood-ratio threshold (> 0): a fault is declared when max_j S_j > log tau.
         weight_floor : float
             Lowest weight, in (0, 1); M * weight_floor < 1 is checked by PassiveFdi.
         clear_after : int
             Consecutive steps below tau that clear a declared fault; 0 latches the declaration.
+        cumulative : bool
+            S_j is Page's CUSUM max(0, S_j + log(p_j / p_0)) over the steps (True), or this step's
+            log(p_j / p_0) alone, the paper's test (False).
         """
     def __repr__(self) -> str:
         ...
@@ -2680,6 +2683,14 @@ class PassiveFdiConfig:
         """
     @clear_after.setter
     def clear_after(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def cumulative(self) -> bool:
+        """
+        The test on Page's CUSUM of each log ratio (True) or on one step's (False).
+        """
+    @cumulative.setter
+    def cumulative(self, arg1: bool) -> None:
         ...
     @property
     def log_tau(self) -> float:
@@ -2724,7 +2735,12 @@ class PassiveFdiResult:
     @property
     def detected(self) -> bool:
         """
-        This step's test: max_j log(p_j / p_0) > log tau.
+        This step's test: detection_statistic > log tau.
+        """
+    @property
+    def detection_statistic(self) -> float:
+        """
+        max_j S_j (cumulative) or this step's max_j log(p_j / p_0).
         """
     @property
     def isolated(self) -> int:
@@ -2764,7 +2780,11 @@ class PassiveFdi:
         """
     def reset(self) -> None:
         """
-        Back to uniform weights, nothing declared.
+        Back to uniform weights, the cumulative sums at 0, nothing declared.
+        """
+    def reset_weights(self) -> None:
+        """
+        Back to uniform weights alone; the cumulative sums and the declaration stay.
         """
     def set_weights(self, weights: numpy.typing.ArrayLike) -> None:
         """
@@ -2787,6 +2807,11 @@ class PassiveFdi:
     def config(self) -> PassiveFdiConfig:
         """
         The PassiveFdiConfig (a copy).
+        """
+    @property
+    def cumulative_log_likelihood_ratios(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        S_1..S_M after the last step, shape (M,) (zeros when not cumulative).
         """
     @property
     def declared(self) -> bool:
@@ -2857,12 +2882,13 @@ class DiagnoserConfig:
     """
     def __getstate__(self) -> tuple:
         ...
-    def __init__(self, *, tau: typing.SupportsFloat | typing.SupportsIndex = 100000.0, weight_floor: typing.SupportsFloat | typing.SupportsIndex = 1e-12, outlier_weight: typing.SupportsFloat | typing.SupportsIndex = 1e-09, test_noise: typing.Any = None, density: DensityModel = ..., kl_draws: typing.SupportsInt | typing.SupportsIndex = 200, weigh_update_status: bool = True, admissible_torques: typing.Any = None) -> None:
+    def __init__(self, *, tau: typing.SupportsFloat | typing.SupportsIndex = 100000.0, weight_floor: typing.SupportsFloat | typing.SupportsIndex = 1e-12, outlier_weight: typing.SupportsFloat | typing.SupportsIndex = 1e-09, test_noise: typing.Any = None, density: DensityModel = ..., kl_draws: typing.SupportsInt | typing.SupportsIndex = 200, weigh_update_status: bool = True, admissible_torques: typing.Any = None, cumulative: bool = True) -> None:
         """
         Parameters
         ----------
         tau : float
-            Likelihood-ratio threshold (> 1): a fault is declared when max_j p_j / p_0 > tau.
+            Likelihood-ratio threshold (> 1): a fault is declared when max_j p_j / p_0 > tau, p_j
+            accumulated over the frames since the likeliest onset when `cumulative`.
         weight_floor : float
             Smallest hypothesis weight, in (0, 1); M * weight_floor < 1 is checked by the Diagnoser.
         outlier_weight : float
@@ -2877,6 +2903,8 @@ class DiagnoserConfig:
             Whether the EKF's verdict on the frame's pose weighs as evidence.
         admissible_torques : (K, 3) array_like, optional
             The admissible torques of the ED (body frame, N m); None or K = 0: the applied torque.
+        cumulative : bool
+            Page's CUSUM on each log likelihood ratio (True) or the paper's test of one step (False).
         """
     def __repr__(self) -> str:
         ...
@@ -2893,6 +2921,14 @@ class DiagnoserConfig:
         """
     @admissible_torques.setter
     def admissible_torques(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+    @property
+    def cumulative(self) -> bool:
+        """
+        Page's CUSUM on each log likelihood ratio, or one step's test (False).
+        """
+    @cumulative.setter
+    def cumulative(self, arg1: bool) -> None:
         ...
     @property
     def density(self) -> DensityModel:

@@ -46,6 +46,7 @@ def diagnoser_config(fdi: FdiConfig) -> DiagnoserConfig:
     """The DiagnoserConfig of a scenario's fdi section; the keys it lacks keep their defaults."""
     config = DiagnoserConfig()
     config.tau = fdi.tau
+    config.cumulative = fdi.cumulative
     config.weight_floor = fdi.weight_floor
     config.outlier_weight = fdi.outlier_weight
     config.test_noise = np.asarray(fdi.test_noise, dtype=np.float64)

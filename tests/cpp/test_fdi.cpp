@@ -63,24 +63,89 @@ TEST(PassiveFdi, HandComputedTwoFaultCase) {
   EXPECT_EQ(fdi.most_likely(), 2);
 }
 
+PassiveFdiConfig one_step_test() {
+  PassiveFdiConfig config;
+  config.cumulative = false;
+  return config;
+}
+
 TEST(PassiveFdi, DetectionThresholdIsStrict) {
-  PassiveFdi fdi(3);
-  const double log_tau = fdi.config().log_tau;
-  auto res = fdi.step(vec({0.0, log_tau, 0.0, -1.0}));
-  EXPECT_FALSE(res.detected);
-  EXPECT_FALSE(res.declared);
-  EXPECT_EQ(res.isolated, 0);
-  res = fdi.step(vec({0.0, 0.0, log_tau + 1e-9, -1.0}));
+  for (const bool cumulative : {false, true}) {
+    PassiveFdiConfig config;
+    config.cumulative = cumulative;
+    PassiveFdi fdi(3, config);
+    const double log_tau = fdi.config().log_tau;
+    auto res = fdi.step(vec({0.0, log_tau, 0.0, -1.0}));
+    EXPECT_FALSE(res.detected) << cumulative;
+    EXPECT_FALSE(res.declared);
+    EXPECT_EQ(res.isolated, 0);
+    // δ1's sum is still log τ: another step at 0 does not pass it.
+    res = fdi.step(vec({0.0, 0.0, log_tau + 1e-9, -1.0}));
+    EXPECT_TRUE(res.detected) << cumulative;
+    EXPECT_TRUE(res.declared);
+    EXPECT_EQ(res.best, 2);
+    EXPECT_EQ(res.isolated, fdi.most_likely());
+  }
+}
+
+TEST(PassiveFdi, CumulativeTestDeclaresEvidenceThatNoSingleStepCarries) {
+  // 3 nats a step for δ1 against log τ = log 100 = 4.6: the second step's sum passes it.
+  const Eigen::VectorXd modest = vec({0.0, 3.0, -1.0, -2.0});
+  PassiveFdi cusum(3);
+  EXPECT_FALSE(cusum.step(modest).detected);
+  const auto res = cusum.step(modest);
   EXPECT_TRUE(res.detected);
-  EXPECT_TRUE(res.declared);
-  EXPECT_EQ(res.best, 2);
-  EXPECT_EQ(res.isolated, fdi.most_likely());
+  EXPECT_NEAR(res.detection_statistic, 6.0, 1e-12);
+  EXPECT_NEAR(res.max_log_likelihood_ratio, 3.0, 1e-12);
+  EXPECT_EQ(res.isolated, 1);
+  EXPECT_TRUE(cusum.cumulative_log_likelihood_ratios().isApprox(Eigen::Vector3d(6.0, 0.0, 0.0)));
+  PassiveFdi one_step(3, one_step_test());
+  for (int i = 0; i < 20; ++i) EXPECT_FALSE(one_step.step(modest).detected);
+  EXPECT_TRUE(one_step.cumulative_log_likelihood_ratios().isZero());
+}
+
+TEST(PassiveFdi, CumulativeSumsRestartAtZero) {
+  // A healthy flight's rare positive steps between negative ones never add up.
+  PassiveFdi fdi(3);
+  for (int i = 0; i < 20; ++i) {
+    auto res = fdi.step(vec({0.0, 4.0, -1.0, -1.0}));
+    EXPECT_FALSE(res.detected);
+    EXPECT_NEAR(res.detection_statistic, 4.0, 1e-12);
+    res = fdi.step(vec({0.0, -5.0, -1.0, -1.0}));
+    EXPECT_FALSE(res.detected);
+    EXPECT_EQ(res.detection_statistic, 0.0);
+  }
+  // Only δ1 explains one frame (+inf), and then cannot explain the next (-inf): its sum starts
+  // again from 0, not NaN.
+  EXPECT_TRUE(fdi.step(vec({-kInf, -1.0, -kInf, -kInf})).detected);
+  EXPECT_EQ(fdi.cumulative_log_likelihood_ratios()[0], kInf);
+  const auto res = fdi.step(vec({0.0, -kInf, -1.0, -1.0}));
+  EXPECT_TRUE(fdi.cumulative_log_likelihood_ratios().allFinite());
+  EXPECT_FALSE(res.detected);
+  EXPECT_TRUE(res.declared);  // latched
+  fdi.reset_weights();
+  EXPECT_TRUE(fdi.declared());
+  EXPECT_EQ(fdi.cumulative_log_likelihood_ratios()[1], 0.0);
+  EXPECT_NEAR(fdi.cumulative_log_likelihood_ratios()[2], 0.0, 1e-12);
+  EXPECT_TRUE(fdi.weights().isApprox(Eigen::Vector3d::Constant(1.0 / 3.0), 1e-15));
+  fdi.reset();
+  EXPECT_TRUE(fdi.cumulative_log_likelihood_ratios().isZero());
+}
+
+TEST(PassiveFdi, ResetWeightsKeepsTheCumulativeEvidence) {
+  PassiveFdi fdi(3);
+  fdi.step(vec({0.0, -1.0, 3.0, -2.0}));
+  fdi.reset_weights();
+  EXPECT_TRUE(fdi.cumulative_log_likelihood_ratios().isApprox(Eigen::Vector3d(0.0, 3.0, 0.0)));
+  EXPECT_TRUE(fdi.weights().isApprox(Eigen::Vector3d::Constant(1.0 / 3.0), 1e-15));
+  EXPECT_EQ(fdi.steps(), 1);
+  EXPECT_TRUE(fdi.step(vec({0.0, -1.0, 3.0, -2.0})).detected);
 }
 
 TEST(PassiveFdi, DeclarationLatchesOrClears) {
   const Eigen::VectorXd fault = vec({0.0, 10.0, 0.0, 0.0});
   const Eigen::VectorXd quiet = vec({0.0, 0.0, 0.0, 0.0});
-  PassiveFdi latch(3);
+  PassiveFdi latch(3, one_step_test());
   latch.step(fault);
   for (int i = 0; i < 5; ++i) {
     const auto res = latch.step(quiet);
@@ -88,7 +153,7 @@ TEST(PassiveFdi, DeclarationLatchesOrClears) {
     EXPECT_TRUE(res.declared);
     EXPECT_EQ(res.isolated, 1);
   }
-  PassiveFdiConfig config;
+  PassiveFdiConfig config = one_step_test();
   config.clear_after = 2;
   PassiveFdi clears(3, config);
   EXPECT_TRUE(clears.step(fault).declared);
@@ -99,6 +164,16 @@ TEST(PassiveFdi, DeclarationLatchesOrClears) {
   clears.reset();
   EXPECT_EQ(clears.steps(), 0);
   EXPECT_TRUE(clears.weights().isApprox(Eigen::Vector3d::Constant(1.0 / 3.0)));
+
+  // Cumulative, the steps that clear are those whose sum has fallen below τ again: 10, 7, 4, 1.
+  PassiveFdiConfig cumulative;
+  cumulative.clear_after = 2;
+  PassiveFdi sums(3, cumulative);
+  const Eigen::VectorXd against = vec({0.0, -3.0, -3.0, -3.0});
+  EXPECT_TRUE(sums.step(fault).detected);
+  EXPECT_TRUE(sums.step(against).detected);
+  EXPECT_TRUE(sums.step(against).declared);
+  EXPECT_FALSE(sums.step(against).declared);
 }
 
 TEST(PassiveFdi, FloorKeepsWeightsPositiveSoTheBeliefRecovers) {

@@ -62,6 +62,7 @@ class _Reference:
         self.config = config
         self.noise = np.asarray(config.test_noise)
         self.log_w = np.full(faults, -np.log(faults))
+        self.sums = np.zeros(faults)  # Page's CUSUM of each log ratio, over undeclared steps too
         self.declared = False
 
     def log_likelihoods(self, draws: list[Array], verdicts: list[Array], r: Array, verdict: int):
@@ -97,7 +98,10 @@ class _Reference:
         return np.logaddexp(np.log1p(-eps) + np.array(ell), log_outlier), scaled
 
     def step(self, ell: Array) -> tuple[bool, int, Array]:
-        self.declared = self.declared or bool(np.max(ell[1:] - ell[0]) > np.log(self.config.tau))
+        ratios = ell[1:] - ell[0]
+        self.sums = np.maximum(0.0, self.sums + ratios) if self.config.cumulative else self.sums
+        statistic = self.sums.max() if self.config.cumulative else ratios.max()
+        self.declared = self.declared or bool(statistic > np.log(self.config.tau))
         log_w = self.log_w + ell[1:]
         log_w = np.maximum(log_w - logsumexp(log_w), np.log(self.config.weight_floor))
         log_w -= logsumexp(log_w)
@@ -162,6 +166,9 @@ def test_steps_equal_a_numpy_computation_from_the_same_draws(
         np.testing.assert_allclose(got.log_likelihoods, ell, rtol=1e-11, atol=1e-11)
         np.testing.assert_allclose(got.weights, weights, rtol=1e-9, atol=1e-15)
         assert got.declared == declared and got.isolated == isolated
+        np.testing.assert_allclose(
+            diagnoser.passive.cumulative_log_likelihood_ratios, reference.sums, rtol=1e-9
+        )
         assert copy == rng  # the EI of a one-component ED draws nothing
         if density == "gaussian":
             fits = [(s.mean(axis=0), s.var(axis=0, ddof=1) + 1.0) for s in scaled]
@@ -176,10 +183,39 @@ def test_steps_equal_a_numpy_computation_from_the_same_draws(
     assert FAULT_KINDS[isolated] == FaultKind.sensor_damage
 
 
+def test_the_cumulative_sums_carry_through_the_steps_that_declare_nothing(
+    repo_root, default_simulation
+) -> None:
+    # A threshold no flight reaches: every step restarts the weights, none the sums.
+    sim, inputs = _episode_inputs(repo_root, default_simulation)
+    sim = dataclasses.replace(sim, scenario=with_overrides(sim.scenario, {"fdi.tau": 1e300}))
+    diagnoser = make_diagnoser(sim)
+    rng = Rng(3)
+    sums = np.zeros(len(FAULT_KINDS) - 1)
+    for step, verdict in inputs:
+        got = diagnoser.step(
+            step.belief,
+            step.covariance,
+            step.torque,
+            step.r,
+            sim.sun_direction,
+            rng,
+            step.consecutive_rejections,
+            update_status=verdict,
+        )
+        sums = np.maximum(0.0, sums + got.log_likelihoods[1:] - got.log_likelihoods[0])
+        assert not got.declared
+    np.testing.assert_allclose(diagnoser.passive.cumulative_log_likelihood_ratios, sums, rtol=1e-9)
+    np.testing.assert_allclose(diagnoser.passive.weights, 1.0 / 3.0, rtol=1e-15)
+    # The sensor damage's frames since onset, by tens of nats each.
+    assert sums[FAULT_KINDS.index(FaultKind.sensor_damage) - 1] > 100.0
+
+
 def test_the_scenario_defaults_are_the_librarys() -> None:
     library = DiagnoserConfig()
     scenario = FdiConfig()
     assert scenario.tau == library.tau
+    assert scenario.cumulative == library.cumulative
     assert scenario.weight_floor == library.weight_floor
     assert scenario.outlier_weight == library.outlier_weight
     assert scenario.test_noise == tuple(library.test_noise)
@@ -187,7 +223,7 @@ def test_the_scenario_defaults_are_the_librarys() -> None:
     assert admissible_torques(scenario.admissible_torque_nm).shape == (0, 3)
     assert library.admissible_torques.shape == (0, 3)
     ours = diagnoser_config(scenario)
-    for name in ("tau", "weight_floor", "outlier_weight", "density", "kl_draws"):
+    for name in ("tau", "cumulative", "weight_floor", "outlier_weight", "density", "kl_draws"):
         assert getattr(ours, name) == getattr(library, name), name
     assert ours.weigh_update_status == library.weigh_update_status
     np.testing.assert_array_equal(ours.test_noise, library.test_noise)
@@ -235,9 +271,11 @@ def test_the_threshold_baseline_steps_like_the_diagnoser(default_simulation) -> 
 
 
 def test_config_pickles_and_refuses_bad_values() -> None:
-    config = DiagnoserConfig(tau=50.0, density=DensityModel.Kde, admissible_torques=np.eye(3))
+    config = DiagnoserConfig(
+        tau=50.0, density=DensityModel.Kde, admissible_torques=np.eye(3), cumulative=False
+    )
     back = pickle.loads(pickle.dumps(config))
-    assert back.tau == 50.0 and back.density == DensityModel.Kde
+    assert back.tau == 50.0 and back.density == DensityModel.Kde and not back.cumulative
     np.testing.assert_array_equal(back.admissible_torques, np.eye(3))
     with pytest.raises(CffdiError, match="tau must be finite and > 1"):
         DiagnoserConfig(tau=1.0)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -23,6 +24,7 @@ def test_config_defaults() -> None:
     assert c.log_tau == pytest.approx(math.log(100.0))
     assert c.log_weight_floor == pytest.approx(math.log(1e-6))
     assert c.clear_after == 0
+    assert c.cumulative
     with pytest.raises(CffdiError, match="tau"):
         PassiveFdiConfig(tau=0.0)
     with pytest.raises(CffdiError, match="tau"):
@@ -61,6 +63,24 @@ def test_detection_isolation_and_recovery() -> None:
     assert res.weights.min() > 0.0
     res = fdi.step([0.0, 0.0, 40.0, -60.0])
     assert res.isolated == 2  # a floored weight recovers in one decisive step
+
+
+def test_the_cumulative_test_adds_the_steps_since_the_likeliest_onset() -> None:
+    modest = [0.0, -1.0, 3.0, -2.0]  # δ2 by 3 nats a step, below log 100 = 4.6
+    cusum = PassiveFdi(3, PassiveFdiConfig(tau=100.0))
+    one_step = PassiveFdi(3, PassiveFdiConfig(tau=100.0, cumulative=False))
+    first = cusum.step(modest)
+    assert not first.detected and first.detection_statistic == pytest.approx(3.0)
+    second = cusum.step(modest)
+    assert second.detected and second.isolated == 2
+    assert second.detection_statistic == pytest.approx(6.0)
+    np.testing.assert_allclose(cusum.cumulative_log_likelihood_ratios, [0.0, 6.0, 0.0])
+    assert not any(one_step.step(modest).detected for _ in range(10))
+    np.testing.assert_array_equal(one_step.cumulative_log_likelihood_ratios, 0.0)
+    cusum.reset()
+    np.testing.assert_array_equal(cusum.cumulative_log_likelihood_ratios, 0.0)
+    restored = pickle.loads(pickle.dumps(PassiveFdiConfig(cumulative=False)))
+    assert not restored.cumulative
 
 
 def test_infinite_log_likelihoods() -> None:

@@ -60,6 +60,7 @@ FROM_CORE = {
     "fdi.samples": _CF.samples,
     "fdi.density": _core.DiagnoserConfig().density.name,
     "fdi.tau": _core.DiagnoserConfig().tau,
+    "fdi.cumulative": _core.DiagnoserConfig().cumulative,
     "fdi.test_noise": _core.DiagnoserConfig().test_noise,
     "fdi.weight_floor": _core.DiagnoserConfig().weight_floor,
     "fdi.outlier_weight": _core.DiagnoserConfig().outlier_weight,

@@ -45,9 +45,10 @@
 //               so that a frame no hypothesis explains (the one after a filter restart, whose
 //               belief is too wide for any model) carries little evidence between them;
 //   detection and isolation: PassiveFdi (fdi.h) on ℓ_0..ℓ_M. While no fault is declared its
-//               weights go back to uniform after the step: the paper's declaration triggers the
-//               isolation by weight updates, so the weights start from uniform at the first
-//               declared step instead of carrying the fault-free evidence gathered before it;
+//               weights go back to uniform after the step (the cumulative test's sums carry
+//               on): the paper's declaration triggers the isolation by weight updates, so the
+//               weights start from uniform at the first declared step instead of carrying the
+//               fault-free evidence gathered before it;
 //   EI          ED(r) = E_{u ~ U} p(r | do(u), do(δ_0)) over the admissible torques U
 //               (admissible_torques, K rows), Remark 1: the equal-weight mixture of the δ_0
 //               Gaussians at each admissible torque (Gaussian), or one KDE of their pooled
@@ -106,7 +107,9 @@ inline Eigen::VectorXd default_test_noise() {
 }
 
 struct DiagnoserConfig {
-  // Likelihood-ratio threshold: a fault is declared when max_j p(r' | δ_j) / p(r' | δ_0) > tau.
+  // Likelihood-ratio threshold: a fault is declared when the likelihood ratio of δ_j over δ0
+  // exceeds tau, accumulated over the frames since its likeliest onset (`cumulative`) or of one
+  // frame, max_j p(r' | δ_j) / p(r' | δ_0) > tau, as in the paper.
   // 1e5 (11.5 nats), not the 100 of one "decisive" step: a flight tests about a hundred steps,
   // and a healthy frame that loses a few more features than usual (a blur or occlusion dip that
   // the fit to 30 draws under-weights) scored up to 6 nats in fault-free flights, while every
@@ -114,6 +117,11 @@ struct DiagnoserConfig {
   // flights: fault-free on the default, contact-binary and pitted bodies, seeds 0-29 / 0-19, and
   // the default body's severe and mild cases, seeds 0-29; docs/counterfactual.md).
   double tau = 1e5;
+  // PassiveFdiConfig::cumulative (fdi.h): Page's CUSUM on each log ratio. On the calibration
+  // flights above a healthy flight's cumulative ratio never exceeded its largest single step,
+  // while a fault that favours its hypothesis by a few nats a frame (Case 3 at severity 0.8 on
+  // Itokawa, 2 to 6 nats) passed 1e5 within a few frames instead of never.
+  bool cumulative = true;
   // Smallest hypothesis weight, so a belief can recover (M · weight_floor < 1). The floor caps
   // what the weights remember at log(1 / weight_floor) nats against a hypothesis; with the
   // measured test noise one frame's evidence is tens of nats, so 1e-6 (13.8 nats) let one

@@ -5,9 +5,15 @@
 // Passive FDI. At every FDI step the caller evaluates the log-likelihoods
 // ℓ_j = log p(r' | do(u), do(δ_j)) of the observed tests r' under δ0 (index 0) and the fault
 // hypotheses δ1..δM (indices 1..M), e.g. by a density fitted to the counterfactual samples.
-//   detection  the log likelihood ratios λ_j = ℓ_j - ℓ_0 (j = 1..M); the step's test fires when
-//              max_j λ_j > log τ, and j* = argmax_j λ_j. λ_j = -inf whenever ℓ_j = -inf (δ_j
-//              cannot explain r', whatever δ0 does), and λ_j = +inf when only ℓ_0 = -inf.
+//   detection  the log likelihood ratios λ_j = ℓ_j - ℓ_0 (j = 1..M), and j* = argmax_j λ_j.
+//              λ_j = -inf whenever ℓ_j = -inf (δ_j cannot explain r', whatever δ0 does), and
+//              λ_j = +inf when only ℓ_0 = -inf. The paper's test fires when one step's
+//              max_j λ_j > log τ. Cumulative (the default), it is Page's CUSUM on each λ_j:
+//              S_j <- max(0, S_j + λ_j), firing when max_j S_j > log τ. The frames since the
+//              fault's likeliest onset then add their evidence, so that a fault which favours
+//              δ_j by a few nats in every frame is declared within a few frames, while a
+//              healthy flight, whose steps lie well below 0 between its rare positive ones,
+//              keeps S_j at 0 and fires when a single step would.
 //   isolation  weights w_1..w_M over the faults, kept as log weights:
 //              log w_j <- log w_j + ℓ_j - logsumexp_i(log w_i + ℓ_i)   (eq. (weight)),
 //              then floored at log_weight_floor and renormalised, so that no weight reaches zero
@@ -42,6 +48,8 @@ struct PassiveFdiConfig {
   double log_weight_floor = std::log(1e-6);
   // Consecutive steps below τ that clear a declared fault; 0 latches the declaration.
   int clear_after = 0;
+  // The test on the cumulative sums S_j (CUSUM) rather than on one step's λ_j.
+  bool cumulative = true;
 
   // Throws InvalidArgument for a non-finite log τ or floor, a floor >= 0 (a weight of 1 or more)
   // or clear_after < 0. M · floor < 1 depends on M and is PassiveFdi's check.
@@ -54,6 +62,8 @@ struct PassiveFdiResult {
   int best = 0;               // j* = argmax_j λ_j, in 1..M
   double max_log_likelihood_ratio = 0.0;
   Eigen::VectorXd log_likelihood_ratios;  // λ_1..λ_M (size M)
+  // What the test compared with log τ: max_j S_j, or this step's max_j λ_j when not cumulative.
+  double detection_statistic = 0.0;
   Eigen::VectorXd weights;                // w_1..w_M after this step's update, summing to 1
   int isolated = 0;                       // argmax_j w_j (1..M) when declared, else 0
 };
@@ -68,14 +78,18 @@ class PassiveFdi {
   // +inf throw InvalidArgument, as does a wrong size.
   PassiveFdiResult step(const Eigen::VectorXd& log_likelihoods);
 
-  // Back to uniform weights, nothing declared.
+  // Back to uniform weights, the sums S_j at 0, nothing declared.
   void reset();
+  // Back to uniform weights alone: the sums S_j, the declaration and the step count stay.
+  void reset_weights();
   // Replaces the weights (size M, each > 0 and finite; normalised and floored here).
   void set_weights(const Eigen::VectorXd& weights);
 
   int fault_count() const { return static_cast<int>(log_weights_.size()); }
   const PassiveFdiConfig& config() const { return config_; }
   const Eigen::VectorXd& log_weights() const { return log_weights_; }
+  // S_1..S_M after the last step (zeros when not cumulative).
+  const Eigen::VectorXd& cumulative_log_likelihood_ratios() const { return cumulative_; }
   Eigen::VectorXd weights() const;
   bool declared() const { return declared_; }
   int steps() const { return steps_; }
@@ -87,6 +101,7 @@ class PassiveFdi {
 
   PassiveFdiConfig config_;
   Eigen::VectorXd log_weights_;
+  Eigen::VectorXd cumulative_;
   bool declared_ = false;
   int quiet_steps_ = 0;
   int steps_ = 0;

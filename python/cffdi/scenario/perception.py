@@ -198,8 +198,15 @@ class FdiConfig:
     )
     tau: float = setting(
         DIAGNOSER.tau,
-        "Likelihood-ratio threshold: a fault is declared when max_j p(r|δ_j)/p(r|δ_0) > tau.",
+        "Likelihood-ratio threshold: a fault is declared when max_j p(r|δ_j)/p(r|δ_0) > tau,"
+        " the ratio accumulated over the frames since its likeliest onset when `cumulative`.",
         gt=1.0,
+    )
+    cumulative: bool = setting(
+        DIAGNOSER.cumulative,
+        "Page's CUSUM on each hypothesis' log likelihood ratio, S_j = max(0, S_j + λ_j), is"
+        " tested against tau, so that a fault that favours its hypothesis by a few nats in"
+        " every frame is declared; false: the paper's test of one frame's ratio.",
     )
     test_noise: Vec6 = setting(
         floats(DIAGNOSER.test_noise),
