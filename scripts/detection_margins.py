@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import functools
 import os
-import tomllib
 from dataclasses import dataclass, field
 from multiprocessing import Pool
 from pathlib import Path
@@ -26,7 +25,7 @@ from tqdm import tqdm
 
 from cffdi.campaign import episode_row
 from cffdi.episode import run_episode
-from cffdi.scenario import Scenario, load_scenario, with_overrides
+from cffdi.scenario import Scenario, load_scenario, parse_overrides, with_overrides
 from cffdi.simulation import Simulation, build_simulation
 
 WINDOW_S = 0.4
@@ -82,20 +81,6 @@ def fly_all(scenario: Path, seeds: range, overrides: dict[str, object], pool: Po
         out.cumulative.append(cumulative)
         out.one_step.append(one_step)
     return out
-
-
-def parse_overrides(pairs: list[str]) -> dict[str, object]:
-    """KEY=VALUE pairs, each VALUE read as a TOML value (a bare word as a string)."""
-    overrides: dict[str, object] = {}
-    for pair in pairs:
-        key, sep, text = pair.partition("=")
-        if not sep:
-            raise SystemExit(f"--set expects KEY=VALUE, got {pair!r}")
-        try:
-            overrides[key] = tomllib.loads(f"v = {text}")["v"]
-        except tomllib.TOMLDecodeError:
-            overrides[key] = text
-    return overrides
 
 
 def main() -> None:

@@ -42,7 +42,7 @@ from cffdi.campaign_results import (
 from cffdi.episode import METHODS, run_episode
 from cffdi.errors import CffdiError
 from cffdi.interrupts import sigint_deferred
-from cffdi.scenario import Scenario, load_scenario
+from cffdi.scenario import Scenario, load_scenario, with_overrides
 from cffdi.simulation import Simulation, build_simulation
 
 # The paper reports the severe faults isolated within 0.4 s of their onset; a campaign counts
@@ -88,8 +88,13 @@ def run_campaign(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: bool | None = None,
+    overrides: Mapping[str, Any] | None = None,
 ) -> CampaignResult:
     """Fly every episode of scenarios x methods x seeds not yet in ``out/results.csv``.
+
+    `overrides` (dotted keys, as :func:`cffdi.scenario.with_overrides` takes them) apply to every
+    scenario, and name it: ``fault_free[fdi.tau=1e4]``, so that a results.csv never mixes
+    flights of one file under different settings.
 
     Runs on a local process pool of `workers` (default: one per CPU) or, with `scheduler`
     (an address such as ``tcp://host:8786``), on that Dask cluster. Writes ``results.csv``,
@@ -99,7 +104,7 @@ def run_campaign(
         raise CffdiError(f"workers must be at least 1, got {workers}")
     if workers is not None and scheduler is not None:
         raise CffdiError("give workers (a local pool) or scheduler (a Dask cluster), not both")
-    episodes = plan_episodes(scenarios, methods, seeds)
+    episodes = plan_episodes(scenarios, methods, seeds, overrides)
     out.mkdir(parents=True, exist_ok=True)
     results_path = out / "results.csv"
     finished = {row_key(row, results_path) for row in read_results(results_path)}
@@ -130,7 +135,10 @@ def run_campaign(
 
 
 def plan_episodes(
-    scenarios: Sequence[Path], methods: Sequence[str], seeds: Sequence[int]
+    scenarios: Sequence[Path],
+    methods: Sequence[str],
+    seeds: Sequence[int],
+    overrides: Mapping[str, Any] | None = None,
 ) -> list[Episode]:
     """Every episode, scenario by scenario so that a worker mostly reuses its built scenario."""
     if not scenarios:
@@ -152,6 +160,11 @@ def plan_episodes(
     episodes = []
     for path in dict.fromkeys(Path(p) for p in scenarios):
         scenario = load_scenario(path)
+        if overrides:
+            settings = ",".join(f"{k}={_toml_text(v)}" for k, v in overrides.items())
+            scenario = with_overrides(
+                scenario, {**overrides, "name": f"{scenario.name}[{settings}]"}
+            )
         if scenario.name in loaded:
             raise CffdiError(
                 f"scenario name {scenario.name!r} is in both {loaded[scenario.name]} and {path}; "
@@ -161,6 +174,11 @@ def plan_episodes(
         for method in dict.fromkeys(methods):
             episodes.extend(Episode(scenario, method, int(s)) for s in dict.fromkeys(seeds))
     return episodes
+
+
+def _toml_text(value: Any) -> str:
+    """An override's value as it is written on the command line (TOML: true, not True)."""
+    return str(value).lower() if isinstance(value, bool) else str(value)
 
 
 def run_one(episode: Episode) -> Row:

@@ -61,6 +61,14 @@ def _parser() -> argparse.ArgumentParser:
     )
     campaign.add_argument("--seed-start", type=int, default=0, help="first seed (default 0)")
     campaign.add_argument("--out", required=True, help="output directory")
+    campaign.add_argument(
+        "--set",
+        nargs="+",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario key in every scenario (a TOML value, e.g. fdi.tau=1e4"
+        " fault.onset_s=2.7); the overrides join each scenario's name in the results",
+    )
     where = campaign.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=None, help="local processes (default: CPUs)")
     where.add_argument(
@@ -271,6 +279,13 @@ def _campaign(args: argparse.Namespace) -> int:
     if status is not None:
         return status
     seeds = range(args.seed_start, args.seed_start + args.seeds)
+    from cffdi.scenario import parse_overrides
+
+    try:
+        overrides = parse_overrides(args.set)
+    except CffdiError as exc:
+        print(f"cffdi campaign: --set: {exc}", file=sys.stderr)
+        return 2
     try:
         result = run_campaign(
             args.scenarios,
@@ -280,6 +295,7 @@ def _campaign(args: argparse.Namespace) -> int:
             workers=args.workers,
             scheduler=args.scheduler,
             progress=args.progress,
+            overrides=overrides,
         )
     except KeyboardInterrupt:
         print(

@@ -228,3 +228,20 @@ def test_the_command_line_writes_the_files(scenario_files, tmp_path, capsys) -> 
     assert main([*argv, "--out", str(out), "--seeds", "0"]) == 2
     assert main(["campaign", str(tmp_path / "missing.toml"), "--out", str(out)]) == 1
     assert "no such scenario file" in capsys.readouterr().err
+
+
+def test_overrides_apply_to_every_scenario_and_name_it(scenario_files, tmp_path, capsys) -> None:
+    argv = ["campaign", *map(str, scenario_files), "--methods", "threshold", "--seeds", "1"]
+    out = str(tmp_path / "set")
+    assert main([*argv, "--out", out, "--no-progress", "--set", "fault.onset_s=2.5"]) == 0
+    rows = read_results(Path(out) / "results.csv")
+    assert [r["scenario"] for r in rows] == [
+        f"{SEVERE}[fault.onset_s=2.5]",
+        f"{FAULT_FREE}[fault.onset_s=2.5]",
+    ]
+    assert rows[0]["fault_onset_s"] == "2.5"
+    capsys.readouterr()
+    assert main([*argv, "--out", out, "--set", "fdi.tau"]) == 2
+    assert "an override is KEY=VALUE" in capsys.readouterr().err
+    assert main([*argv, "--out", out, "--set", "fdi.taux=3"]) == 1
+    assert "did you mean 'fdi.tau'" in capsys.readouterr().err

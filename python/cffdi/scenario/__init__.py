@@ -14,7 +14,13 @@ This package imports nothing heavy (no numpy), so ``cffdi validate`` starts fast
 
 from cffdi.errors import ScenarioError
 from cffdi.scenario.docs import schema_markdown, to_toml
-from cffdi.scenario.load import load_scenario, scenario_from_dict, validate_file, with_overrides
+from cffdi.scenario.load import (
+    load_scenario,
+    parse_overrides,
+    scenario_from_dict,
+    validate_file,
+    with_overrides,
+)
 from cffdi.scenario.schema import CROSS_CHECKS, CrossCheck, Spec
 from cffdi.scenario.sections import (
     CameraConfig,
@@ -43,6 +49,7 @@ __all__ = [
     "SunConfig",
     "WorldConfig",
     "load_scenario",
+    "parse_overrides",
     "scenario_from_dict",
     "schema_markdown",
     "to_toml",

@@ -15,7 +15,7 @@ import math
 import numbers
 import os
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -91,6 +91,21 @@ def with_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenario
         else:
             table[leaf] = value
     return scenario_from_dict(data, source=scenario.source)
+
+
+def parse_overrides(pairs: Sequence[str]) -> dict[str, Any]:
+    """Command-line ``KEY=VALUE`` pairs as :func:`with_overrides` takes them: each VALUE read as
+    a TOML value (``false``, ``2.7``, ``[1, 0, 0]``), a bare word as a string."""
+    overrides: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep or not key:
+            raise ScenarioError(f"an override is KEY=VALUE, e.g. fdi.tau=1e4; got {pair!r}")
+        try:
+            overrides[key] = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            overrides[key] = text
+    return overrides
 
 
 def _load(path: PathLike) -> tuple[Scenario | None, list[str], Path]:
