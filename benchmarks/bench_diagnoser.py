@@ -1,6 +1,7 @@
 """Cost of one FDI step of the C++ Diagnoser (diagnoser.h) on a scenario: the hypotheses' draws
 (sample_all over δ0..δ3, 30 draws each), the densities, the verdict and outlier evidence, the
-passive FDI and the EI of the applied torque; per density model, with the ED at the applied
+passive FDI and the EI of the applied torque; per density model (the Gaussian with and without
+the feature count's likelihood), with the ED at the applied
 torque alone and over the paper's five admissible torques (fdi.admissible_torque_nm).
 
 The inputs are those of a real episode: the beliefs, torques, r' and verdicts the FDI receives
@@ -66,31 +67,36 @@ def main() -> None:
         )
 
     ms = per_call_us(sample_all, len(steps), args.rounds) / 1e3
-    print(f"sample_all alone                      {ms:7.3f} ms")
+    print(f"{'sample_all alone':54s} {ms:7.3f} ms")
 
-    for density in ("gaussian", "kde"):
-        for torque in (0.0, args.torque):
-            overrides = {"fdi.density": density, "fdi.admissible_torque_nm": torque}
-            diagnoser = make_diagnoser(
-                dataclasses.replace(sim, scenario=with_overrides(scenario, overrides))
+    variants = [("gaussian", True), ("gaussian", False), ("kde", False)]
+    for (density, counted), torque in ((v, t) for v in variants for t in (0.0, args.torque)):
+        overrides = {
+            "fdi.density": density,
+            "fdi.admissible_torque_nm": torque,
+            "fdi.count_likelihood": counted,
+        }
+        diagnoser = make_diagnoser(
+            dataclasses.replace(sim, scenario=with_overrides(scenario, overrides))
+        )
+
+        def step(diagnoser: Diagnoser = diagnoser) -> object:
+            s, v = next_step()
+            return diagnoser.step(
+                s.belief,
+                s.covariance,
+                s.torque,
+                s.r,
+                sun,
+                rng,
+                s.consecutive_rejections,
+                update_status=v,
             )
 
-            def step(diagnoser: Diagnoser = diagnoser) -> object:
-                s, v = next_step()
-                return diagnoser.step(
-                    s.belief,
-                    s.covariance,
-                    s.torque,
-                    s.r,
-                    sun,
-                    rng,
-                    s.consecutive_rejections,
-                    update_status=v,
-                )
-
-            ms = per_call_us(step, len(steps), args.rounds) / 1e3
-            ed = "ED at the applied torque" if torque == 0.0 else f"ED of 5 torques of {torque:g}"
-            print(f"Diagnoser.step {density:8s} {ed:24s} {ms:7.3f} ms")
+        ms = per_call_us(step, len(steps), args.rounds) / 1e3
+        ed = "ED at the applied torque" if torque == 0.0 else f"ED of 5 torques of {torque:g}"
+        model = f"{density}{' count' if counted else ''}"
+        print(f"Diagnoser.step {model:14s} {ed:24s} {ms:7.3f} ms")
 
 
 if __name__ == "__main__":

@@ -304,6 +304,30 @@ skipped 2): the back-end's own reliability signal, which the pipeline reports be
 (FrameResult.update).
 )doc")
       .def_property_readonly(
+          "last_feature_counts",
+          [](const CounterfactualSampler& s) {
+            const cffdi::bindings::BusyGuard busy(&s, "CounterfactualSampler");
+            py::list out;
+            for (const auto& hypothesis : s.last_feature_counts()) {
+              py::list draws;
+              for (const auto& c : hypothesis) {
+                draws.append(py::make_tuple(
+                    c.lost, py::array_t<double>(static_cast<py::ssize_t>(c.loss_probability.size()),
+                                                c.loss_probability.data())));
+              }
+              out.append(draws);
+            }
+            return out;
+          },
+          R"doc(Each draw's feature count at frame k with its blur losses left random, from the last sample or sample_all call.
+
+A list with one list per hypothesis of one (lost, loss_probability) tuple per draw: the kept
+landmarks that the association predicts and the draw's blur took (without a clutter match in
+their place), and per such kept landmark its chance of being lost to the blur, a (K,) float
+array. An empty array: the draw's count is its own (a wrong match, or no blur); else the count
+is s1 + lost - L, L the Poisson-binomial number of losses (counterfactual.h).
+)doc")
+      .def_property_readonly(
           "pipeline", [](const CounterfactualSampler& s) { return s.pipeline(); },
           "The PipelineConfig (a copy).")
       .def_property_readonly(

@@ -55,7 +55,8 @@ std::optional<UpdateStatus> update_status_arg(const py::handle& obj) {
 
 py::tuple config_state(const DiagnoserConfig& c) {
   return py::make_tuple(c.tau, c.weight_floor, c.outlier_weight, c.test_noise, c.density,
-                        c.kl_draws, c.weigh_update_status, c.admissible_torques, c.cumulative);
+                        c.kl_draws, c.weigh_update_status, c.admissible_torques, c.cumulative,
+                        c.count_likelihood);
 }
 
 DiagnoserConfig config_from_state(const py::tuple& t) {
@@ -69,6 +70,7 @@ DiagnoserConfig config_from_state(const py::tuple& t) {
   c.weigh_update_status = t[6].cast<bool>();
   c.admissible_torques = torques_arg(t[7]);
   c.cumulative = t[8].cast<bool>();
+  c.count_likelihood = t[9].cast<bool>();
   c.validate();
   return c;
 }
@@ -159,10 +161,11 @@ unpickling run validate(), so a refused value changes nothing.
       .def(py::init([](double tau, double weight_floor, double outlier_weight,
                        const py::object& test_noise, DensityModel density, int kl_draws,
                        bool weigh_update_status, const py::object& admissible_torques,
-                       bool cumulative) {
+                       bool cumulative, bool count_likelihood) {
              DiagnoserConfig c;
              c.tau = tau;
              c.cumulative = cumulative;
+             c.count_likelihood = count_likelihood;
              c.weight_floor = weight_floor;
              c.outlier_weight = outlier_weight;
              if (!test_noise.is_none()) c.test_noise = test_noise_arg(test_noise);
@@ -181,6 +184,7 @@ unpickling run validate(), so a refused value changes nothing.
            py::arg("kl_draws") = defaults.kl_draws,
            py::arg("weigh_update_status") = defaults.weigh_update_status,
            py::arg("admissible_torques") = py::none(), py::arg("cumulative") = defaults.cumulative,
+           py::arg("count_likelihood") = defaults.count_likelihood,
            R"doc(Parameters
 ----------
 tau : float
@@ -202,6 +206,9 @@ admissible_torques : (K, 3) array_like, optional
     The admissible torques of the ED (body frame, N m); None or K = 0: the applied torque.
 cumulative : bool
     Page's CUSUM on each log likelihood ratio (True) or the paper's test of one step (False).
+count_likelihood : bool
+    Whether the feature-count test is weighed by the draws' counts with their blur losses left
+    random (True; the Gaussian density only) or by its Student t like the other tests.
 )doc")
       .def_property(
           "tau", [](const DiagnoserConfig& c) { return c.tau; },
@@ -235,9 +242,13 @@ cumulative : bool
           "cumulative", [](const DiagnoserConfig& c) { return c.cumulative; },
           validated_setter(&DiagnoserConfig::cumulative),
           "Page's CUSUM on each log likelihood ratio, or one step's test (False).")
+      .def_property(
+          "count_likelihood", [](const DiagnoserConfig& c) { return c.count_likelihood; },
+          validated_setter(&DiagnoserConfig::count_likelihood),
+          "Whether the feature count is weighed with the draws' blur losses left random.")
       .def("validate", &DiagnoserConfig::validate,
            "Raise CffdiError naming the field that is out of range.")
-      .def(cffdi::bindings::checked_state_pickle("DiagnoserConfig", 9, &config_state,
+      .def(cffdi::bindings::checked_state_pickle("DiagnoserConfig", 10, &config_state,
                                                  &config_from_state))
       .def("__repr__", [](const DiagnoserConfig& c) {
         std::ostringstream s;
@@ -247,7 +258,8 @@ cumulative : bool
           << ", kl_draws=" << c.kl_draws
           << ", weigh_update_status=" << (c.weigh_update_status ? "True" : "False")
           << ", admissible_torques=" << c.admissible_torques.rows()
-          << ", cumulative=" << (c.cumulative ? "True" : "False") << ")";
+          << ", cumulative=" << (c.cumulative ? "True" : "False")
+          << ", count_likelihood=" << (c.count_likelihood ? "True" : "False") << ")";
         return s.str();
       });
 

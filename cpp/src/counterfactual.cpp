@@ -476,9 +476,44 @@ State CounterfactualSampler::estimate_next(const ProjectedLandmarks& truth,
   return update.state;
 }
 
+void CounterfactualSampler::record_count(bool own, const Detections& detections,
+                                         const std::vector<int>& associated,
+                                         FeatureCount& count) const {
+  count.lost = 0;
+  count.loss_probability.clear();
+  if (!own) return;
+  // Every detected landmark went to its own prediction. A kept landmark that the association
+  // does not predict is never associated, blurred or not: only the predicted ones' odds count.
+  std::vector<double>& odds = count.loss_probability;
+  int predicted = 0;
+  for (std::size_t k = 0; k < exposed_.ids.size(); ++k) {
+    if (!association_next_.pixel(exposed_.ids[k]).allFinite()) continue;
+    ++predicted;
+    odds.push_back(exposed_.loss_probability[k]);
+  }
+  if (std::all_of(odds.begin(), odds.end(), [](double q) { return q == 0.0; })) {
+    odds.clear();
+    return;
+  }
+  // A predicted landmark the blur took counts only when no clutter or spurious detection took
+  // its place (exposed_.ids is in increasing order).
+  int detected = 0;
+  int replaced = 0;
+  for (std::size_t j = 0; j < detections.truth_landmark.size(); ++j) {
+    if (detections.truth_landmark[j] >= 0) {
+      ++detected;
+    } else if (associated[j] >= 0 && std::binary_search(exposed_.ids.begin(), exposed_.ids.end(),
+                                                        associated[j])) {
+      ++replaced;
+    }
+  }
+  count.lost = predicted - detected - replaced;
+}
+
 void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torque,
                                      const Eigen::Vector3d& sun, std::mt19937_64& rng,
-                                     Eigen::MatrixXd& out, Eigen::VectorXi& verdicts) {
+                                     Eigen::MatrixXd& out, Eigen::VectorXi& verdicts,
+                                     std::vector<FeatureCount>& counts) {
   const int n = config_.samples;
   const ReliabilityContext context{&candidate_, &camera_};
   // Set here rather than once, so that a copied sampler reads its own records.
@@ -495,6 +530,7 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
   const double fastest_spin = config_.severity_high * kSevereSpinRate;
   out.resize(n, registry_.size());
   verdicts.resize(n);
+  counts.resize(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     const auto iu = static_cast<std::size_t>(i);
     const double severity =
@@ -568,7 +604,7 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
       next = &spun_next_;
     }
     if (!prev_detected) detected_prev = detect_projected(*prev, camera_, detection, fault, rng);
-    Detections detected_next = detect_projected(*next, camera_, detection, fault, rng);
+    Detections detected_next = detect_projected(*next, camera_, detection, fault, rng, &exposed_);
     if (!prev_detected) associate_frame(detected_prev, association_prev_, associated_prev_);
     const bool pose_ok = associate_frame(detected_next, association_next_, associated_next_);
     UpdateStatus verdict = UpdateStatus::Skipped;
@@ -576,6 +612,10 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
         *next, detected_next, associated_next_, pose_ok, fault.window,
         next == &projected_next_[iu] ? &pose_terms(iu) : nullptr, rng, verdict);
     verdicts[i] = static_cast<int>(verdict);
+    // Before the clutter joins: whether every detected landmark went to its own prediction.
+    const bool own = std::equal(detected_next.truth_landmark.begin(),
+                                detected_next.truth_landmark.end(), associated_next_.begin(),
+                                [](int truth, int match) { return truth < 0 || truth == match; });
     if (clutter_probability_ > 0.0) {
       add_clutter(association_prev_, nullptr, nullptr, nullptr, detected_prev, associated_prev_,
                   rng);
@@ -583,6 +623,7 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
                   detected_next, associated_next_, rng);
     }
     fill_record(records_[0], std::move(detected_prev), associated_prev_, estimate_prev_, 0.0);
+    record_count(own, detected_next, associated_next_, counts[iu]);
     fill_record(records_[1], std::move(detected_next), associated_next_, estimate, t1);
     out.row(i) = registry_.evaluate(window_, context).transpose();
   }
@@ -596,7 +637,8 @@ Eigen::MatrixXd CounterfactualSampler::sample(const State& x_prev_estimate,
   draw_belief(x_prev_estimate, covariance, torque, sun, history, rng);
   Eigen::MatrixXd out;
   verdicts_.resize(1);
-  evaluate(kind, torque, sun, rng, out, verdicts_[0]);
+  counts_.resize(1);
+  evaluate(kind, torque, sun, rng, out, verdicts_[0], counts_[0]);
   return out;
 }
 
@@ -608,8 +650,9 @@ std::vector<Eigen::MatrixXd> CounterfactualSampler::sample_all(
   draw_belief(x_prev_estimate, covariance, torque, sun, history, rng);
   std::vector<Eigen::MatrixXd> out(hypotheses.size());
   verdicts_.resize(hypotheses.size());
+  counts_.resize(hypotheses.size());
   for (std::size_t h = 0; h < hypotheses.size(); ++h) {
-    evaluate(hypotheses[h], torque, sun, rng, out[h], verdicts_[h]);
+    evaluate(hypotheses[h], torque, sun, rng, out[h], verdicts_[h], counts_[h]);
   }
   return out;
 }

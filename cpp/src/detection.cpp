@@ -152,8 +152,12 @@ std::vector<int> detectable_landmarks(const LandmarkMap& map, const PinholeCamer
 
 Detections detect_projected(const ProjectedLandmarks& projected, const PinholeCamera& camera,
                             const GeometricDetectionConfig& config, const FaultScenario& fault,
-                            std::mt19937_64& rng) {
+                            std::mt19937_64& rng, BlurExposed* exposed) {
   check_fault_inputs(config, fault);
+  if (exposed != nullptr) {
+    exposed->ids.clear();
+    exposed->loss_probability.clear();
+  }
   const bool damage = fault.kind == FaultKind::SensorDamage;
   const bool lens = has_lens(fault);
 
@@ -185,6 +189,10 @@ Detections detect_projected(const ProjectedLandmarks& projected, const PinholeCa
   for (Eigen::Index k = 0; k < n_projected; ++k) {
     const Eigen::Vector2d pixel = projected.pixels.row(k).transpose();
     if (!selected(fault, lens, projected.brightness[k], pixel)) continue;
+    if (exposed != nullptr) {
+      exposed->ids.push_back(projected.ids[static_cast<std::size_t>(k)]);
+      exposed->loss_probability.push_back(blur ? 1.0 - projected.blur_survival[k] : 0.0);
+    }
     // Lost with probability 1 - exp(-streak / scale), i.e. kept when u < exp(...).
     if (blur && unit(rng) >= projected.blur_survival[k]) continue;
     Eigen::Vector2d noisy = pixel;

@@ -1,6 +1,10 @@
 #include "cffdi/diagnoser.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <numeric>
+#include <string>
 #include <utility>
 
 #include "cffdi/error.h"
@@ -167,6 +171,15 @@ Diagnoser::Diagnoser(CounterfactualSampler sampler, std::vector<FaultKind> hypot
   candidates_.resize(static_cast<std::size_t>(controls));
   candidate_models_.reserve(static_cast<std::size_t>(controls));
   log_likelihoods_.resize(static_cast<Eigen::Index>(h));
+
+  if (config_.count_likelihood && config_.density == DensityModel::Gaussian) {
+    const std::vector<std::string> names = sampler_.registry().names();
+    const std::string count_name = make_feature_count_test()->name();
+    for (std::size_t t = 0; t < names.size(); ++t) {
+      if (names[t] == count_name) count_test_ = static_cast<Eigen::Index>(t);
+    }
+    if (count_test_ >= 0) count_scale_ = sampler_.registry().scales()[count_test_];
+  }
 }
 
 void Diagnoser::scale(Eigen::MatrixXd& samples) const {
@@ -265,7 +278,12 @@ void Diagnoser::weigh(const Eigen::VectorXd& observed, std::optional<int> verdic
     if (seen[static_cast<std::size_t>(d)] == End::Inside) inside.push_back(d);
   }
   const auto& statuses = sampler_.last_update_statuses();
+  std::vector<Eigen::Index> all_tests(static_cast<std::size_t>(tests));
+  std::iota(all_tests.begin(), all_tests.end(), Eigen::Index{0});
+  std::vector<Eigen::Index> all_rows;
   for (std::size_t j = 0; j < samples_.samples.size(); ++j) {
+    all_rows.resize(static_cast<std::size_t>(samples_.samples[j].rows()));
+    std::iota(all_rows.begin(), all_rows.end(), Eigen::Index{0});
     const Eigen::MatrixXd& draws = samples_.samples[j];
     const auto count = static_cast<double>(draws.rows());
     std::vector<Eigen::Index> same;
@@ -278,11 +296,11 @@ void Diagnoser::weigh(const Eigen::VectorXd& observed, std::optional<int> verdic
     }
     double l = 0.0;
     if (same.empty()) {
-      // No draw has the outcome: every test by the density of all draws (the Gaussian fitted in
-      // sample_hypotheses), and the verdict by its own count.
-      l = config_.density == DensityModel::Gaussian
+      // No draw has the outcome: every test by the density of all draws, and the verdict by
+      // its own count.
+      l = count_test_ < 0 && config_.density == DensityModel::Gaussian
               ? predictive_log_density(models_[j], static_cast<int>(draws.rows()), observed)
-              : density_log_likelihood(draws, observed);
+              : tests_log_likelihood(j, all_rows, all_tests, observed);
       if (verdict.has_value()) {
         const auto hits = static_cast<double>((statuses[j].array() == *verdict).count());
         l += std::log((hits + 1.0) / (count + 3.0));
@@ -290,9 +308,7 @@ void Diagnoser::weigh(const Eigen::VectorXd& observed, std::optional<int> verdic
     } else {
       l = std::log((static_cast<double>(same.size()) + 1.0) / (count + 2.0));
       if (!inside.empty()) {
-        const Eigen::MatrixXd fit = same.size() >= 2 ? Eigen::MatrixXd(draws(same, inside))
-                                                     : Eigen::MatrixXd(draws(Eigen::all, inside));
-        l += density_log_likelihood(fit, observed(inside));
+        l += tests_log_likelihood(j, same.size() >= 2 ? same : all_rows, inside, observed);
       }
     }
     log_likelihoods_[static_cast<Eigen::Index>(j)] = l;
@@ -306,6 +322,95 @@ double Diagnoser::density_log_likelihood(const Eigen::MatrixXd& draws,
   }
   const double h = scott_factor(static_cast<int>(draws.rows()), static_cast<int>(draws.cols()));
   return fit_kde(draws, h, 1.0 / (h * h)).log_density(point.transpose())(0);
+}
+
+double Diagnoser::tests_log_likelihood(std::size_t j, const std::vector<Eigen::Index>& rows,
+                                       const std::vector<Eigen::Index>& tests,
+                                       const Eigen::VectorXd& observed) {
+  const Eigen::MatrixXd& draws = samples_.samples[j];
+  const auto counted = std::find(tests.begin(), tests.end(), count_test_);
+  if (count_test_ < 0 || counted == tests.end()) {
+    return density_log_likelihood(draws(rows, tests), observed(tests));
+  }
+  std::vector<Eigen::Index> others(tests.begin(), counted);
+  others.insert(others.end(), counted + 1, tests.end());
+  const double rest =
+      others.empty() ? 0.0 : density_log_likelihood(draws(rows, others), observed(others));
+  return rest + count_log_likelihood(j, rows, observed[count_test_]);
+}
+
+double Diagnoser::count_log_likelihood(std::size_t j, const std::vector<Eigen::Index>& rows,
+                                       double observed) {
+  const Eigen::MatrixXd& draws = samples_.samples[j];
+  const auto& counts = sampler_.last_feature_counts()[j];
+  const Eigen::Index t = count_test_;
+  const double eps = config_.test_noise[t];
+  const double c = count_scale_;
+  // Each draw's distribution of r1 (in units of eps_r): its own value, or s1 + lost - L over
+  // the Poisson-binomial L of its blur losses.
+  count_values_.clear();
+  count_masses_.clear();
+  count_offsets_.assign(1, 0);
+  std::vector<double> means;
+  means.reserve(rows.size());
+  for (const Eigen::Index i : rows) {
+    const auto& count = counts[static_cast<std::size_t>(i)];
+    const double own = draws(i, t);
+    if (count.loss_probability.empty()) {
+      count_values_.push_back(own);
+      count_masses_.push_back(1.0);
+    } else {
+      // The draw's count s1 from its r1 = 1 - tanh(s1 / c1).
+      const double full = std::round(c * std::atanh(1.0 - own * eps)) + count.lost;
+      const auto& q = count.loss_probability;
+      loss_pmf_.assign(q.size() + 1, 0.0);
+      loss_pmf_[0] = 1.0;
+      for (std::size_t k = 0; k < q.size(); ++k) {
+        for (std::size_t m = k + 1; m > 0; --m) {
+          loss_pmf_[m] = loss_pmf_[m] * (1.0 - q[k]) + loss_pmf_[m - 1] * q[k];
+        }
+        loss_pmf_[0] *= 1.0 - q[k];
+      }
+      for (std::size_t m = 0; m < loss_pmf_.size() && static_cast<double>(m) <= full; ++m) {
+        if (!(loss_pmf_[m] > 0.0)) continue;
+        count_values_.push_back((1.0 - std::tanh((full - static_cast<double>(m)) / c)) / eps);
+        count_masses_.push_back(loss_pmf_[m]);
+      }
+    }
+    count_offsets_.push_back(count_values_.size());
+    double mean = 0.0;
+    double mass = 0.0;
+    for (std::size_t k = count_offsets_[count_offsets_.size() - 2]; k < count_values_.size(); ++k) {
+      mean += count_masses_[k] * count_values_[k];
+      mass += count_masses_[k];
+    }
+    means.push_back(mean / mass);
+  }
+  // The draws' own spread (of their means) is what 30 draws sample of the hypothesis' causes;
+  // it is smoothed by Scott's factor, as a kernel density of the means would be, and the test's
+  // noise is added.
+  const double n = static_cast<double>(rows.size());
+  double spread = 0.0;
+  if (rows.size() >= 2) {
+    double mean = 0.0;
+    for (const double m : means) mean += m;
+    mean /= n;
+    for (const double m : means) spread += (m - mean) * (m - mean);
+    spread /= n - 1.0;
+  }
+  const double h = scott_factor(static_cast<int>(rows.size()), 1);
+  const double variance = 1.0 + h * h * spread;
+  const double log_norm = -0.5 * std::log(2.0 * M_PI * variance);
+  double log_mix = -std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < count_values_.size(); ++k) {
+    const double z = observed - count_values_[k];
+    log_mix = log_add_exp(log_mix, std::log(count_masses_[k]) + log_norm - 0.5 * z * z / variance);
+  }
+  log_mix -= std::log(n);
+  const Eigen::MatrixXd column = draws(rows, std::vector<Eigen::Index>{t});
+  const Eigen::VectorXd point = Eigen::VectorXd::Constant(1, observed);
+  const double smooth = density_log_likelihood(column, point);
+  return log_add_exp(std::log(n) + log_mix, smooth) - std::log(n + 1.0);
 }
 
 Eigen::VectorXd Diagnoser::fault_information(std::mt19937_64& rng) {

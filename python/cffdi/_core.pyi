@@ -2268,6 +2268,17 @@ class CounterfactualSampler:
         The healthy IlluminationWindow (a copy).
         """
     @property
+    def last_feature_counts(self) -> list:
+        """
+        Each draw's feature count at frame k with its blur losses left random, from the last sample or sample_all call.
+        
+        A list with one list per hypothesis of one (lost, loss_probability) tuple per draw: the kept
+        landmarks the draw's blur took (without a clutter match in their place), and per kept landmark
+        its chance of being lost to the blur, a (K,) float array. An empty array: the draw's count is
+        its own (a wrong match, a kept landmark the association does not predict, or no blur); else
+        the count is s1 + lost - L, L the Poisson-binomial number of losses (counterfactual.h).
+        """
+    @property
     def last_update_statuses(self) -> list[typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"]]:
         """
         The EKF's verdict on each draw's pose at frame k in the last sample or sample_all call.
@@ -2882,7 +2893,7 @@ class DiagnoserConfig:
     """
     def __getstate__(self) -> tuple:
         ...
-    def __init__(self, *, tau: typing.SupportsFloat | typing.SupportsIndex = 100000.0, weight_floor: typing.SupportsFloat | typing.SupportsIndex = 1e-12, outlier_weight: typing.SupportsFloat | typing.SupportsIndex = 1e-09, test_noise: typing.Any = None, density: DensityModel = ..., kl_draws: typing.SupportsInt | typing.SupportsIndex = 200, weigh_update_status: bool = True, admissible_torques: typing.Any = None, cumulative: bool = True) -> None:
+    def __init__(self, *, tau: typing.SupportsFloat | typing.SupportsIndex = 100000.0, weight_floor: typing.SupportsFloat | typing.SupportsIndex = 1e-12, outlier_weight: typing.SupportsFloat | typing.SupportsIndex = 1e-09, test_noise: typing.Any = None, density: DensityModel = ..., kl_draws: typing.SupportsInt | typing.SupportsIndex = 200, weigh_update_status: bool = True, admissible_torques: typing.Any = None, cumulative: bool = True, count_likelihood: bool = True) -> None:
         """
         Parameters
         ----------
@@ -2905,6 +2916,9 @@ class DiagnoserConfig:
             The admissible torques of the ED (body frame, N m); None or K = 0: the applied torque.
         cumulative : bool
             Page's CUSUM on each log likelihood ratio (True) or the paper's test of one step (False).
+        count_likelihood : bool
+            Whether the feature-count test is weighed by the draws' counts with their blur losses left
+            random (True; the Gaussian density only) or by its Student t like the other tests.
         """
     def __repr__(self) -> str:
         ...
@@ -2921,6 +2935,14 @@ class DiagnoserConfig:
         """
     @admissible_torques.setter
     def admissible_torques(self, arg1: numpy.typing.ArrayLike) -> None:
+        ...
+    @property
+    def count_likelihood(self) -> bool:
+        """
+        Whether the feature count is weighed with the draws' blur losses left random.
+        """
+    @count_likelihood.setter
+    def count_likelihood(self, arg1: bool) -> None:
         ...
     @property
     def cumulative(self) -> bool:

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <random>
@@ -288,12 +289,16 @@ TEST_F(DiagnoserTests, LogLikelihoodsAreTheOutcomesCountTheDensityInsideAndTheOu
   // A lost track: no feature associated (r1 = 1, r4 = r5 = 0), none stationary, no pose.
   Eigen::VectorXd lost(6);
   lost << 1.0, 0.0, 0.3, 0.0, 0.0, 0.2;
-  // With the default outlier weight, and one small enough that no likelihood falls below it.
-  DiagnoserConfig tiny;
+  // With the default outlier weight, and one small enough that no likelihood falls below it;
+  // r1 by its Student t as every other test (its count likelihood: the test below, and
+  // tests/python/test_diagnoser.py against the sampler's counts).
+  DiagnoserConfig plain;
+  plain.count_likelihood = false;
+  DiagnoserConfig tiny = plain;
   tiny.outlier_weight = 1e-300;
   int shared = 0, unshared = 0;
   for (const auto& [r, v] : {std::pair{damaged, verdict}, std::pair{lost, UpdateStatus::Skipped}}) {
-    for (const DiagnoserConfig& c : {DiagnoserConfig{}, tiny}) {
+    for (const DiagnoserConfig& c : {plain, tiny}) {
       Diagnoser d(sampler(), kAll, c);
       std::mt19937_64 rng(21);
       std::mt19937_64 copy = rng;
@@ -411,3 +416,64 @@ TEST_F(DiagnoserTests, TheVerdictWeighsOnlyWhenGivenAndWeighed) {
 }
 
 }  // namespace
+
+namespace {
+
+// The truth's count at frame k from a point belief at x (no fault, no torque): the detections of
+// x propagated over the frame, thrown `throws` times.
+std::vector<double> truth_count_frequencies(const cffdi::LandmarkMap& map,
+                                            const cffdi::PinholeCamera& camera,
+                                            const cffdi::Dynamics& dynamics,
+                                            const cffdi::PipelineConfig& pipeline,
+                                            const Eigen::Vector3d& sun, State x, int throws) {
+  const CounterfactualConfig frame;
+  for (int s = 0; s < frame.steps_per_frame; ++s) {
+    x = dynamics.step(x, Eigen::Vector3d::Zero(), frame.dt);
+  }
+  std::mt19937_64 rng(5);
+  std::vector<double> frequency(static_cast<std::size_t>(map.size()) + 1, 0.0);
+  for (int t = 0; t < throws; ++t) {
+    const auto d = cffdi::detect_geometric(map, camera, x, sun, pipeline.detection, {}, rng);
+    frequency[static_cast<std::size_t>(d.pixels.rows())] += 1.0 / throws;
+  }
+  return frequency;
+}
+
+}  // namespace
+
+// A frame whose blur took a few more features than most: its likelihood under δ0 follows the
+// chance of those losses, which the truth's own detections measure, where a density fitted to
+// one throw of each draw's losses scores its tail by their sample spread.
+TEST_F(DiagnoserTests, AFeatureCountIsWeighedByTheChanceOfItsBlurLosses) {
+  // A sparser map, whose count r1 resolves (at 80 features tanh has saturated), and a body
+  // rate whose 0.04 s streaks (about 0.04 px) take some 4 % of the features a frame.
+  map = cffdi::testing::fibonacci_sphere_map(200, kRadius);
+  State slewing = x;
+  slewing[cffdi::kRate + 0] = 1e-3;
+  const Covariance point = Covariance::Zero();
+  const std::vector<double> p =
+      truth_count_frequencies(map, camera, dynamics, pipeline, sun, slewing, 40000);
+  const auto mode = static_cast<int>(std::max_element(p.begin(), p.end()) - p.begin());
+  std::mt19937_64 world(3);
+  CounterfactualSampler truth = sampler(1);
+  Eigen::VectorXd r = truth.sample(slewing, point, torque, FaultKind::None, sun, world).row(0);
+  const auto r1 = [](int n) { return 1.0 - std::tanh(n / 15.0); };
+  const auto log_likelihood = [&](const DiagnoserConfig& c, int n) {
+    Diagnoser d(sampler(), kAll, c);
+    std::mt19937_64 rng(4);
+    r[0] = r1(n);
+    return d.step(slewing, point, torque, r, sun, rng).log_likelihoods[0];
+  };
+  DiagnoserConfig t_only;
+  t_only.count_likelihood = false;
+  for (const int lost : {2, 3}) {
+    const int n = mode - lost;
+    ASSERT_GT(p[static_cast<std::size_t>(n)], 2e-3) << n;  // measured to a few per cent
+    const double expected = std::log(p[static_cast<std::size_t>(n)] / p[static_cast<std::size_t>(mode)]);
+    const double got = log_likelihood({}, n) - log_likelihood({}, mode);
+    const double smooth = log_likelihood(t_only, n) - log_likelihood(t_only, mode);
+    EXPECT_NEAR(got, expected, 0.25) << lost;
+    // The Student t of the draws alone: 4.9 and 9.9 nats against the truth's 1.8 and 3.3.
+    EXPECT_LT(smooth, expected - 2.0) << lost;
+  }
+}

@@ -50,6 +50,39 @@ def _kde_log_density(scaled: Array, point: Array) -> float:
     return float(logsumexp(terms) - np.log(n))
 
 
+def _count_log_density(
+    column: Array, counts: list, rows: Array, observed: float, eps: float, c: float
+) -> float:
+    """r1 by the draws' counts with their blur losses left random (diagnoser.h, "the count"):
+    each draw's Poisson-binomial losses, or its own count, under a kernel of the unit noise plus
+    Scott's factor times the draws' means' spread, mixed with the Student t fitted to the draws
+    as one pseudo-draw against len(rows)."""
+    values, masses, means = [], [], []
+    for i in rows:
+        lost, odds = counts[i]
+        own = column[i]
+        if len(odds) == 0:
+            v, p = np.array([own]), np.ones(1)
+        else:
+            pmf = np.ones(1)
+            for q in odds:
+                pmf = np.convolve(pmf, [1.0 - q, q])
+            full = round(c * np.arctanh(1.0 - own * eps)) + lost
+            m = np.arange(len(pmf))
+            keep = (m <= full) & (pmf > 0.0)
+            v, p = (1.0 - np.tanh((full - m[keep]) / c)) / eps, pmf[keep]
+        values.append(v)
+        masses.append(p)
+        means.append(np.sum(p * v) / np.sum(p))
+    n = len(rows)
+    spread = np.var(means, ddof=1) if n >= 2 else 0.0
+    scale = np.sqrt(1.0 + n ** (-2.0 / 5.0) * spread)
+    v, p = np.concatenate(values), np.concatenate(masses)
+    log_mix = logsumexp(np.log(p) + stats.norm.logpdf(observed, v, scale)) - np.log(n)
+    smooth = _gaussian_log_density(column[rows, None], np.array([observed]))
+    return float(np.logaddexp(np.log(n) + log_mix, smooth) - np.log(n + 1.0))
+
+
 def _kl_diagonal(p: tuple[Array, Array], q: tuple[Array, Array]) -> float:
     (mp, vp), (mq, vq) = p, q
     return float(0.5 * np.sum(vp / vq + (mq - mp) ** 2 / vq - 1.0 + np.log(vq / vp)))
@@ -65,33 +98,48 @@ class _Reference:
         self.sums = np.zeros(faults)  # Page's CUSUM of each log ratio, over undeclared steps too
         self.declared = False
 
-    def log_likelihoods(self, draws: list[Array], verdicts: list[Array], r: Array, verdict: int):
+    def log_likelihoods(
+        self, draws: list[Array], verdicts: list[Array], counts: list, r: Array, verdict: int
+    ):
         scaled = [d / self.noise for d in draws]
-        density = (
-            _gaussian_log_density
-            if self.config.density == DensityModel.Gaussian
-            else _kde_log_density
-        )
+        gaussian = self.config.density == DensityModel.Gaussian
+        counted = gaussian and self.config.count_likelihood
+
+        def density(d: Array, tests: Array, count_draws: list) -> float:
+            """The tests `tests` (a mask) of draws d, r1 by its count when it is weighed so."""
+            fit = _gaussian_log_density if gaussian else _kde_log_density
+            if not (counted and tests[0]):
+                return fit(d[:, tests] / self.noise[tests], r[tests] / self.noise[tests])
+            rest = tests.copy()
+            rest[0] = False
+            scaled_r1 = d[:, 0] / self.noise[0]
+            total = _count_log_density(
+                scaled_r1, count_draws, np.arange(len(d)), r[0] / self.noise[0], self.noise[0], 15.0
+            )
+            if rest.any():
+                total += fit(d[:, rest] / self.noise[rest], r[rest] / self.noise[rest])
+            return total
+
         # The frame's outcome (each test at 0, at 1 or inside, and the verdict) by its count,
         # then the tests inside under the draws of that outcome (all draws if only one); an
         # outcome no draw has: every test's density over all draws, and the verdict's count.
         ends = np.where(r == 0.0, 0, np.where(r == 1.0, 2, 1))
         inside = ends == 1
         ell = []
-        for d, v in zip(draws, verdicts, strict=True):
+        for d, v, c in zip(draws, verdicts, counts, strict=True):
             v = np.asarray(v).ravel()
             same = np.all(np.where(d == 0.0, 0, np.where(d == 1.0, 2, 1)) == ends, axis=1)
             same &= v == verdict
             if not same.any():
                 ell.append(
-                    density(d / self.noise, r / self.noise)
+                    density(d, np.ones(len(r), dtype=bool), c)
                     + np.log((np.sum(v == verdict) + 1.0) / (len(v) + 3.0))
                 )
                 continue
-            fit = d[same] if same.sum() >= 2 else d
+            rows = np.flatnonzero(same) if same.sum() >= 2 else np.arange(len(d))
             ell.append(
                 np.log((same.sum() + 1.0) / (len(d) + 2.0))
-                + density(fit[:, inside] / self.noise[inside], r[inside] / self.noise[inside])
+                + (density(d[rows], inside, [c[i] for i in rows]) if inside.any() else 0.0)
             )
         eps = self.config.outlier_weight
         log_outlier = np.log(eps) + np.sum(np.log(self.noise))
@@ -160,7 +208,7 @@ def test_steps_equal_a_numpy_computation_from_the_same_draws(
             step.consecutive_rejections,
         )
         ell, scaled = reference.log_likelihoods(
-            draws, sampler.last_update_statuses, step.r, verdict
+            draws, sampler.last_update_statuses, sampler.last_feature_counts, step.r, verdict
         )
         declared, isolated, weights = reference.step(ell)
         np.testing.assert_allclose(got.log_likelihoods, ell, rtol=1e-11, atol=1e-11)

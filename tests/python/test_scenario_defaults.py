@@ -61,6 +61,7 @@ FROM_CORE = {
     "fdi.density": _core.DiagnoserConfig().density.name,
     "fdi.tau": _core.DiagnoserConfig().tau,
     "fdi.cumulative": _core.DiagnoserConfig().cumulative,
+    "fdi.count_likelihood": _core.DiagnoserConfig().count_likelihood,
     "fdi.test_noise": _core.DiagnoserConfig().test_noise,
     "fdi.weight_floor": _core.DiagnoserConfig().weight_floor,
     "fdi.outlier_weight": _core.DiagnoserConfig().outlier_weight,

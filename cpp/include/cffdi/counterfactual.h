@@ -65,6 +65,18 @@
 // The gate's verdict on each draw's pose (accepted, rejected, skipped) is kept beside r
 // (last_update_statuses): the pipeline reports its own verdict at k, which is what tells a spin
 // the filter rejects from a scene that merely shows fewer features.
+// The feature count at k with its blur losses left random. A draw's detections are one throw of
+// each kept landmark's blur loss, and r1 is a function of the associated count alone. Scored by
+// its one throw, a count has the spread that 30 draws show, with the tail that they miss: a
+// healthy frame that loses three features to a chance of 1 % each (the pitted body: P = 0.4 %)
+// lies beyond every δ0 draw, and δ3, whose windows spread the count, took it by 12 nats. So each
+// draw also reports its loss odds (last_feature_counts): when its association paired every
+// detected landmark with its own prediction, its count is s1 + lost - L, L the Poisson-binomial
+// number of losses of the odds of the kept landmarks that the association predicts (one it
+// does not predict is never associated, blurred or not), `lost` those its throw lost and no
+// clutter replaced. Otherwise (a wrong match, a spin that has left the gates) the count is the
+// draw's own, as before. Left out: the clutter that would have matched a landmark which the
+// blur did not take (counted as in the draw's throw).
 // Left out, with their effect: RANSAC (the pose comes from the correctly associated detections,
 // which RANSAC's inliers approximate, and the support test stands in for its consensus) and the
 // per-step commanded torques (the filter here predicts under their mean over the frame).
@@ -238,6 +250,16 @@ class CounterfactualSampler {
   // observed by the pipeline alongside r (FrameResult::update).
   const std::vector<Eigen::VectorXi>& last_update_statuses() const { return verdicts_; }
 
+  // Each draw's feature count at frame k with its blur losses left random (see "The feature
+  // count" above), one vector per hypothesis of the last sample / sample_all call.
+  struct FeatureCount {
+    int lost = 0;  // kept landmarks this draw's blur took, without a clutter match
+    // Per kept landmark that the association predicts, its chance of being lost to the blur;
+    // empty when the draw's count is its own (a wrong match, or no blur).
+    std::vector<double> loss_probability;
+  };
+  const std::vector<std::vector<FeatureCount>>& last_feature_counts() const { return counts_; }
+
   const LandmarkMap& map() const { return map_; }
   const PinholeCamera& camera() const { return camera_; }
   const Dynamics& dynamics() const { return dynamics_; }
@@ -258,7 +280,13 @@ class CounterfactualSampler {
                    const PipelineHistory& history, std::mt19937_64& rng);
   // N x D draws under `kind` from the current belief_ / healthy_next_.
   void evaluate(FaultKind kind, const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
-                std::mt19937_64& rng, Eigen::MatrixXd& out, Eigen::VectorXi& verdicts);
+                std::mt19937_64& rng, Eigen::MatrixXd& out, Eigen::VectorXi& verdicts,
+                std::vector<FeatureCount>& counts);
+  // The draw's count record at k (see "The feature count"), from exposed_, whether the
+  // association paired every detected landmark with its own prediction (`own`), and the
+  // frame's detections and associations, clutter included.
+  void record_count(bool own, const Detections& detections, const std::vector<int>& associated,
+                    FeatureCount& count) const;
   // Fills candidate_ from map_ for the current belief_ / healthy_next_.
   void select_candidates(const Eigen::Vector3d& sun);
   // Fills visibility_prev_ / visibility_next_ for candidate_ from the caster, if there is one.
@@ -337,6 +365,8 @@ class CounterfactualSampler {
   std::vector<int> clutter_ids_;
   Eigen::Matrix<double, Eigen::Dynamic, 3> pose_points_;  // the detected landmarks' p_C
   std::vector<Eigen::VectorXi> verdicts_;
+  std::vector<std::vector<FeatureCount>> counts_;
+  BlurExposed exposed_;  // the kept landmarks of the draw's frame k
   FrameRecord records_[2];
   std::vector<const FrameRecord*> window_;
 };

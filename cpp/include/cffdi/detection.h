@@ -69,8 +69,16 @@ void project_landmarks(const LandmarkMap& map, const PinholeCamera& camera, cons
 // InvalidArgument for a non-finite x or one that differs beyond the rate.
 void set_projected_rate(ProjectedLandmarks& projected, const State& x,
                         const PinholeCamera& camera, const GeometricDetectionConfig& config);
+// The landmarks the fault's selection kept before the blur drew its losses, and each one's
+// chance of being lost to it (1 - blur_survival; 0 without exposure), in projected order: what
+// the counterfactual model needs to weigh a feature count with its blur losses left random.
+struct BlurExposed {
+  std::vector<int> ids;
+  std::vector<double> loss_probability;
+};
+// `exposed`, if given, is filled (reusing its storage) with the landmarks the selection kept.
 Detections detect_projected(const ProjectedLandmarks& projected, const PinholeCamera& camera,
                             const GeometricDetectionConfig& config, const FaultScenario& fault,
-                            std::mt19937_64& rng);
+                            std::mt19937_64& rng, BlurExposed* exposed = nullptr);
 
 }  // namespace cffdi

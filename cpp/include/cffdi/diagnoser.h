@@ -40,6 +40,20 @@
 //               outcome the model never reaches (r2 = 0 under δ2, whose draws all see stuck
 //               pixels) keeps the density's verdict on how far the draws are from it, which a
 //               count of 30 caps at log 32 = 3.5 nats;
+//   the count   with the Gaussian density, the feature-count test of the registry
+//               ("feature_count", r1 = 1 - tanh(s1 / c1)) is weighed by the draws' counts with
+//               their blur losses left random (counterfactual.h, last_feature_counts): over the
+//               draws D that score the tests inside, p(r1) = (|D| m + t) / (|D| + 1), m the
+//               mean over D of each draw's count distribution (its Poisson-binomial blur losses,
+//               or its own count) convolved with N(0, 1 + h² s²), s² the variance of the draws'
+//               mean r1 and h Scott's factor for |D| draws in one dimension (a kernel density of
+//               what the draws' causes spread, a window or a severity, with the blur's chance
+//               exact within each draw), t the Student t above fitted to D, the defensive part
+//               of a Dirichlet-process predictive whose base is the smooth fit (one pseudo-draw
+//               against |D|). The t alone scored a count by the spread of 30 throws of each
+//               draw's losses: a healthy frame that loses three features to a 1 % chance each
+//               (the pitted body, P = 0.4 %) lay beyond every δ0 draw, and δ3 took it by up to
+//               12 nats, as a false alarm (count_likelihood; docs/counterfactual.md);
 //   outliers    every density is mixed with a uniform component over [0, 1]^D in units of r,
 //               ℓ_j <- logaddexp(log(1 - ε) + ℓ_j, log ε + Σ_d log eps_r,d), ε = outlier_weight,
 //               so that a frame no hypothesis explains (the one after a filter restart, whose
@@ -138,6 +152,10 @@ struct DiagnoserConfig {
   int kl_draws = 200;
   // Whether the EKF's verdict on the frame's pose weighs as evidence.
   bool weigh_update_status = true;
+  // Whether the feature-count test is weighed by the draws' counts with their blur losses left
+  // random (see "the count" above; the Gaussian density only, and only with a registry that
+  // holds the feature-count test); false scores it by the Student t like every other test.
+  bool count_likelihood = true;
   // The admissible torques U of the ED (K x 3, body frame, N m); empty: the applied torque.
   Eigen::Matrix<double, Eigen::Dynamic, 3> admissible_torques;
 
@@ -220,6 +238,14 @@ class Diagnoser {
   End end_of(double scaled, Eigen::Index test) const;
   // log p(point) under the density model fitted to `draws` (both in units of eps_r).
   double density_log_likelihood(const Eigen::MatrixXd& draws, const Eigen::VectorXd& point) const;
+  // log p of the observed tests `tests` (in units of eps_r) under hypothesis j's draws `rows`:
+  // the density model's, with the feature count by the count likelihood when it applies.
+  double tests_log_likelihood(std::size_t j, const std::vector<Eigen::Index>& rows,
+                              const std::vector<Eigen::Index>& tests,
+                              const Eigen::VectorXd& observed);
+  // log p(r1) of "the count" above, the observation and the draws in units of eps_r.
+  double count_log_likelihood(std::size_t j, const std::vector<Eigen::Index>& rows,
+                              double observed);
   // The ED of eq. (ED) at the belief into ed_: δ_0 of samples_ without admissible torques, else
   // the δ_0 draws at each admissible torque, each from a copy of `common` (so every torque sees
   // the belief draws of samples_, and no caller's generator advances).
@@ -247,6 +273,14 @@ class Diagnoser {
   std::vector<GaussianModel> candidate_models_;
   EffectDistribution ed_;
   Eigen::VectorXd log_likelihoods_;
+  // The feature-count test's index in the registry (-1: not weighed by its count) and c1.
+  Eigen::Index count_test_ = -1;
+  double count_scale_ = 1.0;
+  std::vector<double> loss_pmf_;  // a draw's Poisson-binomial number of blur losses
+  // The count likelihood's draws: values of r1 (units of eps_r) and their masses, per draw
+  // from count_offsets_[i] to count_offsets_[i + 1].
+  std::vector<double> count_values_, count_masses_;
+  std::vector<std::size_t> count_offsets_;
 };
 
 }  // namespace cffdi

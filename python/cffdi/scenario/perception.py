@@ -208,6 +208,13 @@ class FdiConfig:
         " tested against tau, so that a fault that favours its hypothesis by a few nats in"
         " every frame is declared; false: the paper's test of one frame's ratio.",
     )
+    count_likelihood: bool = setting(
+        DIAGNOSER.count_likelihood,
+        "Weigh the feature count r1 by each counterfactual draw's count with its blur losses"
+        " left random (a Poisson-binomial per draw, smoothed over the draws), so that a healthy"
+        " frame that loses a few features to the blur is scored by the chance of that loss;"
+        " false: r1 by its Student t like every other test. The Gaussian density only.",
+    )
     test_noise: Vec6 = setting(
         floats(DIAGNOSER.test_noise),
         "Standard deviation of each test's noise eps_r that the counterfactual model leaves out,"
