@@ -2273,10 +2273,10 @@ class CounterfactualSampler:
         Each draw's feature count at frame k with its blur losses left random, from the last sample or sample_all call.
         
         A list with one list per hypothesis of one (lost, loss_probability) tuple per draw: the kept
-        landmarks the draw's blur took (without a clutter match in their place), and per kept landmark
-        its chance of being lost to the blur, a (K,) float array. An empty array: the draw's count is
-        its own (a wrong match, a kept landmark the association does not predict, or no blur); else
-        the count is s1 + lost - L, L the Poisson-binomial number of losses (counterfactual.h).
+        landmarks that the association predicts and the draw's blur took (without a clutter match in
+        their place), and per such kept landmark its chance of being lost to the blur, a (K,) float
+        array. An empty array: the draw's count is its own (a wrong match, or no blur); else the count
+        is s1 + lost - L, L the Poisson-binomial number of losses (counterfactual.h).
         """
     @property
     def last_update_statuses(self) -> list[typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"]]:
