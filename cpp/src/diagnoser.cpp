@@ -347,19 +347,15 @@ double Diagnoser::count_log_likelihood(std::size_t j, const std::vector<Eigen::I
   const double eps = config_.test_noise[t];
   const double c = count_scale_;
   // Each draw's distribution of r1 (in units of eps_r): its own value, or s1 + lost - L over
-  // the Poisson-binomial L of its blur losses.
+  // the Poisson-binomial L of its blur losses; and each draw's mean.
   count_values_.clear();
   count_masses_.clear();
-  count_offsets_.assign(1, 0);
-  std::vector<double> means;
-  means.reserve(rows.size());
+  count_means_.clear();
   for (const Eigen::Index i : rows) {
     const auto& count = counts[static_cast<std::size_t>(i)];
     const double own = draws(i, t);
-    if (count.loss_probability.empty()) {
-      count_values_.push_back(own);
-      count_masses_.push_back(1.0);
-    } else {
+    double mean = own;
+    if (!count.loss_probability.empty()) {
       // The draw's count s1 from its r1 = 1 - tanh(s1 / c1).
       const double full = std::round(c * std::atanh(1.0 - own * eps)) + count.lost;
       const auto& q = count.loss_probability;
@@ -371,20 +367,22 @@ double Diagnoser::count_log_likelihood(std::size_t j, const std::vector<Eigen::I
         }
         loss_pmf_[0] *= 1.0 - q[k];
       }
+      double weighted = 0.0;
+      double mass = 0.0;
       for (std::size_t m = 0; m < loss_pmf_.size() && static_cast<double>(m) <= full; ++m) {
         if (!(loss_pmf_[m] > 0.0)) continue;
-        count_values_.push_back((1.0 - std::tanh((full - static_cast<double>(m)) / c)) / eps);
+        const double value = (1.0 - std::tanh((full - static_cast<double>(m)) / c)) / eps;
+        count_values_.push_back(value);
         count_masses_.push_back(loss_pmf_[m]);
+        weighted += loss_pmf_[m] * value;
+        mass += loss_pmf_[m];
       }
+      mean = weighted / mass;
+    } else {
+      count_values_.push_back(own);
+      count_masses_.push_back(1.0);
     }
-    count_offsets_.push_back(count_values_.size());
-    double mean = 0.0;
-    double mass = 0.0;
-    for (std::size_t k = count_offsets_[count_offsets_.size() - 2]; k < count_values_.size(); ++k) {
-      mean += count_masses_[k] * count_values_[k];
-      mass += count_masses_[k];
-    }
-    means.push_back(mean / mass);
+    count_means_.push_back(mean);
   }
   // The draws' own spread (of their means) is what 30 draws sample of the hypothesis' causes;
   // it is smoothed by Scott's factor, as a kernel density of the means would be, and the test's
@@ -392,10 +390,10 @@ double Diagnoser::count_log_likelihood(std::size_t j, const std::vector<Eigen::I
   const double n = static_cast<double>(rows.size());
   double spread = 0.0;
   if (rows.size() >= 2) {
-    double mean = 0.0;
-    for (const double m : means) mean += m;
-    mean /= n;
-    for (const double m : means) spread += (m - mean) * (m - mean);
+    double centre = 0.0;
+    for (const double m : count_means_) centre += m;
+    centre /= n;
+    for (const double m : count_means_) spread += (m - centre) * (m - centre);
     spread /= n - 1.0;
   }
   const double h = scott_factor(static_cast<int>(rows.size()), 1);

@@ -277,10 +277,9 @@ class Diagnoser {
   Eigen::Index count_test_ = -1;
   double count_scale_ = 1.0;
   std::vector<double> loss_pmf_;  // a draw's Poisson-binomial number of blur losses
-  // The count likelihood's draws: values of r1 (units of eps_r) and their masses, per draw
-  // from count_offsets_[i] to count_offsets_[i + 1].
-  std::vector<double> count_values_, count_masses_;
-  std::vector<std::size_t> count_offsets_;
+  // The count likelihood's draws: values of r1 (units of eps_r) and their masses, and each
+  // draw's mean.
+  std::vector<double> count_values_, count_masses_, count_means_;
 };
 
 }  // namespace cffdi
