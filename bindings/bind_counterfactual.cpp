@@ -328,6 +328,18 @@ array. An empty array: the draw's count is its own (a wrong match, or no blur); 
 is s1 + lost - L, L the Poisson-binomial number of losses (counterfactual.h).
 )doc")
       .def_property_readonly(
+          "last_coincidence_chances",
+          cffdi::bindings::guarded(&CounterfactualSampler::last_coincidence_chances,
+                                   "CounterfactualSampler"),
+          R"doc(Each draw's expected number of stationary coincidences at frame k beyond its own throw, from the last sample or sample_all call.
+
+A list with one (N,) float array per hypothesis: over the landmarks detected in both frames,
+the chance that the detector's pixel noise puts the frame-k detection within the
+stationary-pixels test's tolerance of the frame k-1 one (counterfactual.h, "The stationary
+detections"). Zeros without a stationary-pixels test, a zero tolerance or a noise-free
+detector.
+)doc")
+      .def_property_readonly(
           "pipeline", [](const CounterfactualSampler& s) { return s.pipeline(); },
           "The PipelineConfig (a copy).")
       .def_property_readonly(

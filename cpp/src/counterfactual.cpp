@@ -76,6 +76,9 @@ CounterfactualSampler::CounterfactualSampler(LandmarkMap map, const PinholeCamer
               "registry's window is "
                   << registry_.window());
   CFFDI_CHECK(registry_.size() >= 1, "the reliability registry has no tests");
+  if (const auto stationary = registry_.stationary_pixels()) {
+    stationary_tolerance_px_ = stationary->tolerance_px;
+  }
   CFFDI_CHECK(map_.size() >= 1, "the landmark map is empty");
   CFFDI_CHECK(std::isfinite(healthy_.low) && std::isfinite(healthy_.high) &&
                   healthy_.low < healthy_.high,
@@ -510,10 +513,42 @@ void CounterfactualSampler::record_count(bool own, const Detections& detections,
   count.lost = predicted - detected - replaced;
 }
 
+double CounterfactualSampler::coincidence_chance(const ProjectedLandmarks& prev,
+                                                 const ProjectedLandmarks& next,
+                                                 const Detections& detected_prev,
+                                                 const Detections& detected_next,
+                                                 double sigma_px) const {
+  if (!(sigma_px > 0.0)) return 0.0;
+  // The difference of two detections is N(d, 2 σ² I): its density at 0 times the disc's area.
+  const double variance = 2.0 * sigma_px * sigma_px;
+  const double tol = stationary_tolerance_px_;
+  const double peak = tol * tol / (2.0 * variance);
+  // Detected landmarks come in projected order (increasing id), spurious ones (-1) after.
+  const auto row = [](const ProjectedLandmarks& p, int id) -> Eigen::Index {
+    const auto it = std::lower_bound(p.ids.begin(), p.ids.end(), id);
+    return it != p.ids.end() && *it == id ? it - p.ids.begin() : -1;
+  };
+  double chance = 0.0;
+  std::size_t j = 0;
+  const std::vector<int>& before = detected_prev.truth_landmark;
+  for (const int id : detected_next.truth_landmark) {
+    if (id < 0) continue;
+    while (j < before.size() && before[j] >= 0 && before[j] < id) ++j;
+    if (j >= before.size() || before[j] != id) continue;
+    const Eigen::Index a = row(prev, id);
+    const Eigen::Index b = row(next, id);
+    if (a < 0 || b < 0) continue;
+    const double d2 = (next.pixels.row(b) - prev.pixels.row(a)).squaredNorm();
+    chance += peak * std::exp(-0.5 * d2 / variance);
+  }
+  return chance;
+}
+
 void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torque,
                                      const Eigen::Vector3d& sun, std::mt19937_64& rng,
                                      Eigen::MatrixXd& out, Eigen::VectorXi& verdicts,
-                                     std::vector<FeatureCount>& counts) {
+                                     std::vector<FeatureCount>& counts,
+                                     Eigen::VectorXd& coincidences) {
   const int n = config_.samples;
   const ReliabilityContext context{&candidate_, &camera_};
   // Set here rather than once, so that a copied sampler reads its own records.
@@ -531,6 +566,7 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
   out.resize(n, registry_.size());
   verdicts.resize(n);
   counts.resize(static_cast<std::size_t>(n));
+  coincidences.setZero(n);
   for (int i = 0; i < n; ++i) {
     const auto iu = static_cast<std::size_t>(i);
     const double severity =
@@ -605,6 +641,11 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
     }
     if (!prev_detected) detected_prev = detect_projected(*prev, camera_, detection, fault, rng);
     Detections detected_next = detect_projected(*next, camera_, detection, fault, rng, &exposed_);
+    if (stationary_tolerance_px_ > 0.0) {
+      coincidences[i] = coincidence_chance(
+          *prev, *next, detected_prev, detected_next,
+          detection.localisation_noise_px(fault.window.low, fault.window.high));
+    }
     if (!prev_detected) associate_frame(detected_prev, association_prev_, associated_prev_);
     const bool pose_ok = associate_frame(detected_next, association_next_, associated_next_);
     UpdateStatus verdict = UpdateStatus::Skipped;
@@ -638,7 +679,8 @@ Eigen::MatrixXd CounterfactualSampler::sample(const State& x_prev_estimate,
   Eigen::MatrixXd out;
   verdicts_.resize(1);
   counts_.resize(1);
-  evaluate(kind, torque, sun, rng, out, verdicts_[0], counts_[0]);
+  coincidences_.resize(1);
+  evaluate(kind, torque, sun, rng, out, verdicts_[0], counts_[0], coincidences_[0]);
   return out;
 }
 
@@ -651,8 +693,10 @@ std::vector<Eigen::MatrixXd> CounterfactualSampler::sample_all(
   std::vector<Eigen::MatrixXd> out(hypotheses.size());
   verdicts_.resize(hypotheses.size());
   counts_.resize(hypotheses.size());
+  coincidences_.resize(hypotheses.size());
   for (std::size_t h = 0; h < hypotheses.size(); ++h) {
-    evaluate(hypotheses[h], torque, sun, rng, out[h], verdicts_[h], counts_[h]);
+    evaluate(hypotheses[h], torque, sun, rng, out[h], verdicts_[h], counts_[h],
+             coincidences_[h]);
   }
   return out;
 }

@@ -180,6 +180,12 @@ Diagnoser::Diagnoser(CounterfactualSampler sampler, std::vector<FaultKind> hypot
     }
     if (count_test_ >= 0) count_scale_ = sampler_.registry().scales()[count_test_];
   }
+  if (const auto stationary = sampler_.registry().stationary_pixels()) {
+    if (stationary->tolerance_px > 0.0) {
+      stationary_test_ = stationary->index;
+      stationary_scale_ = sampler_.registry().scales()[stationary_test_];
+    }
+  }
 }
 
 void Diagnoser::scale(Eigen::MatrixXd& samples) const {
@@ -271,48 +277,85 @@ Diagnoser::End Diagnoser::end_of(double scaled, Eigen::Index test) const {
 
 void Diagnoser::weigh(const Eigen::VectorXd& observed, std::optional<int> verdict) {
   const Eigen::Index tests = observed.size();
-  std::vector<End> seen(static_cast<std::size_t>(tests));
-  std::vector<Eigen::Index> inside;
+  Outcome outcome;
+  outcome.seen.resize(static_cast<std::size_t>(tests));
   for (Eigen::Index d = 0; d < tests; ++d) {
-    seen[static_cast<std::size_t>(d)] = end_of(observed[d], d);
-    if (seen[static_cast<std::size_t>(d)] == End::Inside) inside.push_back(d);
+    outcome.seen[static_cast<std::size_t>(d)] = end_of(observed[d], d);
+    if (outcome.seen[static_cast<std::size_t>(d)] == End::Inside) outcome.inside.push_back(d);
   }
-  const auto& statuses = sampler_.last_update_statuses();
-  std::vector<Eigen::Index> all_tests(static_cast<std::size_t>(tests));
-  std::iota(all_tests.begin(), all_tests.end(), Eigen::Index{0});
-  std::vector<Eigen::Index> all_rows;
+  outcome.verdict = verdict;
   for (std::size_t j = 0; j < samples_.samples.size(); ++j) {
-    all_rows.resize(static_cast<std::size_t>(samples_.samples[j].rows()));
-    std::iota(all_rows.begin(), all_rows.end(), Eigen::Index{0});
     const Eigen::MatrixXd& draws = samples_.samples[j];
-    const auto count = static_cast<double>(draws.rows());
-    std::vector<Eigen::Index> same;
-    for (Eigen::Index i = 0; i < draws.rows(); ++i) {
-      bool match = !verdict.has_value() || statuses[j][i] == *verdict;
-      for (Eigen::Index d = 0; match && d < tests; ++d) {
-        match = end_of(draws(i, d), d) == seen[static_cast<std::size_t>(d)];
-      }
-      if (match) same.push_back(i);
-    }
-    double l = 0.0;
-    if (same.empty()) {
-      // No draw has the outcome: every test by the density of all draws, and the verdict by
-      // its own count.
-      l = count_test_ < 0 && config_.density == DensityModel::Gaussian
-              ? predictive_log_density(models_[j], static_cast<int>(draws.rows()), observed)
-              : tests_log_likelihood(j, all_rows, all_tests, observed);
-      if (verdict.has_value()) {
-        const auto hits = static_cast<double>((statuses[j].array() == *verdict).count());
-        l += std::log((hits + 1.0) / (count + 3.0));
-      }
-    } else {
-      l = std::log((static_cast<double>(same.size()) + 1.0) / (count + 2.0));
-      if (!inside.empty()) {
-        l += tests_log_likelihood(j, same.size() >= 2 ? same : all_rows, inside, observed);
+    double l = outcome_log_likelihood(j, draws, &models_, observed, outcome);
+    if (stationary_test_ >= 0) {
+      // One chance coincidence more than each draw threw, with the draws' mean odds.
+      const double expected = sampler_.last_coincidence_chances()[j].mean();
+      if (expected > 0.0) {
+        shifted_ = draws;
+        const Eigen::Index t = stationary_test_;
+        const double unit = inverse_noise_[t];
+        for (Eigen::Index i = 0; i < shifted_.rows(); ++i) {
+          const double r = shifted_(i, t) / unit;
+          if (!(r < 1.0)) continue;
+          const double count = std::round(stationary_scale_ * std::atanh(r));
+          shifted_(i, t) = std::tanh((count + 1.0) / stationary_scale_) * unit;
+        }
+        const double more = outcome_log_likelihood(j, shifted_, nullptr, observed, outcome);
+        l = log_add_exp(-expected + l, std::log(-std::expm1(-expected)) + more);
       }
     }
     log_likelihoods_[static_cast<Eigen::Index>(j)] = l;
   }
+}
+
+double Diagnoser::outcome_log_likelihood(std::size_t j, const Eigen::MatrixXd& draws,
+                                         const std::vector<GaussianModel>* fitted,
+                                         const Eigen::VectorXd& observed,
+                                         const Outcome& outcome) {
+  const Eigen::Index tests = observed.size();
+  const auto& statuses = sampler_.last_update_statuses();
+  const auto count = static_cast<double>(draws.rows());
+  std::vector<Eigen::Index>& same = same_rows_;
+  same.clear();
+  for (Eigen::Index i = 0; i < draws.rows(); ++i) {
+    bool match = !outcome.verdict.has_value() || statuses[j][i] == *outcome.verdict;
+    for (Eigen::Index d = 0; match && d < tests; ++d) {
+      match = end_of(draws(i, d), d) == outcome.seen[static_cast<std::size_t>(d)];
+    }
+    if (match) same.push_back(i);
+  }
+  if (same.empty()) {
+    // No draw has the outcome: every test by the density of all draws, and the verdict by its
+    // own count.
+    all_rows_.resize(static_cast<std::size_t>(draws.rows()));
+    std::iota(all_rows_.begin(), all_rows_.end(), Eigen::Index{0});
+    all_tests_.resize(static_cast<std::size_t>(tests));
+    std::iota(all_tests_.begin(), all_tests_.end(), Eigen::Index{0});
+    double l = 0.0;
+    if (count_test_ < 0 && config_.density == DensityModel::Gaussian) {
+      l = fitted != nullptr ? predictive_log_density((*fitted)[j], static_cast<int>(count), observed)
+                            : predictive_log_density(diagonal_gaussian(draws),
+                                                     static_cast<int>(count), observed);
+    } else {
+      l = tests_log_likelihood(j, draws, all_rows_, all_tests_, observed);
+    }
+    if (outcome.verdict.has_value()) {
+      const auto hits = static_cast<double>((statuses[j].array() == *outcome.verdict).count());
+      l += std::log((hits + 1.0) / (count + 3.0));
+    }
+    return l;
+  }
+  double l = std::log((static_cast<double>(same.size()) + 1.0) / (count + 2.0));
+  if (!outcome.inside.empty()) {
+    if (same.size() < 2) {
+      all_rows_.resize(static_cast<std::size_t>(draws.rows()));
+      std::iota(all_rows_.begin(), all_rows_.end(), Eigen::Index{0});
+    }
+    // A copy: the count likelihood's own bookkeeping must not see same_rows_ change under it.
+    const std::vector<Eigen::Index> rows = same.size() >= 2 ? same : all_rows_;
+    l += tests_log_likelihood(j, draws, rows, outcome.inside, observed);
+  }
+  return l;
 }
 
 double Diagnoser::density_log_likelihood(const Eigen::MatrixXd& draws,
@@ -324,10 +367,10 @@ double Diagnoser::density_log_likelihood(const Eigen::MatrixXd& draws,
   return fit_kde(draws, h, 1.0 / (h * h)).log_density(point.transpose())(0);
 }
 
-double Diagnoser::tests_log_likelihood(std::size_t j, const std::vector<Eigen::Index>& rows,
+double Diagnoser::tests_log_likelihood(std::size_t j, const Eigen::MatrixXd& draws,
+                                       const std::vector<Eigen::Index>& rows,
                                        const std::vector<Eigen::Index>& tests,
                                        const Eigen::VectorXd& observed) {
-  const Eigen::MatrixXd& draws = samples_.samples[j];
   const auto counted = std::find(tests.begin(), tests.end(), count_test_);
   if (count_test_ < 0 || counted == tests.end()) {
     return density_log_likelihood(draws(rows, tests), observed(tests));
@@ -336,12 +379,11 @@ double Diagnoser::tests_log_likelihood(std::size_t j, const std::vector<Eigen::I
   others.insert(others.end(), counted + 1, tests.end());
   const double rest =
       others.empty() ? 0.0 : density_log_likelihood(draws(rows, others), observed(others));
-  return rest + count_log_likelihood(j, rows, observed[count_test_]);
+  return rest + count_log_likelihood(j, draws, rows, observed[count_test_]);
 }
 
-double Diagnoser::count_log_likelihood(std::size_t j, const std::vector<Eigen::Index>& rows,
-                                       double observed) {
-  const Eigen::MatrixXd& draws = samples_.samples[j];
+double Diagnoser::count_log_likelihood(std::size_t j, const Eigen::MatrixXd& draws,
+                                       const std::vector<Eigen::Index>& rows, double observed) {
   const auto& counts = sampler_.last_feature_counts()[j];
   const Eigen::Index t = count_test_;
   const double eps = config_.test_noise[t];

@@ -103,6 +103,7 @@ class StationaryPixelsTest final : public ReliabilityTest {
  public:
   explicit StationaryPixelsTest(double tolerance_px) : tolerance_(tolerance_px) {}
   std::string name() const override { return "stationary_pixels"; }
+  double tolerance_px() const { return tolerance_; }
   double statistic(const std::vector<const FrameRecord*>& window,
                    const ReliabilityContext&) const override {
     const FrameRecord& k = current(window);
@@ -340,6 +341,16 @@ std::vector<std::string> ReliabilityRegistry::names() const {
   out.reserve(tests_.size());
   for (const auto& t : tests_) out.push_back(t->name());
   return out;
+}
+
+std::optional<ReliabilityRegistry::StationaryPixels> ReliabilityRegistry::stationary_pixels()
+    const {
+  for (std::size_t t = 0; t < tests_.size(); ++t) {
+    if (const auto* test = dynamic_cast<const StationaryPixelsTest*>(tests_[t].get())) {
+      return StationaryPixels{static_cast<int>(t), test->tolerance_px()};
+    }
+  }
+  return std::nullopt;
 }
 
 Eigen::VectorXd ReliabilityRegistry::statistics(const std::vector<const FrameRecord*>& window,

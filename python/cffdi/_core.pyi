@@ -2268,6 +2268,17 @@ class CounterfactualSampler:
         The healthy IlluminationWindow (a copy).
         """
     @property
+    def last_coincidence_chances(self) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
+        """
+        Each draw's expected number of stationary coincidences at frame k beyond its own throw, from the last sample or sample_all call.
+        
+        A list with one (N,) float array per hypothesis: over the landmarks detected in both frames,
+        the chance that the detector's pixel noise puts the frame-k detection within the
+        stationary-pixels test's tolerance of the frame k-1 one (counterfactual.h, "The stationary
+        detections"). Zeros without a stationary-pixels test, a zero tolerance or a noise-free
+        detector.
+        """
+    @property
     def last_feature_counts(self) -> list:
         """
         Each draw's feature count at frame k with its blur losses left random, from the last sample or sample_all call.

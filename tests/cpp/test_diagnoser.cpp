@@ -308,9 +308,24 @@ TEST_F(DiagnoserTests, LogLikelihoodsAreTheOutcomesCountTheDensityInsideAndTheOu
       const double log_outlier = std::log(c.outlier_weight) + noise.log().sum();
       for (std::size_t j = 0; j < kAll.size(); ++j) {
         int same = 0;
-        const double l = reference_outcome_likelihood(
+        double l = reference_outcome_likelihood(
             draws[j], reference.last_update_statuses()[j], r, static_cast<int>(v), noise, &same);
         (same > 0 ? shared : unshared) += 1;
+        // And with one stationary coincidence more than each draw threw (r2 = tanh(s2 / 5)).
+        const double chances = reference.last_coincidence_chances()[j].mean();
+        ASSERT_GT(chances, 0.0);
+        Eigen::MatrixXd shifted = draws[j];
+        for (Eigen::Index i = 0; i < shifted.rows(); ++i) {
+          if (shifted(i, 1) < 1.0) {
+            shifted(i, 1) = std::tanh((std::round(5.0 * std::atanh(shifted(i, 1))) + 1.0) / 5.0);
+          }
+        }
+        int ignored = 0;
+        const double more = reference_outcome_likelihood(
+            shifted, reference.last_update_statuses()[j], r, static_cast<int>(v), noise, &ignored);
+        const double a = -chances + l;
+        const double b = std::log(-std::expm1(-chances)) + more;
+        l = std::max(a, b) + std::log1p(std::exp(-std::abs(a - b)));
         const double inlier = std::log(1.0 - c.outlier_weight) + l;
         const double expected = std::max(inlier, log_outlier) +
                                 std::log1p(std::exp(-std::abs(inlier - log_outlier)));
@@ -444,6 +459,52 @@ std::vector<double> truth_count_frequencies(const cffdi::LandmarkMap& map,
 // A frame whose blur took a few more features than most: its likelihood under δ0 follows the
 // chance of those losses, which the truth's own detections measure, where a density fitted to
 // one throw of each draw's losses scores its tail by their sample spread.
+TEST_F(DiagnoserTests, TheCoincidenceChancesAreTheDetectorsOwnFrequency) {
+  // A tolerance of 0.02 px (t << σ = 0.2 px still) makes the coincidences frequent enough to
+  // count: the draws' own throws of the detector's noise against the chances they report.
+  cffdi::ReliabilityConfig tests;
+  tests.stationary_tolerance_px = 0.02;
+  CounterfactualConfig config;
+  config.samples = 500;
+  CounterfactualSampler model(map, camera, dynamics, pipeline,
+                              cffdi::ReliabilityRegistry::paper(tests),
+                              cffdi::IlluminationWindow{}, config);
+  std::mt19937_64 rng(5);
+  double thrown = 0.0, expected = 0.0;
+  for (int call = 0; call < 8; ++call) {
+    const Eigen::MatrixXd r =
+        model.sample(x, Covariance::Zero(), torque, FaultKind::None, sun, rng);
+    for (Eigen::Index i = 0; i < r.rows(); ++i) thrown += std::round(5.0 * std::atanh(r(i, 1)));
+    expected += model.last_coincidence_chances().front().sum();
+  }
+  // About 0.2 a draw: 800 coincidences in 4,000 draws, a standard error of 3.5 %.
+  ASSERT_GT(expected, 200.0);
+  EXPECT_NEAR(thrown / expected, 1.0, 0.1) << thrown << " thrown, " << expected << " expected";
+  // Without a tolerance there is no chance to report.
+  tests.stationary_tolerance_px = 0.0;
+  CounterfactualSampler exact(map, camera, dynamics, pipeline,
+                              cffdi::ReliabilityRegistry::paper(tests),
+                              cffdi::IlluminationWindow{}, config);
+  exact.sample(x, Covariance::Zero(), torque, FaultKind::None, sun, rng);
+  EXPECT_EQ(exact.last_coincidence_chances().front().maxCoeff(), 0.0);
+}
+
+TEST_F(DiagnoserTests, AHealthyFrameWithAChanceCoincidenceStaysWithTheHealthyHypothesis) {
+  // One feature found within 0.001 px of its last place (s2 = 1) in a frame that is otherwise
+  // the healthy model's: δ0 pays the chance of it (log λ_0) and no fault explains it better.
+  std::mt19937_64 world(8);
+  auto [r, verdict] = observe(FaultKind::None, world);
+  ASSERT_EQ(r[1], 0.0);
+  r[1] = std::tanh(1.0 / 5.0);
+  Diagnoser d(sampler(), kAll, {});
+  std::mt19937_64 rng(9);
+  const DiagnosisStep s = d.step(x, covariance, torque, r, sun, rng, {}, verdict);
+  const double chance = d.sampler().last_coincidence_chances().front().mean();
+  EXPECT_GT(chance, 1e-5);
+  EXPECT_LT(s.max_log_likelihood_ratio, 0.0) << s.log_likelihoods.transpose();
+  EXPECT_FALSE(s.declared);
+}
+
 TEST_F(DiagnoserTests, AFeatureCountIsWeighedByTheChanceOfItsBlurLosses) {
   // A sparser map, whose count r1 resolves (at 80 features tanh has saturated), and a body
   // rate whose 0.04 s streaks (about 0.04 px) take some 4 % of the features a frame.

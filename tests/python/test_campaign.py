@@ -234,7 +234,11 @@ def test_overrides_apply_to_every_scenario_and_name_it(scenario_files, tmp_path,
     argv = ["campaign", *map(str, scenario_files), "--methods", "threshold", "--seeds", "1"]
     out = str(tmp_path / "set")
     assert main([*argv, "--out", out, "--no-progress", "--set", "fault.onset_s=2.5"]) == 0
-    rows = read_results(Path(out) / "results.csv")
+    # Rows are appended as the workers finish, in either order.
+    rows = sorted(
+        read_results(Path(out) / "results.csv"),
+        key=lambda r: r["scenario"] != SEVERE + "[fault.onset_s=2.5]",
+    )
     assert [r["scenario"] for r in rows] == [
         f"{SEVERE}[fault.onset_s=2.5]",
         f"{FAULT_FREE}[fault.onset_s=2.5]",

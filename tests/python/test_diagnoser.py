@@ -99,7 +99,13 @@ class _Reference:
         self.declared = False
 
     def log_likelihoods(
-        self, draws: list[Array], verdicts: list[Array], counts: list, r: Array, verdict: int
+        self,
+        draws: list[Array],
+        verdicts: list[Array],
+        counts: list,
+        coincidences: list[Array],
+        r: Array,
+        verdict: int,
     ):
         scaled = [d / self.noise for d in draws]
         gaussian = self.config.density == DensityModel.Gaussian
@@ -125,22 +131,33 @@ class _Reference:
         # outcome no draw has: every test's density over all draws, and the verdict's count.
         ends = np.where(r == 0.0, 0, np.where(r == 1.0, 2, 1))
         inside = ends == 1
-        ell = []
-        for d, v, c in zip(draws, verdicts, counts, strict=True):
-            v = np.asarray(v).ravel()
+
+        def outcome(d: Array, v: Array, c: list) -> float:
             same = np.all(np.where(d == 0.0, 0, np.where(d == 1.0, 2, 1)) == ends, axis=1)
             same &= v == verdict
             if not same.any():
-                ell.append(
-                    density(d, np.ones(len(r), dtype=bool), c)
-                    + np.log((np.sum(v == verdict) + 1.0) / (len(v) + 3.0))
+                return density(d, np.ones(len(r), dtype=bool), c) + np.log(
+                    (np.sum(v == verdict) + 1.0) / (len(v) + 3.0)
                 )
-                continue
             rows = np.flatnonzero(same) if same.sum() >= 2 else np.arange(len(d))
-            ell.append(
-                np.log((same.sum() + 1.0) / (len(d) + 2.0))
-                + (density(d[rows], inside, [c[i] for i in rows]) if inside.any() else 0.0)
+            return np.log((same.sum() + 1.0) / (len(d) + 2.0)) + (
+                density(d[rows], inside, [c[i] for i in rows]) if inside.any() else 0.0
             )
+
+        ell = []
+        for d, v, c, chances in zip(draws, verdicts, counts, coincidences, strict=True):
+            v = np.asarray(v).ravel()
+            ell.append(outcome(d, v, c))
+            expected = float(np.mean(chances))
+            if expected > 0.0:
+                # The stationary-pixels test (r2 = tanh(s2 / 5)) with one coincidence more.
+                shifted = d.copy()
+                below = shifted[:, 1] < 1.0
+                s2 = np.round(5.0 * np.arctanh(shifted[below, 1]))
+                shifted[below, 1] = np.tanh((s2 + 1.0) / 5.0)
+                ell[-1] = np.logaddexp(
+                    -expected + ell[-1], np.log(-np.expm1(-expected)) + outcome(shifted, v, c)
+                )
         eps = self.config.outlier_weight
         log_outlier = np.log(eps) + np.sum(np.log(self.noise))
         return np.logaddexp(np.log1p(-eps) + np.array(ell), log_outlier), scaled
@@ -208,7 +225,12 @@ def test_steps_equal_a_numpy_computation_from_the_same_draws(
             step.consecutive_rejections,
         )
         ell, scaled = reference.log_likelihoods(
-            draws, sampler.last_update_statuses, sampler.last_feature_counts, step.r, verdict
+            draws,
+            sampler.last_update_statuses,
+            sampler.last_feature_counts,
+            sampler.last_coincidence_chances,
+            step.r,
+            verdict,
         )
         declared, isolated, weights = reference.step(ell)
         np.testing.assert_allclose(got.log_likelihoods, ell, rtol=1e-11, atol=1e-11)

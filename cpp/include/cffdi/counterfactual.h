@@ -77,6 +77,18 @@
 // clutter replaced. Otherwise (a wrong match, a spin that has left the gates) the count is the
 // draw's own, as before. Left out: the clutter that would have matched a landmark which the
 // blur did not take (counted as in the draw's throw).
+// The stationary detections at k with the detector's chance coincidences left random. A
+// landmark detected in both frames lands within the stationary-pixels test's tolerance t of its
+// k-1 detection when the two pixel noises, N(0, σ² I) each (σ the detector's through the draw's
+// window), put their difference within t of minus its image motion d: a chance of
+// t² / (4 σ²) exp(-|d|² / (4 σ²)) for t << σ, about 6e-6 a feature at σ = 0.2 px and t = 1e-3 px.
+// The truth throws it about once in 3,000 frames of 30 features; 30 draws never do, and a
+// healthy frame with one such coincidence lay beyond every δ0 draw (r2 = 0) and went to δ2, as a
+// false alarm. So each draw also reports the sum of its landmarks' chances, the expected number
+// of coincidences its throw did not make (last_coincidence_chances; 0 without a stationary-pixels
+// test or without noise). Left out: coincidences between different landmarks' detections, and
+// between a stuck pixel and a feature (a pair's chance falls with the square of their distance
+// in units of σ).
 // Left out, with their effect: RANSAC (the pose comes from the correctly associated detections,
 // which RANSAC's inliers approximate, and the support test stands in for its consensus) and the
 // per-step commanded torques (the filter here predicts under their mean over the frame).
@@ -259,6 +271,10 @@ class CounterfactualSampler {
     std::vector<double> loss_probability;
   };
   const std::vector<std::vector<FeatureCount>>& last_feature_counts() const { return counts_; }
+  // Each draw's expected number of stationary coincidences at frame k beyond its own throw (see
+  // "The stationary detections" above), one vector of N per hypothesis of the last sample /
+  // sample_all call.
+  const std::vector<Eigen::VectorXd>& last_coincidence_chances() const { return coincidences_; }
 
   const LandmarkMap& map() const { return map_; }
   const PinholeCamera& camera() const { return camera_; }
@@ -281,7 +297,12 @@ class CounterfactualSampler {
   // N x D draws under `kind` from the current belief_ / healthy_next_.
   void evaluate(FaultKind kind, const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
                 std::mt19937_64& rng, Eigen::MatrixXd& out, Eigen::VectorXi& verdicts,
-                std::vector<FeatureCount>& counts);
+                std::vector<FeatureCount>& counts, Eigen::VectorXd& coincidences);
+  // The expected number of the detector's stationary coincidences of the landmarks detected in
+  // both frames (see "The stationary detections"), from their noise-free projections.
+  double coincidence_chance(const ProjectedLandmarks& prev, const ProjectedLandmarks& next,
+                            const Detections& detected_prev, const Detections& detected_next,
+                            double sigma_px) const;
   // The draw's count record at k (see "The feature count"), from exposed_, whether the
   // association paired every detected landmark with its own prediction (`own`), and the
   // frame's detections and associations, clutter included.
@@ -366,6 +387,8 @@ class CounterfactualSampler {
   Eigen::Matrix<double, Eigen::Dynamic, 3> pose_points_;  // the detected landmarks' p_C
   std::vector<Eigen::VectorXi> verdicts_;
   std::vector<std::vector<FeatureCount>> counts_;
+  std::vector<Eigen::VectorXd> coincidences_;
+  double stationary_tolerance_px_ = 0.0;  // the registry's stationary-pixels test's; 0: none
   BlurExposed exposed_;  // the kept landmarks of the draw's frame k
   FrameRecord records_[2];
   std::vector<const FrameRecord*> window_;

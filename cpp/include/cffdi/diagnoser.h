@@ -54,6 +54,16 @@
 //               draw's losses: a healthy frame that loses three features to a 1 % chance each
 //               (the pitted body, P = 0.4 %) lay beyond every δ0 draw, and δ3 took it by up to
 //               12 nats, as a false alarm (count_likelihood; docs/counterfactual.md);
+//   coincidences when the registry holds a stationary-pixels test with a tolerance, the frame is
+//               also weighed as one with a chance coincidence more than each draw threw
+//               (counterfactual.h, last_coincidence_chances): with λ_j the mean over δ_j's draws
+//               of their expected coincidences, ℓ_j <- logaddexp(-λ_j + ℓ_j, log(1 - e^-λ_j) +
+//               ℓ'_j), ℓ'_j the same weighing of the draws with s2 one higher (r2 = tanh((s2 + 1)
+//               / c2)). A healthy frame whose detector put one feature within 0.001 px of its
+//               place a frame before (about 6e-6 a feature at 0.2 px) lay beyond every δ0 draw,
+//               at r2 = 0, and δ2 took it as a false alarm (docs/counterfactual.md); with it, δ0
+//               pays log λ_0, about 8 nats. The draws' mean odds stand in for each draw's own
+//               (under one hypothesis they share the belief's motion);
 //   outliers    every density is mixed with a uniform component over [0, 1]^D in units of r,
 //               ℓ_j <- logaddexp(log(1 - ε) + ℓ_j, log ε + Σ_d log eps_r,d), ε = outlier_weight,
 //               so that a frame no hypothesis explains (the one after a filter restart, whose
@@ -240,12 +250,25 @@ class Diagnoser {
   double density_log_likelihood(const Eigen::MatrixXd& draws, const Eigen::VectorXd& point) const;
   // log p of the observed tests `tests` (in units of eps_r) under hypothesis j's draws `rows`:
   // the density model's, with the feature count by the count likelihood when it applies.
-  double tests_log_likelihood(std::size_t j, const std::vector<Eigen::Index>& rows,
+  double tests_log_likelihood(std::size_t j, const Eigen::MatrixXd& draws,
+                              const std::vector<Eigen::Index>& rows,
                               const std::vector<Eigen::Index>& tests,
                               const Eigen::VectorXd& observed);
   // log p(r1) of "the count" above, the observation and the draws in units of eps_r.
-  double count_log_likelihood(std::size_t j, const std::vector<Eigen::Index>& rows,
-                              double observed);
+  double count_log_likelihood(std::size_t j, const Eigen::MatrixXd& draws,
+                              const std::vector<Eigen::Index>& rows, double observed);
+  // The frame's outcome: where each test lies, the tests inside, and the verdict when weighed.
+  struct Outcome {
+    std::vector<End> seen;
+    std::vector<Eigen::Index> inside;
+    std::optional<int> verdict;
+  };
+  // ℓ_j of the observation under `draws` of hypothesis j (samples_ or their shift by one
+  // coincidence): its outcome by its count, then the tests inside. `fitted` holds the Gaussian
+  // fits of samples_, or is null for other draws.
+  double outcome_log_likelihood(std::size_t j, const Eigen::MatrixXd& draws,
+                                const std::vector<GaussianModel>* fitted,
+                                const Eigen::VectorXd& observed, const Outcome& outcome);
   // The ED of eq. (ED) at the belief into ed_: δ_0 of samples_ without admissible torques, else
   // the δ_0 draws at each admissible torque, each from a copy of `common` (so every torque sees
   // the belief draws of samples_, and no caller's generator advances).
@@ -280,6 +303,12 @@ class Diagnoser {
   // The count likelihood's draws: values of r1 (units of eps_r) and their masses, and each
   // draw's mean.
   std::vector<double> count_values_, count_masses_, count_means_;
+  // The stationary-pixels test's index (-1: its coincidences are not weighed) and c2, and a
+  // hypothesis' draws with one coincidence more.
+  Eigen::Index stationary_test_ = -1;
+  double stationary_scale_ = 1.0;
+  Eigen::MatrixXd shifted_;
+  std::vector<Eigen::Index> same_rows_, all_rows_, all_tests_;
 };
 
 }  // namespace cffdi

@@ -30,6 +30,7 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -103,6 +104,14 @@ class ReliabilityRegistry {
   int size() const { return static_cast<int>(tests_.size()); }
   std::vector<std::string> names() const;
   const Eigen::VectorXd& scales() const { return scales_; }
+  // The registry's stationary-pixels test (make_stationary_pixels_test), if it holds one: its
+  // index and tolerance, which the counterfactual model needs to weigh the detector's chance
+  // coincidences (counterfactual.h).
+  struct StationaryPixels {
+    int index = -1;
+    double tolerance_px = 0.0;
+  };
+  std::optional<StationaryPixels> stationary_pixels() const;
 
   // Raw statistics s and normalised r of a window (throws InvalidArgument for a window of the
   // wrong length or a context without map or camera).
