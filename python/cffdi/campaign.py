@@ -4,7 +4,9 @@ confusion matrices per severity and method (cffdi.confusion).
 
 An episode is identified by its key (scenario name, method, seed). Its row is appended to
 ``results.csv`` the moment it finishes, so a killed campaign keeps every finished episode and a
-rerun with the same output directory runs only the episodes missing from the file. The local
+rerun with the same output directory runs only the episodes missing from the file. Once every
+episode has finished, the file is rewritten in plan order (scenarios, methods, seeds as given),
+whatever order the workers finished in. The local
 pool's workers ignore Ctrl-C (the campaign stops them) and exit when the campaign's process
 dies, so that a killed campaign leaves no process behind.
 """
@@ -37,6 +39,7 @@ from cffdi.campaign_results import (
     read_results,
     row_key,
     summarise,
+    write_results,
     write_table,
 )
 from cffdi.episode import METHODS, run_episode
@@ -121,6 +124,7 @@ def run_campaign(
     for row in read_results(results_path):
         by_key.setdefault(row_key(row, results_path), row)
     rows = [by_key[episode.key] for episode in episodes]
+    write_results(results_path, rows)
     names = list(dict.fromkeys(episode.scenario.name for episode in episodes))
     table = summarise(rows, names, list(dict.fromkeys(methods)))
     from cffdi.confusion import write_confusion

@@ -191,6 +191,21 @@ def appender(path: Path) -> Iterator[Callable[[Row], None]]:
         yield append
 
 
+def write_results(path: Path, first: Sequence[Row]) -> None:
+    """Rewrite `path` with the rows `first` (a campaign's episodes, in plan order) ahead of the
+    rows of other campaigns that it holds, in their order, so that a campaign's results.csv is
+    the same whatever order its workers finished in. The new file replaces the old one whole,
+    so a kill leaves one or the other."""
+    ahead = {row_key(row, path) for row in first}
+    rest = [row for row in read_results(path) if row_key(row, path) not in ahead]
+    partial = path.with_name(path.name + ".partial")
+    with partial.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=COLUMNS, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows([*first, *rest])
+    partial.replace(path)
+
+
 def _drop_unfinished_line(path: Path) -> None:
     # A kill mid-write can leave a line without its newline; appending to it would merge two
     # rows into one bad row.

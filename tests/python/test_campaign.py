@@ -100,9 +100,11 @@ def test_rows_and_table_say_what_the_summaries_say(scenario_files, two_worker_ca
 
 
 def test_one_worker_gives_the_rows_of_two(scenario_files, two_worker_campaign, tmp_path) -> None:
-    two, _ = two_worker_campaign
+    two, out = two_worker_campaign
     one = run_campaign(scenario_files, METHODS, SEEDS, tmp_path, workers=1, progress=False)
     assert _without_timing(one.rows) == _without_timing(two.rows)
+    # Both files hold the episodes in plan order, however the two workers finished.
+    assert _without_timing(read_results(out / "results.csv")) == _without_timing(two.rows)
 
 
 def test_a_rerun_runs_only_the_missing_episodes(scenario_files, tmp_path, monkeypatch) -> None:
@@ -122,6 +124,8 @@ def test_a_rerun_runs_only_the_missing_episodes(scenario_files, tmp_path, monkey
     third = run_campaign(severe, ["threshold"], [2, 1, 0], tmp_path, progress=False)
     assert third.ran == []
     assert sorted(third.rows, key=lambda r: r["seed"]) == second.rows
+    # The file follows the last plan, whatever order the rows were written in.
+    assert [r["seed"] for r in read_results(tmp_path / "results.csv")] == ["2", "1", "0"]
 
 
 def test_a_row_cut_short_by_a_kill_is_dropped(scenario_files, two_worker_campaign) -> None:
@@ -234,11 +238,7 @@ def test_overrides_apply_to_every_scenario_and_name_it(scenario_files, tmp_path,
     argv = ["campaign", *map(str, scenario_files), "--methods", "threshold", "--seeds", "1"]
     out = str(tmp_path / "set")
     assert main([*argv, "--out", out, "--no-progress", "--set", "fault.onset_s=2.5"]) == 0
-    # Rows are appended as the workers finish, in either order.
-    rows = sorted(
-        read_results(Path(out) / "results.csv"),
-        key=lambda r: r["scenario"] != SEVERE + "[fault.onset_s=2.5]",
-    )
+    rows = read_results(Path(out) / "results.csv")
     assert [r["scenario"] for r in rows] == [
         f"{SEVERE}[fault.onset_s=2.5]",
         f"{FAULT_FREE}[fault.onset_s=2.5]",
