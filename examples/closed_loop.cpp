@@ -9,9 +9,9 @@
 // KIND is dynamic_scene, sensor_damage or visually_deprived, S in (0, 1] (1 severe, 0.35 mild).
 // The Diagnoser does not know either: its hypotheses take the library's severity prior.
 //
-// With --active the FDI is active (AF): while a fault is declared but no fault's weight has
-// reached kConfident, the MCTS planner (planner.h) plans at every FDI step and its perturbation
-// is added to the nominal torque over the next frame (a receding horizon: the plan holds each
+// With --active the FDI is active (AF): until a fault is declared and its weight has reached
+// kConfident, the MCTS planner (planner.h) plans at every FDI step and its perturbation is
+// added to the nominal torque over the next frame (a receding horizon: the plan holds each
 // edge for hold_frames frames, the loop replans at the next frame).
 //
 // Without a shape file the body is an icosphere with a few broad bumps, which hide and shadow
@@ -360,7 +360,7 @@ int main(int argc, char** argv) {
 
       perturbation.setZero();
       const bool confident = last.weights.size() > 0 && last.weights.maxCoeff() >= kConfident;
-      if (active && last.declared && !confident) {
+      if (active && !(last.declared && confident)) {
         const auto t0 = std::chrono::steady_clock::now();
         perturbation =
             planner.plan(diagnoser, belief, belief_covariance, sun, history).perturbation;

@@ -18,7 +18,6 @@ cmake --build build/asan -j "$JOBS"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build/asan --output-on-failure -j "$JOBS"
 ASAN_OPTIONS=detect_leaks=1 build/asan/examples/closed_loop 5 1 >/dev/null
-# Seed 5 of the mild dynamic scene is one whose active FDI plans (others isolate at once).
 ASAN_OPTIONS=detect_leaks=1 build/asan/examples/closed_loop --active --fault dynamic_scene \
   --severity 0.35 3 5 >/dev/null
 

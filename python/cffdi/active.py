@@ -2,14 +2,13 @@
 (the MCTS planner over EI, planner.h) or AB (a random admissible perturbation) adds over the
 next frame.
 
-When a method acts. It probes while a fault is declared and no hypothesis weight has reached
-``active.confidence``; otherwise the nominal controller flies alone (perturbation 0):
-
-- before any declaration, so that a healthy flight is never disturbed to look for a fault (the
-  declaration is the passive test's, the same for PF, AF and AB, and so are their false alarms);
-- once a weight reaches the confidence, the fault counts as isolated: what to do about it is
-  the recovery's business, and pointing comes first again. Should the evidence then turn and
-  the weight fall below the confidence, probing resumes.
+When a method acts. By default (``active.probe = "always"``) it probes from the FDI's start,
+as the paper's planner chooses every frame's control, until a fault is declared and a
+hypothesis weight has reached ``active.confidence``: the fault then counts as isolated, what to
+do about it is the recovery's business, and pointing comes first again. Should the evidence
+turn and the weight fall below the confidence, probing resumes. With ``"declared"`` it probes
+only while a fault is declared and not yet isolated so, and a healthy flight is never
+disturbed (its declarations, and false alarms, are then PF's).
 
 Both active methods weigh the evidence with the same C++ Diagnoser as PF; they differ from it,
 and from each other, only in the torque they apply. The planner sees the Diagnoser's weights

@@ -24,16 +24,20 @@ def _episode(repo_root, default_simulation, name: str, method: str, seed: int, *
     return sim, run_episode(sim, method=method, seed=seed, progress=False)
 
 
-def _probing(result: EpisodeResult, confidence: float) -> np.ndarray:
+def _probing(result: EpisodeResult, confidence: float, rule: str) -> np.ndarray:
+    """The steps after which the rule perturbs: those whose fault is not isolated with
+    confidence, and under "declared" only those with a declaration."""
     weights = result.rows[:, [result.columns.index(f"w{j}") for j in (1, 2, 3)]]
     steps = ~np.isnan(weights).any(axis=1)
     declared = result.column("fdi_detected") > 0.5
-    return steps & declared & (np.max(np.nan_to_num(weights), axis=1) < confidence)
+    sure = declared & (np.max(np.nan_to_num(weights), axis=1) >= confidence)
+    return steps & ~sure & (declared if rule == "declared" else True)
 
 
+@pytest.mark.parametrize("rule", ["always", "declared"])
 @pytest.mark.parametrize("method", ["active", "random"])
-def test_an_active_method_perturbs_only_while_a_declared_fault_is_unsure(
-    repo_root, default_simulation, method
+def test_an_active_method_perturbs_only_while_no_fault_is_isolated_with_confidence(
+    repo_root, default_simulation, method, rule
 ) -> None:
     sim, result = _episode(
         repo_root,
@@ -41,12 +45,15 @@ def test_an_active_method_perturbs_only_while_a_declared_fault_is_unsure(
         "case3_visually_deprived_severe",
         method,
         4,
-        **{"simulation.duration_s": 3.5, "active.simulations": 8},
+        **{"simulation.duration_s": 3.5, "active.simulations": 8, "active.probe": rule},
     )
     perturbed = np.any(result.rows[:, [result.columns.index(c) for c in PERTURBATION]] != 0, axis=1)
-    probing = _probing(result, sim.scenario.active.confidence)
+    probing = _probing(result, sim.scenario.active.confidence, rule)
     assert not np.any(perturbed & ~probing)
     assert np.any(probing), "this dark scene is declared and unsure for some steps"
+    if rule == "always":
+        onset = result.column("t_s") < sim.scenario.fault.onset_s - 1e-9
+        assert np.any(perturbed & onset), "the default rule probes a healthy scene too"
     # The perturbations are the admissible set's: about the camera's x and z, never y.
     assert np.all(result.column("perturbation_y_nm") == 0.0)
     limit = np.asarray(sim.dynamics.spacecraft.max_torque_nm)
@@ -58,8 +65,9 @@ def test_an_active_method_perturbs_only_while_a_declared_fault_is_unsure(
 def test_without_a_declaration_active_fdi_flies_and_weighs_as_pf(
     repo_root, default_simulation
 ) -> None:
-    # Fault-free: nothing is declared, so AF never perturbs and its Diagnoser sees PF's frames.
-    overrides = {"simulation.duration_s": 3.0}
+    # Fault-free and probing only once a fault is declared: nothing is, so AF never perturbs and
+    # its Diagnoser sees PF's frames.
+    overrides = {"simulation.duration_s": 3.0, "active.probe": "declared"}
     _, passive = _episode(repo_root, default_simulation, "fault_free", "passive", 3, **overrides)
     _, active = _episode(repo_root, default_simulation, "fault_free", "active", 3, **overrides)
     assert active.summary["detected_at_s"] is None

@@ -16,15 +16,17 @@ class ActiveConfig:
 
     confidence: float = setting(
         0.99,
-        "An active method perturbs while a fault is declared and no hypothesis weight has"
-        " reached this; the nominal controller flies alone before any declaration and after.",
+        "An active method perturbs while no declared fault has a hypothesis weight that has"
+        " reached this; the nominal controller flies alone once one has (and, with"
+        ' probe = "declared", before any declaration).',
         gt=0.0,
         le=1.0,
     )
     probe: Literal["declared", "always"] = setting(
-        "declared",
-        "When an active method perturbs (until a weight reaches the confidence): once a fault"
-        " is declared, or from the FDI's start.",
+        "always",
+        "When an active method perturbs (until a declared fault's weight reaches the"
+        " confidence): from the FDI's start, as the paper's planner does, or only once a fault"
+        " is declared, so that a healthy flight is never disturbed.",
         choices=("declared", "always"),
     )
     perturbation_levels: int = setting(
