@@ -220,21 +220,29 @@ Returns
           [](CounterfactualSampler& s, const ArrayLike& x, const ArrayLike& covariance,
              const ArrayLike& torque, const py::object& hypotheses, const ArrayLike& sun,
              std::mt19937_64& rng, int consecutive_rejections, double clutter_density_per_px2,
-             int frames_since_correction, const py::object& error_covariance) {
+             int frames_since_correction, const py::object& error_covariance,
+             const py::object& severities) {
             const BeliefArgs a = belief_args(x, covariance, torque, sun);
             const std::vector<FaultKind> h = cffdi::bindings::fault_kinds_arg(hypotheses, "hypotheses");
             const cffdi::PipelineHistory history = cffdi::bindings::history_arg(
                 consecutive_rejections, clutter_density_per_px2, frames_since_correction,
                 error_covariance);
+            std::vector<Eigen::VectorXd> given;
+            if (!severities.is_none()) {
+              for (const py::handle item : severities) {
+                given.push_back(cffdi::bindings::dynamic_vector_arg(item, "severities"));
+              }
+            }
             const BusyGuard busy(&s, "CounterfactualSampler");
             const BusyGuard busy_rng(&rng, "Rng");
             py::gil_scoped_release release;
-            return s.sample_all(a.x, a.covariance, a.torque, h, a.sun, rng, history);
+            return s.sample_all(a.x, a.covariance, a.torque, h, a.sun, rng, history, given);
           },
           py::arg("x_prev_estimate"), py::arg("covariance"), py::arg("torque"),
           py::arg("hypotheses"), py::arg("sun_direction"), py::arg("rng"),
           py::arg("consecutive_rejections") = 0, py::arg("clutter_density_per_px2") = 0.0,
           py::arg("frames_since_correction") = 0, py::arg("error_covariance") = py::none(),
+          py::arg("severities") = py::none(),
           (std::string(R"doc(Draws under each hypothesis, with common belief draws; releases the GIL.
 
 The N belief samples are drawn once and shared by every hypothesis, so the differences
@@ -251,6 +259,10 @@ clutter_density_per_px2 : float
 frames_since_correction : int
 error_covariance : (12, 12) array_like, optional
     As in sample.
+severities : sequence of (N,) array_like, optional
+    Per hypothesis, an empty array (the draws take their severities from the prior, stratified)
+    or one severity in [0, 1] per draw, which the draws take instead (Diagnoser.severity_posterior);
+    delta_0's must be empty.
 
 Returns
 -------
@@ -327,6 +339,11 @@ their place), and per such kept landmark its chance of being lost to the blur, a
 array. An empty array: the draw's count is its own (a wrong match, or no blur); else the count
 is s1 + lost - L, L the Poisson-binomial number of losses (counterfactual.h).
 )doc")
+      .def_property_readonly(
+          "last_severities",
+          cffdi::bindings::guarded(&CounterfactualSampler::last_severities, "CounterfactualSampler"),
+          "The severity each draw took, one (N,) array per hypothesis of the last sample or "
+          "sample_all call (zeros under delta_0).")
       .def_property_readonly(
           "last_coincidence_chances",
           cffdi::bindings::guarded(&CounterfactualSampler::last_coincidence_chances,

@@ -56,7 +56,7 @@ std::optional<UpdateStatus> update_status_arg(const py::handle& obj) {
 py::tuple config_state(const DiagnoserConfig& c) {
   return py::make_tuple(c.tau, c.weight_floor, c.outlier_weight, c.test_noise, c.density,
                         c.kl_draws, c.weigh_update_status, c.admissible_torques, c.cumulative,
-                        c.count_likelihood);
+                        c.count_likelihood, c.severity_posterior);
 }
 
 DiagnoserConfig config_from_state(const py::tuple& t) {
@@ -71,6 +71,7 @@ DiagnoserConfig config_from_state(const py::tuple& t) {
   c.admissible_torques = torques_arg(t[7]);
   c.cumulative = t[8].cast<bool>();
   c.count_likelihood = t[9].cast<bool>();
+  c.severity_posterior = t[10].cast<bool>();
   c.validate();
   return c;
 }
@@ -161,11 +162,12 @@ unpickling run validate(), so a refused value changes nothing.
       .def(py::init([](double tau, double weight_floor, double outlier_weight,
                        const py::object& test_noise, DensityModel density, int kl_draws,
                        bool weigh_update_status, const py::object& admissible_torques,
-                       bool cumulative, bool count_likelihood) {
+                       bool cumulative, bool count_likelihood, bool severity_posterior) {
              DiagnoserConfig c;
              c.tau = tau;
              c.cumulative = cumulative;
              c.count_likelihood = count_likelihood;
+             c.severity_posterior = severity_posterior;
              c.weight_floor = weight_floor;
              c.outlier_weight = outlier_weight;
              if (!test_noise.is_none()) c.test_noise = test_noise_arg(test_noise);
@@ -185,6 +187,7 @@ unpickling run validate(), so a refused value changes nothing.
            py::arg("weigh_update_status") = defaults.weigh_update_status,
            py::arg("admissible_torques") = py::none(), py::arg("cumulative") = defaults.cumulative,
            py::arg("count_likelihood") = defaults.count_likelihood,
+           py::arg("severity_posterior") = defaults.severity_posterior,
            R"doc(Parameters
 ----------
 tau : float
@@ -209,6 +212,10 @@ cumulative : bool
 count_likelihood : bool
     Whether the feature-count test is weighed by the draws' counts with their blur losses left
     random (True; the Gaussian density only) or by its Student t like the other tests.
+severity_posterior : bool
+    Whether each fault hypothesis learns its fault's severity from the frames since its likeliest
+    onset, its draws taking their severities from that posterior (True), or takes every step's
+    severities from the prior.
 )doc")
       .def_property(
           "tau", [](const DiagnoserConfig& c) { return c.tau; },
@@ -246,9 +253,13 @@ count_likelihood : bool
           "count_likelihood", [](const DiagnoserConfig& c) { return c.count_likelihood; },
           validated_setter(&DiagnoserConfig::count_likelihood),
           "Whether the feature count is weighed with the draws' blur losses left random.")
+      .def_property(
+          "severity_posterior", [](const DiagnoserConfig& c) { return c.severity_posterior; },
+          validated_setter(&DiagnoserConfig::severity_posterior),
+          "Whether the fault hypotheses learn their severity from the frames since their onset.")
       .def("validate", &DiagnoserConfig::validate,
            "Raise CffdiError naming the field that is out of range.")
-      .def(cffdi::bindings::checked_state_pickle("DiagnoserConfig", 10, &config_state,
+      .def(cffdi::bindings::checked_state_pickle("DiagnoserConfig", 11, &config_state,
                                                  &config_from_state))
       .def("__repr__", [](const DiagnoserConfig& c) {
         std::ostringstream s;
@@ -259,7 +270,8 @@ count_likelihood : bool
           << ", weigh_update_status=" << (c.weigh_update_status ? "True" : "False")
           << ", admissible_torques=" << c.admissible_torques.rows()
           << ", cumulative=" << (c.cumulative ? "True" : "False")
-          << ", count_likelihood=" << (c.count_likelihood ? "True" : "False") << ")";
+          << ", count_likelihood=" << (c.count_likelihood ? "True" : "False")
+          << ", severity_posterior=" << (c.severity_posterior ? "True" : "False") << ")";
         return s.str();
       });
 
@@ -405,7 +417,8 @@ config : DiagnoserConfig
           kScoreDoc)
       // Everything that step() writes with the GIL released is read or reset under the guard.
       .def("reset", guarded(&Diagnoser::reset, "Diagnoser"),
-           "Uniform weights, nothing declared (a new episode).")
+           "Uniform weights, nothing declared, every fault's severity from the prior (a new "
+           "episode).")
       .def_property_readonly(
           "config", [](const Diagnoser& d) { return d.config(); }, "The DiagnoserConfig (a copy).")
       .def_property_readonly(
@@ -418,6 +431,15 @@ config : DiagnoserConfig
       .def_property_readonly(
           "passive", guarded(&Diagnoser::passive, "Diagnoser"),
           "The PassiveFdi with its weights (a copy).")
+      .def_property_readonly(
+          "severity_posterior", guarded(&Diagnoser::severity_posterior, "Diagnoser"),
+          R"doc(Each hypothesis' posterior over its fault's severity (a copy).
+
+A list with one (N,) array per hypothesis: the masses of N equal bins of the severity prior
+that the next step's draws take their severities from, learnt from the frames since the
+likeliest onset (DiagnoserConfig.severity_posterior; diagnoser.h, "the severity"); an empty
+array is the prior (always for delta_0).
+)doc")
       .def_property_readonly(
           "effect_distribution", guarded(&Diagnoser::effect_distribution, "Diagnoser"),
           "The EffectDistribution of the last step or score_control, in units of test_noise (a copy).")

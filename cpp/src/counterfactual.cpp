@@ -548,7 +548,8 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
                                      const Eigen::Vector3d& sun, std::mt19937_64& rng,
                                      Eigen::MatrixXd& out, Eigen::VectorXi& verdicts,
                                      std::vector<FeatureCount>& counts,
-                                     Eigen::VectorXd& coincidences) {
+                                     Eigen::VectorXd& coincidences, const Eigen::VectorXd& given,
+                                     Eigen::VectorXd& severities) {
   const int n = config_.samples;
   const ReliabilityContext context{&candidate_, &camera_};
   // Set here rather than once, so that a copied sampler reads its own records.
@@ -567,13 +568,16 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
   verdicts.resize(n);
   counts.resize(static_cast<std::size_t>(n));
   coincidences.setZero(n);
+  severities.setZero(n);
   for (int i = 0; i < n; ++i) {
     const auto iu = static_cast<std::size_t>(i);
     const double severity =
-        kind == FaultKind::None
-            ? 0.0
-            : config_.severity_low + severity_span * (static_cast<double>(i) + unit(rng)) /
-                                         static_cast<double>(n);
+        kind == FaultKind::None ? 0.0
+        : given.size() > 0      ? given[i]
+                                : config_.severity_low + severity_span *
+                                                             (static_cast<double>(i) + unit(rng)) /
+                                                             static_cast<double>(n);
+    severities[i] = severity;
     const FaultScenario fault = sample_fault_scenario(kind, severity, camera_, healthy_, rng);
     const ProjectedLandmarks* prev = &projected_prev_[iu];
     const ProjectedLandmarks* next = &projected_next_[iu];
@@ -680,23 +684,41 @@ Eigen::MatrixXd CounterfactualSampler::sample(const State& x_prev_estimate,
   verdicts_.resize(1);
   counts_.resize(1);
   coincidences_.resize(1);
-  evaluate(kind, torque, sun, rng, out, verdicts_[0], counts_[0], coincidences_[0]);
+  severities_.resize(1);
+  evaluate(kind, torque, sun, rng, out, verdicts_[0], counts_[0], coincidences_[0],
+           Eigen::VectorXd(), severities_[0]);
   return out;
 }
 
 std::vector<Eigen::MatrixXd> CounterfactualSampler::sample_all(
     const State& x_prev_estimate, const Covariance& covariance, const Eigen::Vector3d& torque,
     const std::vector<FaultKind>& hypotheses, const Eigen::Vector3d& sun, std::mt19937_64& rng,
-    const PipelineHistory& history) {
+    const PipelineHistory& history, const std::vector<Eigen::VectorXd>& severities) {
   CFFDI_CHECK(!hypotheses.empty(), "hypotheses is empty");
+  CFFDI_CHECK(severities.empty() || severities.size() == hypotheses.size(),
+              "severities: expected one vector per hypothesis (" << hypotheses.size() << "), got "
+                                                                << severities.size());
+  for (std::size_t h = 0; h < severities.size(); ++h) {
+    const Eigen::VectorXd& given = severities[h];
+    if (given.size() == 0) continue;
+    CFFDI_CHECK(hypotheses[h] != FaultKind::None,
+                "severities[" << h << "]: δ0 takes no severity, got " << given.size() << " values");
+    CFFDI_CHECK(given.size() == config_.samples,
+                "severities[" << h << "]: expected " << config_.samples
+                              << " values (one per draw), got " << given.size());
+    CFFDI_CHECK(given.allFinite() && given.minCoeff() >= 0.0 && given.maxCoeff() <= 1.0,
+                "severities[" << h << "]: every value must lie in [0, 1]");
+  }
   draw_belief(x_prev_estimate, covariance, torque, sun, history, rng);
   std::vector<Eigen::MatrixXd> out(hypotheses.size());
   verdicts_.resize(hypotheses.size());
   counts_.resize(hypotheses.size());
   coincidences_.resize(hypotheses.size());
+  severities_.resize(hypotheses.size());
+  const Eigen::VectorXd from_prior;
   for (std::size_t h = 0; h < hypotheses.size(); ++h) {
-    evaluate(hypotheses[h], torque, sun, rng, out[h], verdicts_[h], counts_[h],
-             coincidences_[h]);
+    evaluate(hypotheses[h], torque, sun, rng, out[h], verdicts_[h], counts_[h], coincidences_[h],
+             severities.empty() ? from_prior : severities[h], severities_[h]);
   }
   return out;
 }

@@ -171,6 +171,9 @@ Diagnoser::Diagnoser(CounterfactualSampler sampler, std::vector<FaultKind> hypot
   candidates_.resize(static_cast<std::size_t>(controls));
   candidate_models_.reserve(static_cast<std::size_t>(controls));
   log_likelihoods_.resize(static_cast<Eigen::Index>(h));
+  posterior_.resize(h);
+  severities_.resize(h);
+  draw_weights_.resize(h);
 
   if (config_.count_likelihood && config_.density == DensityModel::Gaussian) {
     const std::vector<std::string> names = sampler_.registry().names();
@@ -222,6 +225,9 @@ DiagnosisStep Diagnoser::step(const State& belief, const Eigen::Matrix<double, 1
   fit_effect_distribution(belief, covariance, sun, common, history);
 
   PassiveFdiResult result = passive_.step(log_likelihoods_);
+  if (config_.severity_posterior) {
+    learn_severities(log_likelihoods_.tail(fault_count()).array() - log_likelihoods_[0]);
+  }
   // The weights restart; the cumulative test keeps the evidence of the frames since the
   // likeliest onset.
   if (!result.declared) passive_.reset_weights();
@@ -260,8 +266,11 @@ void Diagnoser::sample_hypotheses(const State& belief,
                                   const Eigen::Matrix<double, 12, 12>& covariance,
                                   const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
                                   std::mt19937_64& rng, const PipelineHistory& history) {
+  if (config_.severity_posterior) draw_severities(rng);
   samples_.samples = sampler_.sample_all(belief, covariance, torque, hypotheses_, sun, rng,
-                                         history);
+                                         history, severities_);
+  // Kept before the candidates' sampler calls replace them.
+  if (config_.severity_posterior) drawn_severities_ = sampler_.last_severities();
   for (auto& s : samples_.samples) scale(s);
   if (config_.density == DensityModel::Gaussian) {
     models_.clear();
@@ -287,6 +296,7 @@ void Diagnoser::weigh(const Eigen::VectorXd& observed, std::optional<int> verdic
   for (std::size_t j = 0; j < samples_.samples.size(); ++j) {
     const Eigen::MatrixXd& draws = samples_.samples[j];
     double l = outcome_log_likelihood(j, draws, &models_, observed, outcome);
+    if (config_.severity_posterior && j > 0) weigh_draws(j, observed, outcome);
     if (stationary_test_ >= 0) {
       // One chance coincidence more than each draw threw, with the draws' mean odds.
       const double expected = sampler_.last_coincidence_chances()[j].mean();
@@ -356,6 +366,98 @@ double Diagnoser::outcome_log_likelihood(std::size_t j, const Eigen::MatrixXd& d
     l += tests_log_likelihood(j, draws, rows, outcome.inside, observed);
   }
   return l;
+}
+
+void Diagnoser::weigh_draws(std::size_t j, const Eigen::VectorXd& observed,
+                            const Outcome& outcome) {
+  const Eigen::MatrixXd& draws = samples_.samples[j];
+  Eigen::VectorXd& w = draw_weights_[j];
+  // An outcome no draw has says how far the draws are from it, not which of them is likelier:
+  // the frame leaves the posterior as it is.
+  w.setConstant(draws.rows(), 1.0 / static_cast<double>(draws.rows()));
+  if (same_rows_.empty()) return;
+  const std::vector<Eigen::Index>& rows = same_rows_;
+  const std::vector<Eigen::Index>& tests = outcome.inside;
+  const auto n = static_cast<int>(rows.size());
+  const Eigen::MatrixXd fit = draws(rows, tests);
+  Eigen::ArrayXd variance = Eigen::ArrayXd::Ones(fit.cols());
+  if (n >= 2 && fit.cols() > 0) {
+    const double h = scott_factor(n, static_cast<int>(fit.cols()));
+    const Eigen::RowVectorXd mean = fit.colwise().mean();
+    variance += h * h *
+                ((fit.rowwise() - mean).array().square().colwise().sum() /
+                 static_cast<double>(n - 1))
+                    .transpose();
+  }
+  const Eigen::ArrayXd point = observed(tests).array();
+  Eigen::ArrayXd kernel(n);
+  for (int r = 0; r < n; ++r) {
+    kernel[r] = -0.5 * ((point - fit.row(r).transpose().array()).square() / variance).sum();
+  }
+  kernel = (kernel - kernel.maxCoeff()).exp();
+  kernel /= kernel.mean();
+  for (int r = 0; r < n; ++r) w[rows[static_cast<std::size_t>(r)]] += kernel[r];
+}
+
+void Diagnoser::learn_severities(const Eigen::VectorXd& step_ratios) {
+  const Eigen::VectorXd& sums =
+      config_.cumulative ? passive_.cumulative_log_likelihood_ratios() : step_ratios;
+  const CounterfactualConfig& prior = sampler_.config();
+  const int n = prior.samples;
+  const double width = (prior.severity_high - prior.severity_low) / n;
+  for (Eigen::Index f = 0; f < sums.size(); ++f) {
+    const auto j = static_cast<std::size_t>(f + 1);
+    Eigen::VectorXd& mass = posterior_[j];
+    if (!(sums[f] > 0.0) || !(width > 0.0)) {
+      mass.resize(0);
+      continue;
+    }
+    if (mass.size() == 0) mass.setConstant(n, 1.0 / n);
+    const Eigen::ArrayXd s = drawn_severities_[j].array();
+    const Eigen::ArrayXd& w = draw_weights_[j].array();
+    const double spread =
+        s.size() >= 2 ? std::sqrt((s - s.mean()).square().sum() / static_cast<double>(s.size() - 1))
+                      : 0.0;
+    double bandwidth = 1.06 * spread * std::pow(static_cast<double>(s.size()), -0.2);
+    if (!(bandwidth > 0.0)) bandwidth = width;
+    for (int k = 0; k < n; ++k) {
+      const double centre = prior.severity_low + (k + 0.5) * width;
+      const Eigen::ArrayXd z2 = ((s - centre) / bandwidth).square();
+      // Shifted by the nearest draw, so that a bin far from every draw takes their weights
+      // rather than 0 / 0.
+      const Eigen::ArrayXd kernel = (-0.5 * (z2 - z2.minCoeff())).exp();
+      mass[k] *= (kernel * w).sum() / kernel.sum();
+    }
+    mass /= mass.sum();
+  }
+}
+
+void Diagnoser::draw_severities(std::mt19937_64& rng) {
+  const CounterfactualConfig& prior = sampler_.config();
+  const int n = prior.samples;
+  const double width = (prior.severity_high - prior.severity_low) / n;
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (std::size_t j = 0; j < posterior_.size(); ++j) {
+    const Eigen::VectorXd& mass = posterior_[j];
+    Eigen::VectorXd& out = severities_[j];
+    if (mass.size() == 0) {
+      out.resize(0);
+      continue;
+    }
+    // Stratified: draw i at the quantile (i + u_i) / N of the piecewise-uniform posterior, mixed
+    // with the prior as one pseudo-draw in N, so that a posterior that a frame misled (a fault's
+    // first frame that shows none of its signature) can return.
+    const Eigen::VectorXd mixed = (1.0 - 1.0 / n) * mass.array() + 1.0 / (n * n);
+    out.resize(n);
+    int k = 0;
+    double below = 0.0;  // the mixture's mass below bin k
+    for (int i = 0; i < n; ++i) {
+      const double q = (i + unit(rng)) / n;
+      while (k + 1 < n && below + mixed[k] < q) below += mixed[k++];
+      const double within = std::clamp((q - below) / mixed[k], 0.0, 1.0);
+      out[i] = std::clamp(prior.severity_low + (k + within) * width, 0.0, 1.0);
+    }
+  }
 }
 
 double Diagnoser::density_log_likelihood(const Eigen::MatrixXd& draws,

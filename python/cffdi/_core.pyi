@@ -2216,7 +2216,7 @@ class CounterfactualSampler:
         (N, D) ndarray
             One row per draw, D = registry.size.
         """
-    def sample_all(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, hypotheses: typing.Any, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0, error_covariance: typing.Any = None) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+    def sample_all(self, x_prev_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, hypotheses: typing.Any, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0, error_covariance: typing.Any = None, severities: typing.Any = None) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
         """
         Draws under each hypothesis, with common belief draws; releases the GIL.
         
@@ -2241,6 +2241,10 @@ class CounterfactualSampler:
         frames_since_correction : int
         error_covariance : (12, 12) array_like, optional
             As in sample.
+        severities : sequence of (N,) array_like, optional
+            Per hypothesis, an empty array (the draws take their severities from the prior, stratified)
+            or one severity in [0, 1] per draw, which the draws take instead (Diagnoser.severity_posterior);
+            delta_0's must be empty.
         
         Returns
         -------
@@ -2288,6 +2292,11 @@ class CounterfactualSampler:
         their place), and per such kept landmark its chance of being lost to the blur, a (K,) float
         array. An empty array: the draw's count is its own (a wrong match, or no blur); else the count
         is s1 + lost - L, L the Poisson-binomial number of losses (counterfactual.h).
+        """
+    @property
+    def last_severities(self) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
+        """
+        The severity each draw took, one (N,) array per hypothesis of the last sample or sample_all call (zeros under delta_0).
         """
     @property
     def last_update_statuses(self) -> list[typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"]]:
@@ -2904,7 +2913,7 @@ class DiagnoserConfig:
     """
     def __getstate__(self) -> tuple:
         ...
-    def __init__(self, *, tau: typing.SupportsFloat | typing.SupportsIndex = 100000.0, weight_floor: typing.SupportsFloat | typing.SupportsIndex = 1e-12, outlier_weight: typing.SupportsFloat | typing.SupportsIndex = 1e-09, test_noise: typing.Any = None, density: DensityModel = ..., kl_draws: typing.SupportsInt | typing.SupportsIndex = 200, weigh_update_status: bool = True, admissible_torques: typing.Any = None, cumulative: bool = True, count_likelihood: bool = True) -> None:
+    def __init__(self, *, tau: typing.SupportsFloat | typing.SupportsIndex = 100000.0, weight_floor: typing.SupportsFloat | typing.SupportsIndex = 1e-12, outlier_weight: typing.SupportsFloat | typing.SupportsIndex = 1e-09, test_noise: typing.Any = None, density: DensityModel = ..., kl_draws: typing.SupportsInt | typing.SupportsIndex = 200, weigh_update_status: bool = True, admissible_torques: typing.Any = None, cumulative: bool = True, count_likelihood: bool = True, severity_posterior: bool = True) -> None:
         """
         Parameters
         ----------
@@ -2930,6 +2939,10 @@ class DiagnoserConfig:
         count_likelihood : bool
             Whether the feature-count test is weighed by the draws' counts with their blur losses left
             random (True; the Gaussian density only) or by its Student t like the other tests.
+        severity_posterior : bool
+            Whether each fault hypothesis learns its fault's severity from the frames since its likeliest
+            onset, its draws taking their severities from that posterior (True), or takes every step's
+            severities from the prior.
         """
     def __repr__(self) -> str:
         ...
@@ -2986,6 +2999,14 @@ class DiagnoserConfig:
         """
     @outlier_weight.setter
     def outlier_weight(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def severity_posterior(self) -> bool:
+        """
+        Whether the fault hypotheses learn their severity from the frames since their onset.
+        """
+    @severity_posterior.setter
+    def severity_posterior(self, arg1: bool) -> None:
         ...
     @property
     def tau(self) -> float:
@@ -3118,7 +3139,7 @@ class Diagnoser:
         ...
     def reset(self) -> None:
         """
-        Uniform weights, nothing declared (a new episode).
+        Uniform weights, nothing declared, every fault's severity from the prior (a new episode).
         """
     def score_control(self, x_estimate: numpy.typing.ArrayLike, covariance: numpy.typing.ArrayLike, torque: numpy.typing.ArrayLike, sun_direction: numpy.typing.ArrayLike, rng: Rng, consecutive_rejections: typing.SupportsInt | typing.SupportsIndex = 0, clutter_density_per_px2: typing.SupportsFloat | typing.SupportsIndex = 0.0, weights: typing.Any = None, frames_since_correction: typing.SupportsInt | typing.SupportsIndex = 0, error_covariance: typing.Any = None) -> ControlScore:
         """
@@ -3225,6 +3246,16 @@ class Diagnoser:
     def sampler(self) -> CounterfactualSampler:
         """
         The CounterfactualSampler (a copy).
+        """
+    @property
+    def severity_posterior(self) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
+        """
+        Each hypothesis' posterior over its fault's severity (a copy).
+        
+        A list with one (N,) array per hypothesis: the masses of N equal bins of the severity prior
+        that the next step's draws take their severities from, learnt from the frames since the
+        likeliest onset (DiagnoserConfig.severity_posterior; diagnoser.h, "the severity"); an empty
+        array is the prior (always for delta_0).
         """
 class PlannerConfig:
     """

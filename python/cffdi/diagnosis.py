@@ -48,6 +48,7 @@ def diagnoser_config(fdi: FdiConfig) -> DiagnoserConfig:
     config.tau = fdi.tau
     config.cumulative = fdi.cumulative
     config.count_likelihood = fdi.count_likelihood
+    config.severity_posterior = fdi.severity_posterior
     config.weight_floor = fdi.weight_floor
     config.outlier_weight = fdi.outlier_weight
     config.test_noise = np.asarray(fdi.test_noise, dtype=np.float64)

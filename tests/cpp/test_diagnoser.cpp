@@ -505,6 +505,50 @@ TEST_F(DiagnoserTests, AHealthyFrameWithAChanceCoincidenceStaysWithTheHealthyHyp
   EXPECT_FALSE(s.declared);
 }
 
+TEST_F(DiagnoserTests, AFaultsSeverityIsLearntFromTheFramesSinceItsOnset) {
+  // The hypotheses' prior runs from mild to severe; the truth's window is severe, every frame.
+  CounterfactualConfig config;
+  config.severity_low = cffdi::kMildSeverity;
+  const auto model = [&](double low, int samples) {
+    CounterfactualConfig c = config;
+    c.severity_low = low;
+    c.samples = samples;
+    return CounterfactualSampler(map, camera, dynamics, pipeline,
+                                 cffdi::ReliabilityRegistry::paper(), cffdi::IlluminationWindow{}, c);
+  };
+  CounterfactualSampler truth = model(1.0, 1);
+  Diagnoser d(model(cffdi::kMildSeverity, 30), kAll, {});
+  std::mt19937_64 world(12), rng(13);
+  const double width = (1.0 - cffdi::kMildSeverity) / 30.0;
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::VectorXd r =
+        truth.sample(x, covariance, torque, FaultKind::VisuallyDeprived, sun, world).row(0);
+    const auto verdict = static_cast<UpdateStatus>(truth.last_update_statuses().front()[0]);
+    d.step(x, covariance, torque, r, sun, rng, {}, verdict);
+    const Eigen::VectorXd& sums = d.passive().cumulative_log_likelihood_ratios();
+    for (int f = 0; f < 3; ++f) {
+      // A posterior exactly while the evidence since the likeliest onset favours the fault.
+      EXPECT_EQ(d.severity_posterior()[static_cast<std::size_t>(f + 1)].size() > 0, sums[f] > 0.0)
+          << k << " " << f;
+    }
+  }
+  EXPECT_EQ(d.severity_posterior()[0].size(), 0);
+  const Eigen::VectorXd& mass = d.severity_posterior()[3];
+  ASSERT_EQ(mass.size(), 30);
+  EXPECT_NEAR(mass.sum(), 1.0, 1e-12);
+  double mean = 0.0;
+  for (int k = 0; k < 30; ++k) mean += mass[k] * (cffdi::kMildSeverity + (k + 0.5) * width);
+  // The prior's mean is 0.675; eight severe frames move it most of the way to 1.
+  EXPECT_GT(mean, 0.85) << mass.transpose();
+  // The next step's draws take their severities from it.
+  const Eigen::VectorXd r =
+      truth.sample(x, covariance, torque, FaultKind::VisuallyDeprived, sun, world).row(0);
+  d.step(x, covariance, torque, r, sun, rng, {}, std::nullopt);
+  EXPECT_GT(d.sampler().last_severities()[3].mean(), 0.85);
+  d.reset();
+  for (const auto& p : d.severity_posterior()) EXPECT_EQ(p.size(), 0);
+}
+
 TEST_F(DiagnoserTests, AFeatureCountIsWeighedByTheChanceOfItsBlurLosses) {
   // A sparser map, whose count r1 resolves (at 80 features tanh has saturated), and a body
   // rate whose 0.04 s streaks (about 0.04 px) take some 4 % of the features a frame.

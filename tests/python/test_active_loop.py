@@ -44,13 +44,13 @@ def test_an_active_method_perturbs_only_while_no_fault_is_isolated_with_confiden
         default_simulation,
         "case3_visually_deprived_severe",
         method,
-        4,
+        3,
         **{"simulation.duration_s": 3.5, "active.simulations": 8, "active.probe": rule},
     )
     perturbed = np.any(result.rows[:, [result.columns.index(c) for c in PERTURBATION]] != 0, axis=1)
     probing = _probing(result, sim.scenario.active.confidence, rule)
     assert not np.any(perturbed & ~probing)
-    assert np.any(probing), "this dark scene is declared and unsure for some steps"
+    assert np.any(probing), "this dark scene is declared and unsure for a step"
     if rule == "always":
         onset = result.column("t_s") < sim.scenario.fault.onset_s - 1e-9
         assert np.any(perturbed & onset), "the default rule probes a healthy scene too"

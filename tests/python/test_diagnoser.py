@@ -203,8 +203,15 @@ def test_steps_equal_a_numpy_computation_from_the_same_draws(
     reference = _Reference(diagnoser.config, len(FAULT_KINDS) - 1)
     rng = Rng(7)
     declared_steps = 0
+    learnt = 0
     for step, verdict in inputs:
         copy = rng.copy()
+        # The faults whose severity posterior the step's draws take theirs from: one uniform
+        # per draw each, before sample_all.
+        posterior = [len(p) > 0 for p in diagnoser.severity_posterior]
+        for _ in range(sum(posterior) * sampler.config.samples):
+            copy.uniform()
+        learnt += any(posterior)
         got = diagnoser.step(
             step.belief,
             step.covariance,
@@ -223,6 +230,10 @@ def test_steps_equal_a_numpy_computation_from_the_same_draws(
             sim.sun_direction,
             copy,
             step.consecutive_rejections,
+            severities=[
+                np.asarray(drawn) if taken else np.empty(0)
+                for drawn, taken in zip(diagnoser.sampler.last_severities, posterior, strict=True)
+            ],
         )
         ell, scaled = reference.log_likelihoods(
             draws,
@@ -250,6 +261,7 @@ def test_steps_equal_a_numpy_computation_from_the_same_draws(
             assert got.ei == pytest.approx(float(np.dot(weights, ei)), rel=1e-10)
         declared_steps += declared
     assert 0 < declared_steps < len(inputs)  # the steps before the onset and after it
+    assert learnt > 0  # steps whose draws took their severities from a posterior
     assert FAULT_KINDS[isolated] == FaultKind.sensor_damage
 
 

@@ -62,6 +62,7 @@ FROM_CORE = {
     "fdi.tau": _core.DiagnoserConfig().tau,
     "fdi.cumulative": _core.DiagnoserConfig().cumulative,
     "fdi.count_likelihood": _core.DiagnoserConfig().count_likelihood,
+    "fdi.severity_posterior": _core.DiagnoserConfig().severity_posterior,
     "fdi.test_noise": _core.DiagnoserConfig().test_noise,
     "fdi.weight_floor": _core.DiagnoserConfig().weight_floor,
     "fdi.outlier_weight": _core.DiagnoserConfig().outlier_weight,

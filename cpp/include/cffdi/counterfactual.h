@@ -142,7 +142,8 @@
 //
 // Severity. The diagnoser does not know how severe a fault is: each draw takes its own severity
 // from the prior, by default uniform between the mild (kMildSeverity) and severe (1) ends,
-// stratified over the draws (above).
+// stratified over the draws (above), or the one its caller gives (sample_all's `severities`:
+// the Diagnoser's posterior over the severity, diagnoser.h).
 //
 // Common random numbers. sample_all draws the N belief samples ξ once and uses them under every
 // hypothesis, so that the differences between the hypotheses' distributions (the EI's KL terms)
@@ -242,12 +243,18 @@ class CounterfactualSampler {
                          const PipelineHistory& history = {});
 
   // One N x D matrix per hypothesis, in order, with common belief draws (see above).
+  // `severities`, if not empty, holds per hypothesis either no value (the draws take their
+  // severities from the prior, stratified) or one per draw in [0, 1], which draw i takes instead
+  // (the Diagnoser's severity posterior, diagnoser.h); δ0's must be empty. Throws
+  // InvalidArgument for a `severities` of another length than the hypotheses, a vector of other
+  // than N values, a value outside [0, 1] or one given for δ0.
   std::vector<Eigen::MatrixXd> sample_all(const State& x_prev_estimate,
                                           const Eigen::Matrix<double, 12, 12>& covariance,
                                           const Eigen::Vector3d& torque,
                                           const std::vector<FaultKind>& hypotheses,
                                           const Eigen::Vector3d& sun, std::mt19937_64& rng,
-                                          const PipelineHistory& history = {});
+                                          const PipelineHistory& history = {},
+                                          const std::vector<Eigen::VectorXd>& severities = {});
 
   // The belief the EKF predicts after holding each torque of `torques` (body frame, N m) for one
   // frame in turn, from (x̂, P): the abduction of a frame further ahead, for predictions of a
@@ -275,6 +282,9 @@ class CounterfactualSampler {
   // "The stationary detections" above), one vector of N per hypothesis of the last sample /
   // sample_all call.
   const std::vector<Eigen::VectorXd>& last_coincidence_chances() const { return coincidences_; }
+  // The severity each draw took, one vector of N per hypothesis of the last sample / sample_all
+  // call (zeros under δ0).
+  const std::vector<Eigen::VectorXd>& last_severities() const { return severities_; }
 
   const LandmarkMap& map() const { return map_; }
   const PinholeCamera& camera() const { return camera_; }
@@ -297,7 +307,8 @@ class CounterfactualSampler {
   // N x D draws under `kind` from the current belief_ / healthy_next_.
   void evaluate(FaultKind kind, const Eigen::Vector3d& torque, const Eigen::Vector3d& sun,
                 std::mt19937_64& rng, Eigen::MatrixXd& out, Eigen::VectorXi& verdicts,
-                std::vector<FeatureCount>& counts, Eigen::VectorXd& coincidences);
+                std::vector<FeatureCount>& counts, Eigen::VectorXd& coincidences,
+                const Eigen::VectorXd& given, Eigen::VectorXd& severities);
   // The expected number of the detector's stationary coincidences of the landmarks detected in
   // both frames (see "The stationary detections"), from their noise-free projections.
   double coincidence_chance(const ProjectedLandmarks& prev, const ProjectedLandmarks& next,
@@ -388,6 +399,7 @@ class CounterfactualSampler {
   std::vector<Eigen::VectorXi> verdicts_;
   std::vector<std::vector<FeatureCount>> counts_;
   std::vector<Eigen::VectorXd> coincidences_;
+  std::vector<Eigen::VectorXd> severities_;
   double stationary_tolerance_px_ = 0.0;  // the registry's stationary-pixels test's; 0: none
   BlurExposed exposed_;  // the kept landmarks of the draw's frame k
   FrameRecord records_[2];

@@ -64,6 +64,30 @@
 //               at r2 = 0, and δ2 took it as a false alarm (docs/counterfactual.md); with it, δ0
 //               pays log λ_0, about 8 nats. The draws' mean odds stand in for each draw's own
 //               (under one hypothesis they share the belief's motion);
+//   the severity (severity_posterior) a fault's severity does not change from frame to frame,
+//               while each step's draws take theirs from the prior afresh: a truth at the
+//               prior's severe edge (a window that leaves 4 of 31 features) was explained by 1
+//               draw in 30 at every frame, and δ1, whose draws reach it as rarely, took the
+//               pitted body's Case 3 on 3 of 20 flights (with the prior [0.9, 1]: none). So while
+//               the evidence since the likeliest onset favours δ_j (Page's sum S_j > 0, or this
+//               step's ratio without `cumulative`), δ_j keeps a posterior over its severity, as
+//               masses of N equal bins of the prior, multiplied each step by the likelihood of
+//               each bin: the draws' weights at the observation smoothed over their severities by
+//               a Gaussian kernel of Silverman's bandwidth 1.06 σ_s N^(-1/5) (σ_s their spread).
+//               A draw that shares the frame's outcome weighs its kernel of the tests inside, a
+//               diagonal Gaussian of variance h² σ²_t + 1 (σ²_t the outcome's draws' variance, h
+//               Scott's factor: the Kde's kernels) against their mean, and every draw Laplace's
+//               pseudo-count 1 / N (the outcome's count (n + 1) / (N + 2) spread over the draws);
+//               an outcome no draw shares leaves the posterior as it is (the densities then say
+//               how far the draws are from it, not which is likelier: a sensor damage's first
+//               frame, which shows no stuck pixel yet, otherwise sent δ2's posterior to the mild
+//               end). The next step's draws take their severities stratified from the posterior
+//               mixed with the prior as one pseudo-draw in N (one uniform per draw from the
+//               caller's generator, before sample_all); the fault's other parameters (the
+//               window's shape, the spin's rate within its severity, the stuck pixels) stay
+//               fresh. When S_j returns to 0 the onset is behind the evidence, and the prior
+//               returns. Carrying the draws' whole scenarios instead, resampled by single draws'
+//               weights, collapsed onto one scenario within two frames (docs/counterfactual.md);
 //   outliers    every density is mixed with a uniform component over [0, 1]^D in units of r,
 //               ℓ_j <- logaddexp(log(1 - ε) + ℓ_j, log ε + Σ_d log eps_r,d), ε = outlier_weight,
 //               so that a frame no hypothesis explains (the one after a filter restart, whose
@@ -92,8 +116,9 @@
 // hypothesis' draws, δ_0's included, have moved from that ED by the motion the control made, so
 // D_detect rewarded the largest slews (a fault-free state: +7 % EI for the wheels' full torque
 // held five frames against the plan's root ED, within ±0.5 % against its own; docs/active.md).
-// Random draws, in order: sample_all, then the detection KLs' draws against a Gaussian ED of
-// more than one component (information_metrics); the candidates' draws come from copies.
+// Random draws, in order: one uniform per draw of each fault with a severity posterior, then
+// sample_all, then the detection KLs' draws against a Gaussian ED of more than one component
+// (information_metrics); the candidates' draws come from copies.
 //
 // Cost. One sample_all over the M + 1 hypotheses, K further δ_0 calls of the sampler (each
 // redraws and propagates the belief and casts the mesh once), M + 1 small fits (a D-vector
@@ -166,6 +191,9 @@ struct DiagnoserConfig {
   // random (see "the count" above; the Gaussian density only, and only with a registry that
   // holds the feature-count test); false scores it by the Student t like every other test.
   bool count_likelihood = true;
+  // Whether each fault hypothesis learns its fault's severity from the frames since its likeliest
+  // onset (see "the severity" above); false: every step's draws take the prior's.
+  bool severity_posterior = true;
   // The admissible torques U of the ED (K x 3, body frame, N m); empty: the applied torque.
   Eigen::Matrix<double, Eigen::Dynamic, 3> admissible_torques;
 
@@ -223,8 +251,11 @@ class Diagnoser {
                              std::mt19937_64& rng, const PipelineHistory& history = {},
                              const std::optional<Eigen::VectorXd>& weights = std::nullopt);
 
-  // Uniform weights, nothing declared (a new episode).
-  void reset() { passive_.reset(); }
+  // Uniform weights, nothing declared, every fault's severity from the prior (a new episode).
+  void reset() {
+    passive_.reset();
+    for (auto& p : posterior_) p.resize(0);
+  }
 
   const DiagnoserConfig& config() const { return config_; }
   const std::vector<FaultKind>& hypotheses() const { return hypotheses_; }
@@ -233,6 +264,10 @@ class Diagnoser {
   // admissible torques.
   const CounterfactualSampler& sampler() const { return sampler_; }
   const PassiveFdi& passive() const { return passive_; }
+  // Each hypothesis' posterior over its fault's severity, as masses of N equal bins of the
+  // severity prior, which the next step's draws take their severities from; empty: the prior
+  // (always for δ0). See "the severity" above.
+  const std::vector<Eigen::VectorXd>& severity_posterior() const { return posterior_; }
   // The last fitted ED (by a step or score_control), in units of eps_r; empty before.
   const EffectDistribution& effect_distribution() const { return ed_; }
 
@@ -276,6 +311,15 @@ class Diagnoser {
                                const Eigen::Matrix<double, 12, 12>& covariance,
                                const Eigen::Vector3d& sun, const std::mt19937_64& common,
                                const PipelineHistory& history);
+  // Each draw's weight under hypothesis j at the observation (see "the severity") into
+  // draw_weights_[j], from the outcome's rows same_rows_ (none shares it when empty).
+  void weigh_draws(std::size_t j, const Eigen::VectorXd& observed, const Outcome& outcome);
+  // After the step's detection: each fault's severity posterior updated by its draws' weights, or
+  // returned to the prior (see "the severity").
+  void learn_severities(const Eigen::VectorXd& step_ratios);
+  // The draws' severities of the next sampler call, from each fault's posterior (none: the
+  // prior), into severities_.
+  void draw_severities(std::mt19937_64& rng);
   // EI(u | δ_j) of samples_ against ed_.
   Eigen::VectorXd fault_information(std::mt19937_64& rng);
   void scale(Eigen::MatrixXd& samples) const;
@@ -309,6 +353,10 @@ class Diagnoser {
   double stationary_scale_ = 1.0;
   Eigen::MatrixXd shifted_;
   std::vector<Eigen::Index> same_rows_, all_rows_, all_tests_;
+  // The severity posterior: per hypothesis its bin masses (empty: the prior), the severities its
+  // draws take at the next sampler call, those its draws took at the last step, and those draws'
+  // weights at the observation.
+  std::vector<Eigen::VectorXd> posterior_, severities_, drawn_severities_, draw_weights_;
 };
 
 }  // namespace cffdi

@@ -215,6 +215,13 @@ class FdiConfig:
         " frame that loses a few features to the blur is scored by the chance of that loss;"
         " false: r1 by its Student t like every other test. The Gaussian density only.",
     )
+    severity_posterior: bool = setting(
+        DIAGNOSER.severity_posterior,
+        "While the evidence since its likeliest onset favours a fault, its hypothesis learns the"
+        " fault's severity from those frames (a posterior over the severity prior, which a"
+        " fault's severity does not leave from frame to frame) and its counterfactual draws"
+        " take their severities from it; false: every step's draws take the prior's.",
+    )
     test_noise: Vec6 = setting(
         floats(DIAGNOSER.test_noise),
         "Standard deviation of each test's noise eps_r that the counterfactual model leaves out,"
