@@ -229,6 +229,11 @@ Returns
                 error_covariance);
             std::vector<Eigen::VectorXd> given;
             if (!severities.is_none()) {
+              if (!py::isinstance<py::sequence>(severities) || py::isinstance<py::str>(severities)) {
+                throw cffdi::InvalidArgument(
+                    "argument 'severities': expected None or a sequence of (N,) arrays, one per "
+                    "hypothesis");
+              }
               for (const py::handle item : severities) {
                 given.push_back(cffdi::bindings::dynamic_vector_arg(item, "severities"));
               }

@@ -140,6 +140,33 @@ def test_bad_arguments_name_themselves(
         )
 
 
+def test_given_severities_are_the_draws_and_bad_ones_are_named(
+    default_simulation: Simulation,
+) -> None:
+    sim = default_simulation
+    sampler = make_sampler(sim, (0.35, 1.0), 30)
+    x, sun = sim.initial_state, sim.sun_direction
+    kinds = list(FAULT_KINDS)
+    severe = np.ones(30)
+    given = [np.empty(0), np.empty(0), np.empty(0), severe]
+    sampler.sample_all(x, ZERO_P, ZERO_U, kinds, sun, Rng(4), severities=given)
+    taken = sampler.last_severities
+    np.testing.assert_array_equal(taken[3], severe)
+    np.testing.assert_array_equal(taken[0], np.zeros(30))
+    # The others take the prior's stratified severities, one per slice of [0.35, 1].
+    slices = np.floor((np.asarray(taken[1]) - 0.35) / (0.65 / 30)).astype(int)
+    np.testing.assert_array_equal(np.clip(slices, 0, 29), np.arange(30))
+    for bad, message in [
+        ([severe] * 3, "severities"),
+        ([np.empty(0)] * 3 + [severe[:5]], "severities\\[3\\]"),
+        ([np.empty(0)] * 3 + [2.0 * severe], "severities\\[3\\]"),
+        ([severe] + [np.empty(0)] * 3, "severities\\[0\\]"),
+        ("severe", "severities"),
+    ]:
+        with pytest.raises(CffdiError, match=message):
+            sampler.sample_all(x, ZERO_P, ZERO_U, kinds, sun, Rng(4), severities=bad)
+
+
 class _Constant(ReliabilityTest):
     def name(self) -> str:
         return "constant"
