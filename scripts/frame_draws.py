@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from cffdi._core import Rng
+from cffdi.calibration import predict
 from cffdi.episode import FdiStepInput, run_episode
 from cffdi.sampler import FAULT_KINDS, diagnosis_sampler
 from cffdi.scenario import load_scenario, with_overrides
@@ -63,18 +64,7 @@ def main() -> None:
         sampler = diagnosis_sampler(
             build_simulation(with_overrides(scenario, overrides), shape=sim.shape)
         )
-        draws = sampler.sample_all(
-            step.belief,
-            step.covariance,
-            step.torque,
-            list(FAULT_KINDS),
-            sim.sun_direction,
-            Rng(args.rng),
-            step.consecutive_rejections,
-            step.clutter_density_per_px2,
-            step.frames_since_correction,
-            step.error_covariance,
-        )
+        draws = predict(sampler, sim, step, Rng(args.rng))
         scale = sampler.registry.scales[0]
         print(f"severity prior {prior}, {args.samples} draws per hypothesis:")
         for kind, d, verdicts in zip(FAULT_KINDS, draws, sampler.last_update_statuses, strict=True):

@@ -211,6 +211,8 @@ DiagnosisStep Diagnoser::step(const State& belief, const Eigen::Matrix<double, 1
 
   const std::mt19937_64 common = rng;
   sample_hypotheses(belief, covariance, torque, sun, rng, history);
+  // Kept for the severity posterior before the candidates' sampler calls replace them.
+  if (config_.severity_posterior) drawn_severities_ = sampler_.last_severities();
   const Eigen::VectorXd point = (observed.array() * inverse_noise_).matrix();
   std::optional<int> verdict;
   if (observed_update.has_value() && config_.weigh_update_status) {
@@ -269,8 +271,6 @@ void Diagnoser::sample_hypotheses(const State& belief,
   if (config_.severity_posterior) draw_severities(rng);
   samples_.samples = sampler_.sample_all(belief, covariance, torque, hypotheses_, sun, rng,
                                          history, severities_);
-  // Kept before the candidates' sampler calls replace them.
-  if (config_.severity_posterior) drawn_severities_ = sampler_.last_severities();
   for (auto& s : samples_.samples) scale(s);
   if (config_.density == DensityModel::Gaussian) {
     models_.clear();
