@@ -50,6 +50,7 @@ torque : (3,) array_like
 
 void bind_counterfactual(py::module_& m) {
   m.attr("SPIN_LEARNED_PROBABILITY") = cffdi::kSpinLearnedProbability;
+  m.attr("UNCORRECTED_DRAWS") = cffdi::kUncorrectedDraws;
   py::class_<CounterfactualConfig>(
       m, "CounterfactualConfig",
       "Draws, frame timing and the hypotheses' severity prior of the counterfactual sampler.")

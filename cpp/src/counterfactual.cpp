@@ -544,6 +544,25 @@ double CounterfactualSampler::coincidence_chance(const ProjectedLandmarks& prev,
   return chance;
 }
 
+const ProjectedLandmarks* CounterfactualSampler::spin_frame_prev(
+    std::size_t draw, State& spun, double drift, double believed, const Eigen::Vector3d& sun,
+    const GeometricDetectionConfig& detection) {
+  if (drift != 0.0) {
+    spun.segment<4>(kAttitude) = quat_multiply(quat_normalize(spun.segment<4>(kAttitude)),
+                                               quat_exp(Eigen::Vector3d(0.0, 0.0, drift)));
+    project_landmarks(candidate_, camera_, spun, sun, detection, spun_prev_, visibility_prev_);
+    return &spun_prev_;
+  }
+  if (spun[kRate + 2] != believed) {
+    // The spin changes the rate at k-1 alone: the geometry of frame k-1 is the draw's, and
+    // when the filter has learned the spin, so is its blur.
+    spun_prev_ = projected_prev_[draw];
+    set_projected_rate(spun_prev_, spun, camera_, detection);
+    return &spun_prev_;
+  }
+  return &projected_prev_[draw];
+}
+
 void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torque,
                                      const Eigen::Vector3d& sun, std::mt19937_64& rng,
                                      Eigen::MatrixXd& out, Eigen::VectorXi& verdicts,
@@ -611,34 +630,46 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
       } else {
         // At the filter's last correction the rate had gone a fraction of the way from the
         // belief's towards ω_s; since, the disturbance has driven it on, and the truth has turned
-        // away from the estimate by the rate it lagged, over that time.
+        // away from the estimate by the rate it lagged, over that time. When the pipeline
+        // reports k-1 uncorrected, a draw whose k-1 detections support a pose contradicts it
+        // and is drawn again (the last of kUncorrectedDraws stands).
         const double spin = drive.spin_rate_rad_s;
-        const double start = believed + unit(rng) * (spin - believed);
-        spun[kRate + 2] = start;
-        // Only a filter that has learned part of the spin says that the spin was there at its
-        // last correction; a slower belief leaves the onset anywhere since, and the drift
-        // unknown (it is left out).
-        if (frames_since_correction_ > 0 && std::abs(believed) >= slowest_spin) {
-          const double elapsed = frame_dt() * frames_since_correction_;
-          const double decay = std::exp(-elapsed / kSpinTimeConstant);
-          spun[kRate + 2] = spin + (start - spin) * decay;
-          drift = (spin - believed) * elapsed + (start - spin) * kSpinTimeConstant * (1.0 - decay);
+        const int draws = frames_since_correction_ > 0 ? kUncorrectedDraws : 1;
+        for (int attempt = 0; attempt < draws; ++attempt) {
+          spun = belief_[iu];
+          drift = 0.0;
+          const double fraction = unit(rng);
+          const double start = believed + fraction * (spin - believed);
+          spun[kRate + 2] = start;
+          if (frames_since_correction_ > 0 && std::abs(believed) >= slowest_spin) {
+            // A filter that has learned part of the spin says that the spin was there at its
+            // last correction.
+            const double elapsed = frame_dt() * frames_since_correction_;
+            const double decay = std::exp(-elapsed / kSpinTimeConstant);
+            spun[kRate + 2] = spin + (start - spin) * decay;
+            drift =
+                (spin - believed) * elapsed + (start - spin) * kSpinTimeConstant * (1.0 - decay);
+          } else if (frames_since_correction_ > 0) {
+            // A slower belief leaves the onset anywhere: the rate at k-1 has gone `fraction`
+            // of the way since it, e = -τ ln(1 - fraction) ago, and the part of that spin-up
+            // since the last correction, which put the estimate on the truth, turned the truth
+            // away.
+            const double since_onset = -kSpinTimeConstant * std::log1p(-fraction);
+            const double uncorrected = frame_dt() * frames_since_correction_;
+            const double corrected_until = std::max(0.0, since_onset - uncorrected);
+            drift = (spin - believed) *
+                    ((since_onset - corrected_until) -
+                     kSpinTimeConstant * (std::exp(-corrected_until / kSpinTimeConstant) -
+                                          std::exp(-since_onset / kSpinTimeConstant)));
+          }
+          if (frames_since_correction_ == 0) break;
+          prev = spin_frame_prev(iu, spun, drift, believed, sun, detection);
+          detected_prev = detect_projected(*prev, camera_, detection, fault, rng);
+          prev_detected = true;
+          if (!associate_frame(detected_prev, association_prev_, associated_prev_)) break;
         }
       }
-      const double lag = spun[kRate + 2] - believed;
-      if (drift != 0.0) {
-        spun.segment<4>(kAttitude) = quat_multiply(quat_normalize(spun.segment<4>(kAttitude)),
-                                                   quat_exp(Eigen::Vector3d(0.0, 0.0, drift)));
-        project_landmarks(candidate_, camera_, spun, sun, detection, spun_prev_,
-                          visibility_prev_);
-        prev = &spun_prev_;
-      } else if (lag != 0.0) {
-        // The spin changes the rate at k-1 alone: the geometry of frame k-1 is the draw's, and
-        // when the filter has learned the spin, so is its blur.
-        spun_prev_ = projected_prev_[iu];
-        set_projected_rate(spun_prev_, spun, camera_, detection);
-        prev = &spun_prev_;
-      }
+      if (!prev_detected) prev = spin_frame_prev(iu, spun, drift, believed, sun, detection);
       project_landmarks(candidate_, camera_, propagate(spun, torque, &drive), sun, detection,
                         spun_next_, visibility_next_);
       next = &spun_next_;

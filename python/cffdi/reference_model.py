@@ -17,6 +17,7 @@ from cffdi._core import (
     SLOWEST_SPIN_FRACTION,
     SPIN_LEARNED_PROBABILITY,
     SPIN_TIME_CONSTANT,
+    UNCORRECTED_DRAWS,
     AssociationConfig,
     Detections,
     Ekf,
@@ -136,19 +137,25 @@ def sample_all_in_python(
                 if learned:
                     drive.spin_rate_rad_s = believed
                 else:
-                    # From the last correction on, the disturbance drives the rate to the spin.
+                    # From the last correction on, the disturbance drives the rate to the spin; a
+                    # draw whose k-1 detections support a pose contradicts k-1 uncorrected and
+                    # is drawn again.
                     spin = drive.spin_rate_rad_s
-                    start = believed + np_rng.uniform() * (spin - believed)
-                    # Only a learned part of the spin dates it before the last correction.
-                    elapsed = t1 * frames_since_correction * (abs(believed) >= slowest)
-                    decay = np.exp(-elapsed / SPIN_TIME_CONSTANT)
-                    spun[12] = spin + (start - spin) * decay
-                    drift = (spin - believed) * elapsed + (start - spin) * SPIN_TIME_CONSTANT * (
-                        1.0 - decay
-                    )
-                    spun[6:10] = quat_multiply(
-                        quat_normalize(spun[6:10]), quat_exp([0.0, 0.0, drift])
-                    )
+                    for _ in range(UNCORRECTED_DRAWS if frames_since_correction > 0 else 1):
+                        spun = _building_spin(
+                            beliefs[i],
+                            spin,
+                            np_rng.uniform(),
+                            t1 * frames_since_correction,
+                            abs(believed) >= slowest,
+                        )
+                        if frames_since_correction == 0:
+                            break
+                        probe = detect_geometric(
+                            lmap, camera, spun, sun, config.detection, fault, rng, seen[0]
+                        )
+                        if not _associate(sim, probe, mean)[1]:
+                            break
                 truth = (spun, _propagate(sim, spun, torque, drive))
             dets = [
                 detect_geometric(lmap, camera, s, sun, config.detection, fault, rng, vis)
@@ -184,6 +191,33 @@ def sample_all_in_python(
         out.append(r)
         verdicts.append(v)
     return out, verdicts
+
+
+def _building_spin(
+    belief: Array, spin: float, fraction: float, uncorrected_s: float, learned_part: bool
+) -> Array:
+    """The truth at k-1 of a building spin: its rate `fraction` of the way from the belief's to
+    ω_s at the last correction (a belief with a learned part of the spin) or at k-1 (a slower
+    one, whose onset it leaves anywhere), turned about z_C by the rate it lagged since that
+    correction."""
+    spun = belief.copy()
+    believed = spun[12]
+    start = believed + fraction * (spin - believed)
+    tau = SPIN_TIME_CONSTANT
+    if learned_part:
+        decay = np.exp(-uncorrected_s / tau)
+        spun[12] = spin + (start - spin) * decay
+        drift = (spin - believed) * uncorrected_s + (start - spin) * tau * (1.0 - decay)
+    else:
+        spun[12] = start
+        since_onset = -tau * np.log1p(-fraction)
+        corrected_until = max(0.0, since_onset - uncorrected_s)
+        drift = (spin - believed) * (
+            (since_onset - corrected_until)
+            - tau * (np.exp(-corrected_until / tau) - np.exp(-since_onset / tau))
+        )
+    spun[6:10] = quat_multiply(quat_normalize(spun[6:10]), quat_exp([0.0, 0.0, drift]))
+    return spun
 
 
 def _associate(sim: Simulation, detections: Detections, predicted: Array) -> tuple[Array, bool]:

@@ -145,6 +145,33 @@ TEST(Association, MatchesBruteForceMutualNearestNeighbours) {
   }
 }
 
+// One projection of the map serves the pipeline's normal and recovery gates: at any gate, wider
+// or narrower than the config's, the answer is the brute force's.
+TEST(Association, MatchesBruteForceAtGatesOtherThanTheConfigs) {
+  const auto cam = test_camera();
+  std::mt19937_64 rng(22);
+  const LandmarkMap map = random_cloud(600, rng);
+  const State x = origin_state();
+  Pixels predicted(0, 2);
+  std::vector<int> ids;
+  for (int i = 0; i < map.size(); ++i) {
+    const Eigen::Vector3d pc = map.points.row(i).transpose();
+    if (!cam.in_fov(pc)) continue;
+    predicted.conservativeResize(predicted.rows() + 1, 2);
+    predicted.row(predicted.rows() - 1) = cam.project(pc).transpose();
+    ids.push_back(i);
+  }
+  std::uniform_real_distribution<double> u(-0.5, 511.5);
+  Pixels pixels(400, 2);
+  for (int j = 0; j < 400; ++j) pixels.row(j) << u(rng), u(rng);
+  const cffdi::PredictedLandmarks landmarks(map, cam, x, AssociationConfig{});
+  for (const double gate : {0.5, 6.0, 25.0}) {
+    std::vector<int> got;
+    landmarks.associate(pixels, gate, got);
+    EXPECT_EQ(got, brute_force_associate(pixels, predicted, ids, gate)) << "gate " << gate << " px";
+  }
+}
+
 // The counterfactual model knows its detections' landmarks: associate_own answers without the
 // search when the geometry proves the answer, and whenever it answers it is the search's.
 TEST(Association, OwnLandmarksShortcutGivesTheSearchsAnswer) {

@@ -548,6 +548,33 @@ TEST_F(CounterfactualTests, DriftSinceTheLastCorrectionLosesFeatures) {
                cffdi::InvalidArgument);
 }
 
+// A filter that never learned the spin (its rate is not one the fault drives) says nothing of
+// the onset, but frames without a correction say the truth turned away since the last one: the
+// spin-up that reached the draw's rate, over its part after that correction.
+TEST_F(CounterfactualTests, AnUnlearnedSpinDriftsOverTheFramesWithoutCorrection) {
+  CounterfactualConfig config;
+  config.samples = 1000;
+  auto sampler = make(config);
+  State still = x;
+  still[cffdi::kRate + 2] = 0.0;
+  Covariance p = point;
+  p.diagonal().segment<3>(cffdi::kTangentRate).setConstant(1e-4 * 1e-4);
+  std::mt19937_64 a(3);
+  const Eigen::MatrixXd corrected =
+      sampler.sample(still, p, no_torque, FaultKind::DynamicScene, sun, a);
+  for (const int frames : {1, 8}) {
+    std::mt19937_64 b(3);
+    const Eigen::MatrixXd drifted = sampler.sample(still, p, no_torque, FaultKind::DynamicScene,
+                                                   sun, b, cffdi::PipelineHistory{0, 0.0, frames});
+    const double se = std::sqrt((column_std(corrected)[0] * column_std(corrected)[0] +
+                                 column_std(drifted)[0] * column_std(drifted)[0]) /
+                                config.samples);
+    EXPECT_GT(column_means(drifted)[0] - column_means(corrected)[0], 4.0 * se)
+        << frames << " frames: " << column_means(drifted)[0] << " vs "
+        << column_means(corrected)[0] << ", se " << se;
+  }
+}
+
 // On a convex body the facing test already rejects every landmark the mesh hides, and a cast
 // shadow falls only where the sun does not shine: the mesh changes no number, whatever the
 // belief's spread.

@@ -257,14 +257,16 @@ def test_predict_belief_is_the_filters_prediction_frame_by_frame(
         sampler.predict_belief(sim.initial_state, p0, np.zeros((2, 2)))
 
 
+@pytest.mark.parametrize("believed", [-0.2, 0.0])
 def test_the_drift_since_the_last_correction_follows_the_model_written_in_python(
-    default_simulation: Simulation,
+    default_simulation: Simulation, believed: float
 ) -> None:
-    # A filter that believes a spin and has gone six frames without a pose: under δ1 the truth
-    # has turned away from its estimate (counterfactual.h), in both writings of the model.
+    # A filter that has gone six frames without a pose: under δ1 the truth has turned away from
+    # its estimate (counterfactual.h), in both writings of the model, from a believed spin and
+    # from a belief that never learned one.
     sim = default_simulation
     x = sim.initial_state.copy()
-    x[12] = -0.2
+    x[12] = believed
     p = np.diag(np.r_[np.zeros(9), np.full(3, 1e-8)])
     prior = (MILD_SEVERITY, 1.0)
     new = make_sampler(sim, prior, 80).sample(

@@ -132,11 +132,14 @@
 // correction: the rate there had gone h of the way, and over t = m T since, the disturbance
 // drove it on, ω(t) = ω_s + (ω_0 - ω_s) e^{-t/τ}, while the filter kept its believed rate; the
 // truth at k-1 has that rate and has turned about z_C from the draw by ∫ (ω - ω̂_z) dt
-// = (ω_s - ω̂_z) t + (ω_0 - ω_s) τ (1 - e^{-t/τ}). A learned spin keeps the truth on the
-// estimate, so frame k-1 corrected the filter unless its detections left PnP without a
-// supported pose: with m > 0, a learned draw whose k-1 detections support one contradicts the
-// pipeline's report, and the draw is a building one instead. The EKF, which does not model the disturbance, sees
-// the spin through the poses its gate lets in.
+// = (ω_s - ω̂_z) t + (ω_0 - ω_s) τ (1 - e^{-t/τ}). A slower belief says nothing of the onset:
+// the rate at k-1 has gone h of the way from it, which the spin-up reaches e = -τ ln(1 - h) after
+// the onset, and the part of that spin-up after the last correction (which put the estimate on
+// the truth) turned the truth away, ∫ over [max(0, e - t), e] of (ω_s - ω̂_z)(1 - e^{-s/τ}) ds.
+// With m > 0 frame k-1 did not correct the filter, and a draw whose k-1 detections support a
+// pose contradicts the pipeline's report: a learned draw is then a building one instead, and a
+// building one is drawn again (h and the drift with it), up to kUncorrectedDraws times. The
+// EKF, which does not model the disturbance, sees the spin through the poses its gate lets in.
 // The prediction carries no process noise: the belief's P, not Q, is the uncertainty that
 // matters over one frame.
 //
@@ -206,6 +209,9 @@ namespace cffdi {
 // not know, when the believed rate is a spin the fault can drive. Even odds: nothing in the
 // belief says which.
 inline constexpr double kSpinLearnedProbability = 0.5;
+// Draws of a building spin per sample when the pipeline reports frame k-1 uncorrected: each one
+// whose k-1 detections support a pose contradicts the report and is drawn again.
+inline constexpr int kUncorrectedDraws = 8;
 
 struct CounterfactualConfig {
   int samples = 30;         // N draws per hypothesis (the paper's 30 fault scenarios)
@@ -309,6 +315,12 @@ class CounterfactualSampler {
                 std::mt19937_64& rng, Eigen::MatrixXd& out, Eigen::VectorXi& verdicts,
                 std::vector<FeatureCount>& counts, Eigen::VectorXd& coincidences,
                 const Eigen::VectorXd& given, Eigen::VectorXd& severities);
+  // Frame k-1 of a spinning draw `draw` (truth `spun`, turned about z_C by `drift` from the
+  // belief, whose rate about z is `believed`): the draw's own projection when neither differs,
+  // else spun_prev_, reprojected. Rotates `spun` by the drift.
+  const ProjectedLandmarks* spin_frame_prev(std::size_t draw, State& spun, double drift,
+                                            double believed, const Eigen::Vector3d& sun,
+                                            const GeometricDetectionConfig& detection);
   // The expected number of the detector's stationary coincidences of the landmarks detected in
   // both frames (see "The stationary detections"), from their noise-free projections.
   double coincidence_chance(const ProjectedLandmarks& prev, const ProjectedLandmarks& next,
