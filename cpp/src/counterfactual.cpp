@@ -631,10 +631,12 @@ void CounterfactualSampler::evaluate(FaultKind kind, const Eigen::Vector3d& torq
         // At the filter's last correction the rate had gone a fraction of the way from the
         // belief's towards ω_s; since, the disturbance has driven it on, and the truth has turned
         // away from the estimate by the rate it lagged, over that time. When the pipeline
-        // reports k-1 uncorrected, a draw whose k-1 detections support a pose contradicts it
-        // and is drawn again (the last of kUncorrectedDraws stands).
+        // reports every frame since its last correction without a pose (no rejection among
+        // them), a draw whose k-1 detections support one contradicts it and is drawn again
+        // (the last of kUncorrectedDraws stands); a drifted truth's pose may have been rejected.
         const double spin = drive.spin_rate_rad_s;
-        const int draws = frames_since_correction_ > 0 ? kUncorrectedDraws : 1;
+        const int draws =
+            frames_since_correction_ > 0 && consecutive_rejections_ == 0 ? kUncorrectedDraws : 1;
         for (int attempt = 0; attempt < draws; ++attempt) {
           spun = belief_[iu];
           drift = 0.0;

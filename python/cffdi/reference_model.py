@@ -100,6 +100,7 @@ def sample_all_in_python(
     low, high = severity_prior
     restart = consecutive_rejections + 1 >= config.recovery.max_rejections
     t1 = dt * steps
+    uncorrected_without_pose = frames_since_correction > 0 and consecutive_rejections == 0
     out, verdicts = [], []
     for kind in kinds:
         r = np.empty((samples, registry.size))
@@ -138,10 +139,11 @@ def sample_all_in_python(
                     drive.spin_rate_rad_s = believed
                 else:
                     # From the last correction on, the disturbance drives the rate to the spin; a
-                    # draw whose k-1 detections support a pose contradicts k-1 uncorrected and
-                    # is drawn again.
+                    # draw whose k-1 detections support a pose contradicts frames since without
+                    # one (a rejection among them may have been its drifted pose's) and is drawn
+                    # again.
                     spin = drive.spin_rate_rad_s
-                    for _ in range(UNCORRECTED_DRAWS if frames_since_correction > 0 else 1):
+                    for _ in range(UNCORRECTED_DRAWS if uncorrected_without_pose else 1):
                         spun = _building_spin(
                             beliefs[i],
                             spin,

@@ -137,8 +137,10 @@
 // the onset, and the part of that spin-up after the last correction (which put the estimate on
 // the truth) turned the truth away, ∫ over [max(0, e - t), e] of (ω_s - ω̂_z)(1 - e^{-s/τ}) ds.
 // With m > 0 frame k-1 did not correct the filter, and a draw whose k-1 detections support a
-// pose contradicts the pipeline's report: a learned draw is then a building one instead, and a
-// building one is drawn again (h and the drift with it), up to kUncorrectedDraws times. The
+// pose contradicts the pipeline's report: a learned draw is then a building one instead; a
+// building one, whose drift may have had its pose rejected, only when no rejection came since
+// the last correction, and it is drawn again (h and the drift with it), up to
+// kUncorrectedDraws times. The
 // EKF, which does not model the disturbance, sees the spin through the poses its gate lets in.
 // The prediction carries no process noise: the belief's P, not Q, is the uncertainty that
 // matters over one frame.
@@ -209,8 +211,9 @@ namespace cffdi {
 // not know, when the believed rate is a spin the fault can drive. Even odds: nothing in the
 // belief says which.
 inline constexpr double kSpinLearnedProbability = 0.5;
-// Draws of a building spin per sample when the pipeline reports frame k-1 uncorrected: each one
-// whose k-1 detections support a pose contradicts the report and is drawn again.
+// Draws of a building spin per sample when the pipeline reports every frame since its last
+// correction without a pose: each one whose k-1 detections support a pose contradicts the report
+// and is drawn again.
 inline constexpr int kUncorrectedDraws = 8;
 
 struct CounterfactualConfig {
