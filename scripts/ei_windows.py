@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from cffdi.active import probing_rule
 from cffdi.episode import run_episode
 from cffdi.scenario import load_scenario
 from cffdi.simulation import build_simulation
@@ -34,13 +35,9 @@ def flight(job: tuple[Path, str, int]) -> tuple[str, int, dict[str, float]]:
     ei = result.column("ei")
     steps = np.flatnonzero(~np.isnan(ei))
     weights = result.rows[:, [result.columns.index(f"w{j}") for j in (1, 2, 3)]]
-    top = np.maximum(1.0 - weights.sum(axis=1), weights.max(axis=1))
     declared = result.column("fdi_detected") > 0.5
-    confident = (top >= scenario.active.confidence) & declared
-    if scenario.active.probe == "declared":
-        probes = declared & ~confident
-    else:
-        probes = ~confident
+    active = scenario.active
+    probes = probing_rule(weights.max(axis=1), declared, active.confidence, active.probe)
     probed = np.array([k for k in steps[1:] if probes[k - 1]], dtype=int)
     stopped = steps[~probes[steps]]
     after = steps[steps > stopped[0]] if stopped.size else steps[:0]

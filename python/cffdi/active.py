@@ -59,6 +59,18 @@ def planner_config(
     return config
 
 
+def probing_rule(
+    top_weight: float | NDArray[np.float64],
+    declared: bool | NDArray[np.bool_],
+    confidence: float,
+    when: str,
+) -> NDArray[np.bool_]:
+    """Whether an active method perturbs after a step (the module's rule), from the step's
+    largest fault weight and its declaration; element-wise over arrays of steps."""
+    confident = np.logical_and(np.asarray(top_weight) >= confidence, declared)
+    return np.logical_and(~confident, np.logical_or(declared, when == "always"))
+
+
 @dataclass
 class Perturbation:
     """What an active method chose at one FDI step."""
@@ -85,9 +97,8 @@ class ActiveControl:
 
     def probing(self, step: DiagnosisStep) -> bool:
         """Whether the method perturbs after this step (see the module's rule)."""
-        if float(np.max(step.weights)) >= self.confidence and step.declared:
-            return False
-        return self.when == "always" or bool(step.declared)
+        top = float(np.max(step.weights))
+        return bool(probing_rule(top, bool(step.declared), self.confidence, self.when))
 
     def choose(
         self,

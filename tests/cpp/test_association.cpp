@@ -115,14 +115,12 @@ TEST(Association, RejectsBeyondTheGate) {
   EXPECT_THROW(cffdi::associate(near, map, cam, x, gate), cffdi::InvalidArgument);
 }
 
-TEST(Association, MatchesBruteForceMutualNearestNeighbours) {
-  const auto cam = test_camera();
-  // A random cloud: dense, so that many detections compete for one prediction.
-  std::mt19937_64 rng(21);
-  const LandmarkMap map = random_cloud(600, rng);
-  const State x = origin_state();
+// The pixels of the map's landmarks in the field of view at origin_state (the camera at the
+// origin), with their indices in `ids`: the predictions the association makes there.
+Pixels projected_in_view(const LandmarkMap& map, const cffdi::PinholeCamera& cam,
+                         std::vector<int>& ids) {
   Pixels predicted(0, 2);
-  std::vector<int> ids;
+  ids.clear();
   for (int i = 0; i < map.size(); ++i) {
     const Eigen::Vector3d pc = map.points.row(i).transpose();
     if (!cam.in_fov(pc)) continue;
@@ -130,9 +128,26 @@ TEST(Association, MatchesBruteForceMutualNearestNeighbours) {
     predicted.row(predicted.rows() - 1) = cam.project(pc).transpose();
     ids.push_back(i);
   }
+  return predicted;
+}
+
+// n detections uniform over the test camera's 512 x 512 image.
+Pixels uniform_pixels(int n, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(-0.5, 511.5);
-  Pixels pixels(500, 2);
-  for (int j = 0; j < 500; ++j) pixels.row(j) << u(rng), u(rng);
+  Pixels pixels(n, 2);
+  for (int j = 0; j < n; ++j) pixels.row(j) << u(rng), u(rng);
+  return pixels;
+}
+
+TEST(Association, MatchesBruteForceMutualNearestNeighbours) {
+  const auto cam = test_camera();
+  // A random cloud: dense, so that many detections compete for one prediction.
+  std::mt19937_64 rng(21);
+  const LandmarkMap map = random_cloud(600, rng);
+  const State x = origin_state();
+  std::vector<int> ids;
+  const Pixels predicted = projected_in_view(map, cam, ids);
+  const Pixels pixels = uniform_pixels(500, rng);
   const auto got = cffdi::associate(pixels, map, cam, x, {});
   EXPECT_EQ(got, brute_force_associate(pixels, predicted, ids, 6.0));
   EXPECT_GT(std::count_if(got.begin(), got.end(), [](int id) { return id >= 0; }), 50);
@@ -152,18 +167,9 @@ TEST(Association, MatchesBruteForceAtGatesOtherThanTheConfigs) {
   std::mt19937_64 rng(22);
   const LandmarkMap map = random_cloud(600, rng);
   const State x = origin_state();
-  Pixels predicted(0, 2);
   std::vector<int> ids;
-  for (int i = 0; i < map.size(); ++i) {
-    const Eigen::Vector3d pc = map.points.row(i).transpose();
-    if (!cam.in_fov(pc)) continue;
-    predicted.conservativeResize(predicted.rows() + 1, 2);
-    predicted.row(predicted.rows() - 1) = cam.project(pc).transpose();
-    ids.push_back(i);
-  }
-  std::uniform_real_distribution<double> u(-0.5, 511.5);
-  Pixels pixels(400, 2);
-  for (int j = 0; j < 400; ++j) pixels.row(j) << u(rng), u(rng);
+  const Pixels predicted = projected_in_view(map, cam, ids);
+  const Pixels pixels = uniform_pixels(400, rng);
   const cffdi::PredictedLandmarks landmarks(map, cam, x, AssociationConfig{});
   for (const double gate : {0.5, 6.0, 25.0}) {
     std::vector<int> got;
