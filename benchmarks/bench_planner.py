@@ -69,6 +69,9 @@ class Node:
     expanded: bool = False
     children: list[int] = field(default_factory=list)
     order: list[int] = field(default_factory=list)
+    # The prior control's edges from this node's belief that a rollout scored (reward, belief
+    # after): the node's prior-control child and that child's rollout take them.
+    prior: list[tuple[float, Array, Array]] = field(default_factory=list)
 
 
 class PythonMcts:
@@ -79,13 +82,17 @@ class PythonMcts:
         self.sim = sim
         self.diagnoser = diagnoser
         self.u = np.asarray(config.perturbations)
+        zero = np.flatnonzero(np.all(self.u == 0.0, axis=1))
+        self.prior_row = int(zero[0]) if zero.size else -1
         self.plans = 0
+        self.edges = 0
 
     def applied(self, x: Array, row: int) -> Array:
         u = self.sim.controller.torque(x)
         return self.sim.dynamics.saturate(u + self.u[row] if row >= 0 else u)
 
     def edge(self, x: Array, p: Array, row: int, depth: int) -> tuple[float, Array, Array]:
+        self.edges += 1
         for _ in range(self.c.hold_frames - 1):
             x, p = self.diagnoser.sampler.predict_belief(x, p, self.applied(x, row)[None, :])
         torque = self.applied(x, row)
@@ -99,9 +106,11 @@ class PythonMcts:
         return ei - self.c.tracking_weight * penalty, x, p
 
     def rollout(self, node: Node) -> float:
-        total, scale, x, p = 0.0, 1.0, node.x, node.p
-        for d in range(node.depth, self.c.depth):
-            r, x, p = self.edge(x, p, -1, d)
+        for d in range(node.depth + len(node.prior), self.c.depth):
+            x, p = (node.prior[-1][1], node.prior[-1][2]) if node.prior else (node.x, node.p)
+            node.prior.append(self.edge(x, p, self.prior_row, d))
+        total, scale = 0.0, 1.0
+        for r, _, _ in node.prior:
             total += scale * r
             scale *= self.c.discount
         return total
@@ -137,7 +146,10 @@ class PythonMcts:
         c = self.select(h)
         child = self.nodes[c]
         if not child.evaluated:
-            child.reward, child.x, child.p = self.edge(h.x, h.p, child.row, h.depth)
+            if child.row == self.prior_row and h.prior:
+                (child.reward, child.x, child.p), *child.prior = h.prior
+            else:
+                child.reward, child.x, child.p = self.edge(h.x, h.p, child.row, h.depth)
             child.evaluated = True
         ret = child.reward + self.c.discount * self.simulate(c)
         child.visits += 1
@@ -155,6 +167,7 @@ class PythonMcts:
         root = Node(-1, -1, 0, step.belief, step.covariance, evaluated=True, expanded=True)
         root.order = list(self.order_rng.permutation(len(self.u)))
         self.nodes = [root]
+        self.edges = 0
         self.q_min, self.q_max = math.inf, -math.inf
         for _ in range(self.c.simulations):
             self.simulate(0)
@@ -226,18 +239,28 @@ def main() -> None:
     deep = PlannerConfig(depth=3, simulations=256, widening=0.5)
     ms_cpp, planner = run(deep)
     tree = planner.tree()
-    edges = sum(n.evaluated for n in tree[1:]) + sum(
-        deep.depth - n.depth for n in tree[1:] if n.expanded
+    # A prior-control child below the root takes its parent's rollout: its edge and its own
+    # rollout are scored once, by that rollout.
+    prior_row = next(k for k, u in enumerate(deep.perturbations) if not np.any(u))
+    shared = [n.perturbation == prior_row and n.parent != 0 for n in tree]
+    edges = sum(n.evaluated and not s for n, s in zip(tree[1:], shared[1:], strict=True)) + sum(
+        deep.depth - n.depth
+        for n, s in zip(tree[1:], shared[1:], strict=True)
+        if n.expanded and not s
+    )
+    rollouts = sum(deep.depth - n.depth for n in tree[1:] if n.expanded) + sum(
+        n.evaluated for n in tree[1:]
     )
     print(
         f"depth 3, 256 simulations, alpha 0.5, hold {deep.hold_frames}, C++:    {ms_cpp:8.2f} ms, "
-        f"{len(tree)} nodes, {edges} edges scored   target 100 ms"
+        f"{len(tree)} nodes, {edges} edges scored ({rollouts} without the shared rollouts)"
+        "   target 100 ms"
     )
     mcts = PythonMcts(deep, sim, diagnoser)
     ms_py = median_ms(lambda: mcts.plan(step), args.rounds)
     print(
         f"depth 3, 256 simulations, alpha 0.5, hold {deep.hold_frames}, Python: {ms_py:8.2f} ms, "
-        f"{len(mcts.nodes)} nodes   Python / C++ = {ms_py / ms_cpp:.2f}"
+        f"{len(mcts.nodes)} nodes, {mcts.edges} edges scored   Python / C++ = {ms_py / ms_cpp:.2f}"
     )
     cpp = {tree[c].perturbation: tree[c].reward for c in tree[0].children}
     python = {mcts.nodes[c].row: mcts.nodes[c].reward for c in mcts.nodes[0].children}

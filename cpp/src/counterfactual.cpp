@@ -523,20 +523,21 @@ double CounterfactualSampler::coincidence_chance(const ProjectedLandmarks& prev,
   const double variance = 2.0 * sigma_px * sigma_px;
   const double tol = stationary_tolerance_px_;
   const double peak = tol * tol / (2.0 * variance);
-  // Detected landmarks come in projected order (increasing id), spurious ones (-1) after.
-  const auto row = [](const ProjectedLandmarks& p, int id) -> Eigen::Index {
-    const auto it = std::lower_bound(p.ids.begin(), p.ids.end(), id);
-    return it != p.ids.end() && *it == id ? it - p.ids.begin() : -1;
+  // Detected landmarks come in projected order (increasing id), spurious ones (-1) after, so
+  // one merge walks the detections of both frames and the rows of both projections.
+  const auto row = [](const ProjectedLandmarks& p, int id, std::size_t& from) -> Eigen::Index {
+    while (from < p.ids.size() && p.ids[from] < id) ++from;
+    return from < p.ids.size() && p.ids[from] == id ? static_cast<Eigen::Index>(from) : -1;
   };
   double chance = 0.0;
-  std::size_t j = 0;
+  std::size_t j = 0, row_prev = 0, row_next = 0;
   const std::vector<int>& before = detected_prev.truth_landmark;
   for (const int id : detected_next.truth_landmark) {
     if (id < 0) continue;
     while (j < before.size() && before[j] >= 0 && before[j] < id) ++j;
     if (j >= before.size() || before[j] != id) continue;
-    const Eigen::Index a = row(prev, id);
-    const Eigen::Index b = row(next, id);
+    const Eigen::Index a = row(prev, id, row_prev);
+    const Eigen::Index b = row(next, id, row_next);
     if (a < 0 || b < 0) continue;
     const double d2 = (next.pixels.row(b) - prev.pixels.row(a)).squaredNorm();
     chance += peak * std::exp(-0.5 * d2 / variance);

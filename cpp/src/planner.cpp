@@ -100,6 +100,14 @@ MctsPlanner::MctsPlanner(const PlannerConfig& config, const NadirPointingControl
   nodes_.resize(capacity);
   for (auto& n : nodes_) n.children.reserve(arms);
   order_.resize(capacity * arms);
+  prior_edges_.resize(capacity);
+  for (auto& edges : prior_edges_) edges.reserve(static_cast<std::size_t>(config_.depth));
+  for (Eigen::Index k = 0; k < config_.perturbations.rows(); ++k) {
+    if ((config_.perturbations.row(k).array() == 0.0).all()) {
+      prior_row_ = static_cast<int>(k);
+      break;
+    }
+  }
 }
 
 const PlanNode& MctsPlanner::node(int index) const {
@@ -137,21 +145,22 @@ void MctsPlanner::evaluate_edge(const State& estimate, const Covariance& covaria
   reward = ei - config_.tracking_weight * penalty;
 }
 
-double MctsPlanner::rollout(const State& estimate, const Covariance& covariance, int depth) {
+double MctsPlanner::rollout(int index) {
+  const PlanNode& h = nodes_[static_cast<std::size_t>(index)];
+  std::vector<EdgeOutcome>& edges = prior_edges_[static_cast<std::size_t>(index)];
+  for (int d = h.depth + static_cast<int>(edges.size()); d < config_.depth; ++d) {
+    const State& x = edges.empty() ? h.estimate : edges.back().next;
+    const Covariance& p = edges.empty() ? h.covariance : edges.back().next_covariance;
+    EdgeOutcome e;
+    evaluate_edge(x, p, prior_row_, d, e.reward, e.ei, e.penalty, e.torque, e.next,
+                  e.next_covariance);
+    edges.push_back(e);
+  }
   double total = 0.0;
   double scale = 1.0;
-  State x = estimate;
-  Covariance p = covariance;
-  for (int d = depth; d < config_.depth; ++d) {
-    double reward = 0.0, ei = 0.0, penalty = 0.0;
-    Eigen::Vector3d torque;
-    State next;
-    Covariance next_p;
-    evaluate_edge(x, p, -1, d, reward, ei, penalty, torque, next, next_p);
-    total += scale * reward;
+  for (const EdgeOutcome& e : edges) {
+    total += scale * e.reward;
     scale *= config_.discount;
-    x = next;
-    p = next_p;
   }
   return total;
 }
@@ -168,6 +177,7 @@ int MctsPlanner::add_child(int parent) {
   c.q = c.reward = c.ei = c.penalty = c.rollout = 0.0;
   c.evaluated = c.expanded = false;
   c.children.clear();
+  prior_edges_[static_cast<std::size_t>(index)].clear();
   // This node's own order of U, drawn now so that the tree does not depend on when it widens.
   int* order = order_.data() + static_cast<std::size_t>(index) * arms;
   std::iota(order, order + arms, 0);
@@ -207,7 +217,7 @@ double MctsPlanner::simulate(int index) {
     PlanNode& h = nodes_[static_cast<std::size_t>(index)];
     if (!h.expanded) {
       h.expanded = true;
-      h.rollout = rollout(h.estimate, h.covariance, h.depth);
+      h.rollout = rollout(index);
       return h.rollout;
     }
     // N(h) of the widening counts the descents from h, this one included: the root's visits
@@ -224,8 +234,20 @@ double MctsPlanner::simulate(int index) {
   PlanNode& child = nodes_[static_cast<std::size_t>(c)];
   if (!child.evaluated) {
     const PlanNode& h = nodes_[static_cast<std::size_t>(index)];
-    evaluate_edge(h.estimate, h.covariance, child.perturbation, h.depth, child.reward, child.ei,
-                  child.penalty, child.torque, child.estimate, child.covariance);
+    const std::vector<EdgeOutcome>& known = prior_edges_[static_cast<std::size_t>(index)];
+    if (child.perturbation == prior_row_ && !known.empty()) {
+      const EdgeOutcome& e = known.front();
+      child.reward = e.reward;
+      child.ei = e.ei;
+      child.penalty = e.penalty;
+      child.torque = e.torque;
+      child.estimate = e.next;
+      child.covariance = e.next_covariance;
+      prior_edges_[static_cast<std::size_t>(c)].assign(known.begin() + 1, known.end());
+    } else {
+      evaluate_edge(h.estimate, h.covariance, child.perturbation, h.depth, child.reward,
+                    child.ei, child.penalty, child.torque, child.estimate, child.covariance);
+    }
     child.evaluated = true;
   }
   const double ret = child.reward + config_.discount * simulate(c);
@@ -258,6 +280,7 @@ Plan MctsPlanner::plan(const State& estimate, const Covariance& covariance,
   root.estimate = estimate;
   root.covariance = covariance;
   root.children.clear();
+  prior_edges_.front().clear();
   std::iota(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(arms), 0);
   std::shuffle(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(arms), widening_rng_);
   q_min_ = std::numeric_limits<double>::infinity();

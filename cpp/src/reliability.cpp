@@ -97,8 +97,10 @@ class FeatureCountTest final : public ReliabilityTest {
 };
 
 class StationaryPixelsTest final : public ReliabilityTest {
-  // Up to this many detection pairs every pair is compared; beyond, a sorted sweep.
-  static constexpr Eigen::Index kBruteForcePairs = 16384;
+  // Up to this many detection pairs every pair is compared; beyond, a sorted sweep. The sweep
+  // wins from a few dozen detections a frame (a counterfactual draw's): the tolerance is a
+  // fraction of a pixel, so each detection's band holds almost nothing.
+  static constexpr Eigen::Index kBruteForcePairs = 64;
 
  public:
   explicit StationaryPixelsTest(double tolerance_px) : tolerance_(tolerance_px) {}
@@ -112,8 +114,8 @@ class StationaryPixelsTest final : public ReliabilityTest {
     const double tol2 = tolerance_ * tolerance_;
     int count = 0;
     if (n_before * k.pixels.rows() <= kBruteForcePairs) {
-      // Few detections (the geometric model, the counterfactual draws): every pair, without
-      // the sort's unpredictable branches. A non-finite pixel is never within the tolerance.
+      // A handful of detections: every pair. A non-finite pixel is never within the
+      // tolerance.
       const auto u = km1.pixels.col(0).array();
       const auto v = km1.pixels.col(1).array();
       for (Eigen::Index i = 0; i < k.pixels.rows(); ++i) {
@@ -125,8 +127,8 @@ class StationaryPixelsTest final : public ReliabilityTest {
       }
       return count;
     }
-    // Many detections (corners on an image): the previous frame's detections sorted by u; each
-    // current detection then looks only at the band |Δu| <= tolerance: O((N + M) log M).
+    // The previous frame's detections sorted by u; each current detection then looks only at
+    // the band |Δu| <= tolerance: O((N + M) log M).
     std::vector<Eigen::Vector2d> before;
     before.reserve(static_cast<std::size_t>(n_before));
     for (Eigen::Index j = 0; j < n_before; ++j) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <set>
 #include <tuple>
 #include <cmath>
 #include <string>
@@ -258,27 +259,41 @@ TEST_F(PlannerTests, TheSameSeedGivesTheSameTree) {
   EXPECT_NE(run(3, 1), run(3, 2));  // the plan counter moves the draws
 }
 
-TEST_F(PlannerTests, SiblingsShareTheirDrawsAndRewardsAreComputedOnce) {
+TEST_F(PlannerTests, SiblingsShareTheirDrawsAndEveryEdgeIsScoredOnce) {
+  // A belief that keeps the path's torques: every edge of the tree has its own belief, so an
+  // edge scored twice shows as a repeated query. A rollout's edges are those of the
+  // prior-control children below its node, which must take them instead of scoring them again.
+  const auto walk = [](const State& x, const Covariance& p, const Eigen::Vector3d& u) {
+    State y = x;
+    y.segment<3>(cffdi::kPosition) += 1e3 * u;
+    return std::make_pair(y, p);
+  };
   int calls = 0;
+  std::set<std::tuple<int, int, std::vector<double>>> scored;
   std::vector<std::uint64_t> first_draw(4, 0);
   const auto reward = [&](const EdgeQuery& q) {
     ++calls;
+    const std::vector<double> belief(q.estimate.data(), q.estimate.data() + q.estimate.size());
+    EXPECT_TRUE(scored.emplace(q.depth, q.perturbation, belief).second)
+        << "edge at depth " << q.depth << ", row " << q.perturbation << " scored again";
     const std::uint64_t draw = q.rng();
     if (first_draw[static_cast<std::size_t>(q.depth)] == 0) {
       first_draw[static_cast<std::size_t>(q.depth)] = draw;
     }
     EXPECT_EQ(draw, first_draw[static_cast<std::size_t>(q.depth)]) << "depth " << q.depth;
-    return static_cast<double>(q.perturbation);
+    return static_cast<double>(q.perturbation) + q.estimate.head<3>().sum() * 1e-3;
   };
   MctsPlanner planner(config(3, 120), controller);
-  const Plan p = plan(planner, reward);
-  int evaluated = 0, rollout_edges = 0;
+  const Plan p = planner.plan(x, covariance, walk, reward);
+  int evaluated = 0, rollout_edges = 0, prior_children = 0;
   for (int i = 1; i < planner.node_count(); ++i) {
     const PlanNode& n = planner.node(i);
     evaluated += n.evaluated ? 1 : 0;
     if (n.expanded) rollout_edges += 3 - n.depth;
+    if (n.evaluated && n.perturbation == 0 && n.parent != 0) ++prior_children;
   }
-  EXPECT_EQ(calls, evaluated + rollout_edges);
+  EXPECT_GT(prior_children, 0);
+  EXPECT_LE(calls, evaluated + rollout_edges - prior_children);
   EXPECT_EQ(p.simulations, 120);
 }
 

@@ -7,7 +7,8 @@
 // frame = camera frame, N m: the torque applied over a frame at an estimate x̂ is
 //   saturate(NadirPointingController::torque(x̂) + δu)            (Dynamics::saturate),
 // so δu = 0 is the prior control the rollouts use (the paper's "rollouts based on prior control
-// inputs") and the nominal pointing keeps acting under every perturbation. The paper perturbs
+// inputs"; a rollout's edges are those of U's zero row, or of no row when U has none) and the
+// nominal pointing keeps acting under every perturbation. The paper perturbs
 // the camera's x and z axes and keeps y for pointing: admissible_perturbations builds that set.
 //
 // One tree edge holds its perturbation for hold_frames frames: the belief (x̂, P) goes through
@@ -33,8 +34,10 @@
 // in the tree or in a rollout, draws from a generator seeded from (seed, plan counter, d), so
 // siblings differ by their control and not by their draws, and the planner's own randomness
 // (the widening order) comes from another stream. A node's reward and its rollout's return are
-// computed once and cached: a revisit costs nothing, and the search is deterministic from the
-// seed and the plan counter.
+// computed once and cached: a revisit costs nothing, a rollout's edges are the very edges of
+// the prior-control children below its node (the same belief, torque and generator), which
+// take them instead of scoring them again, and the search is deterministic from the seed and
+// the plan counter.
 //
 // Search (Algorithm 1, with these choices):
 //   visits   N of a node is N(parent, u) of its edge; the root's is the simulations run;
@@ -58,7 +61,8 @@
 //
 // Cost. A new node at depth d costs its edge (hold_frames predictions, one score_control:
 // sample_all over δ0..δM, and K further δ0 calls when the Diagnoser has K admissible torques)
-// and, below depth k, its rollout's k - d edges. benchmarks/bench_planner.py measures a plan.
+// and, below depth k, its rollout's k - d edges; the prior-control child of a node costs
+// nothing, nor does its rollout. benchmarks/bench_planner.py measures a plan.
 // Not thread-safe: one planner (and one Diagnoser) per thread.
 #pragma once
 
@@ -155,7 +159,7 @@ struct EdgeQuery {
   const State& estimate;
   const Eigen::Matrix<double, 12, 12>& covariance;
   const Eigen::Vector3d& torque;
-  int perturbation;  // row of U; -1 for the prior control of a rollout
+  int perturbation;  // row of U (a rollout's: U's zero row); -1: a rollout where U has none
   int depth;         // the parent's depth, 0..k-1
   std::mt19937_64& rng;
 };
@@ -196,9 +200,17 @@ class MctsPlanner {
   void reset() { plans_ = 0; }
 
  private:
+  // What evaluate_edge gives for one edge.
+  struct EdgeOutcome {
+    double reward = 0.0, ei = 0.0, penalty = 0.0;
+    Eigen::Vector3d torque = Eigen::Vector3d::Zero();
+    State next = State::Zero();
+    Eigen::Matrix<double, 12, 12> next_covariance = Eigen::Matrix<double, 12, 12>::Zero();
+  };
   double simulate(int node);
-  double rollout(const State& estimate, const Eigen::Matrix<double, 12, 12>& covariance,
-                 int depth);
+  // The discounted return of the prior control from node `index` to depth k, scoring only the
+  // edges its prior_edges_ lacks.
+  double rollout(int index);
   // Holds perturbation `row` (-1: none) for hold_frames from the belief; the reward's inputs
   // and the belief after the edge.
   void evaluate_edge(const State& estimate, const Eigen::Matrix<double, 12, 12>& covariance,
@@ -214,6 +226,11 @@ class MctsPlanner {
   NadirPointingController controller_;
   std::vector<PlanNode> nodes_;  // the pool, capacity simulations + 1
   std::vector<int> order_;       // per node, the order in which U's rows become children
+  // Per node, the prior control's edges from its belief, at depths depth..k-1, that a rollout
+  // scored: the node's prior-control child is the first of them and that child's rollout the
+  // rest, so neither is scored again. Reserved for k edges each in the constructor.
+  std::vector<std::vector<EdgeOutcome>> prior_edges_;
+  int prior_row_ = -1;  // the row of U that is exactly zero (the prior control); -1: none
   int node_count_ = 0;
   std::uint64_t plans_ = 0;
   double q_min_ = 0.0, q_max_ = 0.0;
