@@ -95,8 +95,9 @@ struct PlannerConfig {
   // it score_control's sample_all over δ0..δ3 (2.3 ms; the four frames of the EKF's prediction
   // 0.4 ms). Within the 100 ms of an FDI step that is a few dozen edges at most: one level over
   // the nine perturbations (depth 1, 9 simulations, α = 1 scores each once: about 22 ms a
-  // plan), not two (a second level costs an edge per node and one per rollout; depth 3 with
-  // 256 simulations scores about 240 edges, 0.6 s). hold_frames 5: at that state, with δ1 and
+  // plan), not two (a second level costs an edge per node and one per rollout that no
+  // prior-control child shares; depth 3 with 256 simulations scores about 205 edges, 0.5 s).
+  // hold_frames 5: at that state, with δ1 and
   // δ3 equally weighted, a torque about x held five frames costs 3.5e3-4.1e3 of 9.6e3 nats
   // (paired standard errors 0.5e3-0.7e3), which the plan avoids; on the seeds 300-349 of the
   // six fault cases a hold of one frame did no better in any case (docs/active.md).
