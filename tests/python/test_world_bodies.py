@@ -120,6 +120,18 @@ def test_shipped_bodies_are_what_the_script_makes(name):
     assert (SHAPES / name).read_bytes() == make_bodies().body_bytes(name)
 
 
+def test_another_seed_makes_other_bodies_that_load(tmp_path):
+    script = make_bodies()
+    assert script.main(["--seed", "3", "--out", str(tmp_path / "bodies")]) == 0
+    for name in script.BODIES:
+        made = (tmp_path / "bodies" / name).read_bytes()
+        assert made != (SHAPES / name).read_bytes()
+        assert b"seed=3," in made.splitlines()[1]
+        assert load_shape(tmp_path / "bodies" / name).mesh.is_watertight
+    with pytest.raises(SystemExit):
+        script.main(["--seed", "-1", "--out", str(tmp_path)])
+
+
 def test_published_itokawa_is_kept_as_released_and_loads():
     path = SHAPES / "25143itokawa.obj"
     assert hashlib.sha256(path.read_bytes()).hexdigest() == ITOKAWA_SHA256
