@@ -64,10 +64,12 @@ def _parser() -> argparse.ArgumentParser:
     campaign.add_argument(
         "--set",
         nargs="+",
+        action="extend",
         default=[],
         metavar="KEY=VALUE",
         help="override a scenario key in every scenario (a TOML value, e.g. fdi.tau=1e4"
-        " fault.onset_s=2.7); the overrides join each scenario's name in the results",
+        " fault.onset_s=2.7; repeated --set flags add up); the overrides join each scenario's"
+        " name in the results",
     )
     where = campaign.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=None, help="local processes (default: CPUs)")

@@ -244,6 +244,13 @@ def test_overrides_apply_to_every_scenario_and_name_it(scenario_files, tmp_path,
         f"{FAULT_FREE}[fault.onset_s=2.5]",
     ]
     assert rows[0]["fault_onset_s"] == "2.5"
+    # Repeated --set flags add up, as several values after one do.
+    twice = str(tmp_path / "twice")
+    flags = ["--set", "fault.onset_s=2.5", "--set", "fdi.tau=1e4"]
+    assert main([*argv, "--out", twice, "--no-progress", *flags]) == 0
+    assert read_results(Path(twice) / "results.csv")[0]["scenario"] == (
+        f"{SEVERE}[fault.onset_s=2.5,fdi.tau=10000.0]"
+    )
     capsys.readouterr()
     assert main([*argv, "--out", out, "--set", "fdi.tau"]) == 2
     assert "an override is KEY=VALUE" in capsys.readouterr().err
