@@ -45,7 +45,7 @@ from cffdi.campaign_results import (
 from cffdi.episode import METHODS, run_episode
 from cffdi.errors import CffdiError
 from cffdi.interrupts import sigint_deferred
-from cffdi.scenario import Scenario, load_scenario, with_overrides
+from cffdi.scenario import Scenario, load_scenario, with_named_overrides
 from cffdi.simulation import Simulation, build_simulation
 
 # The paper reports the severe faults isolated within 0.4 s of their onset; a campaign counts
@@ -163,12 +163,7 @@ def plan_episodes(
     loaded: dict[str, Path] = {}
     episodes = []
     for path in dict.fromkeys(Path(p) for p in scenarios):
-        scenario = load_scenario(path)
-        if overrides:
-            settings = ",".join(f"{k}={_toml_text(v)}" for k, v in overrides.items())
-            scenario = with_overrides(
-                scenario, {**overrides, "name": f"{scenario.name}[{settings}]"}
-            )
+        scenario = with_named_overrides(load_scenario(path), overrides or {})
         if scenario.name in loaded:
             raise CffdiError(
                 f"scenario name {scenario.name!r} is in both {loaded[scenario.name]} and {path}; "
@@ -178,11 +173,6 @@ def plan_episodes(
         for method in dict.fromkeys(methods):
             episodes.extend(Episode(scenario, method, int(s)) for s in dict.fromkeys(seeds))
     return episodes
-
-
-def _toml_text(value: Any) -> str:
-    """An override's value as it is written on the command line (TOML: true, not True)."""
-    return str(value).lower() if isinstance(value, bool) else str(value)
 
 
 def run_one(episode: Episode) -> Row:

@@ -20,6 +20,19 @@ from cffdi.errors import CffdiError
 from cffdi.interrupts import sigint_deferred
 
 
+def _add_set(parser: argparse.ArgumentParser, where: str) -> None:
+    parser.add_argument(
+        "--set",
+        nargs="+",
+        action="extend",
+        default=[],
+        metavar="KEY=VALUE",
+        help=f"override a scenario key{where} (a TOML value, e.g. fdi.tau=1e4"
+        " fault.onset_s=2.7; repeated --set flags add up); the overrides join the scenario's"
+        " name in the results",
+    )
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="cffdi", description="Counterfactual fault diagnosis for robot perception."
@@ -37,6 +50,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, default=None, help="seed (default: the scenario's)")
     run.add_argument("--out", required=True, help="output directory")
     run.add_argument("--no-plots", action="store_true", help="skip the images and plots")
+    _add_set(run, "")
     run.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,
@@ -61,16 +75,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     campaign.add_argument("--seed-start", type=int, default=0, help="first seed (default 0)")
     campaign.add_argument("--out", required=True, help="output directory")
-    campaign.add_argument(
-        "--set",
-        nargs="+",
-        action="extend",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario key in every scenario (a TOML value, e.g. fdi.tau=1e4"
-        " fault.onset_s=2.7; repeated --set flags add up); the overrides join each scenario's"
-        " name in the results",
-    )
+    _add_set(campaign, " in every scenario")
     where = campaign.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=None, help="local processes (default: CPUs)")
     where.add_argument(
@@ -106,6 +111,7 @@ def _parser() -> argparse.ArgumentParser:
     cal.add_argument("--seed-start", type=int, default=0, help="first seed (default 0)")
     cal.add_argument("--out", required=True, help="output directory")
     cal.add_argument("--workers", type=int, default=1, help="local processes (default 1)")
+    _add_set(cal, "")
     cal.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,
@@ -129,6 +135,17 @@ def _validate(paths: Sequence[Path]) -> int:
         else:
             print(f"{path}: ok")
     return status
+
+
+def _overrides(command: str, pairs: Sequence[str]) -> dict[str, Any] | None:
+    """--set's KEY=VALUE pairs, or None after a one-line message when one is not a pair."""
+    from cffdi.scenario import parse_overrides
+
+    try:
+        return parse_overrides(pairs)
+    except CffdiError as exc:
+        print(f"cffdi {command}: --set: {exc}", file=sys.stderr)
+        return None
 
 
 def _out_problems(text: str, *, file_suffix: str | None = None) -> list[str]:
@@ -201,15 +218,18 @@ def _distributions(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     from cffdi.episode import METHODS, run_episode
     from cffdi.outputs import write_outputs
-    from cffdi.scenario import load_scenario
+    from cffdi.scenario import load_scenario, with_named_overrides
     from cffdi.simulation import build_simulation
 
     problems = [] if args.method in METHODS else [f"--method must be one of {', '.join(METHODS)}"]
     status = _usage("run", problems or _out_problems(args.out))
     if status is not None:
         return status
+    overrides = _overrides("run", args.set)
+    if overrides is None:
+        return 2
     out = Path(args.out)
-    scenario = load_scenario(args.scenario)
+    scenario = with_named_overrides(load_scenario(args.scenario), overrides)
     sim = build_simulation(scenario)
     result = run_episode(sim, method=args.method, seed=args.seed, progress=args.progress)
     files = write_outputs(result, out)
@@ -281,12 +301,8 @@ def _campaign(args: argparse.Namespace) -> int:
     if status is not None:
         return status
     seeds = range(args.seed_start, args.seed_start + args.seeds)
-    from cffdi.scenario import parse_overrides
-
-    try:
-        overrides = parse_overrides(args.set)
-    except CffdiError as exc:
-        print(f"cffdi campaign: --set: {exc}", file=sys.stderr)
+    overrides = _overrides("campaign", args.set)
+    if overrides is None:
         return 2
     try:
         result = run_campaign(
@@ -319,7 +335,7 @@ def _campaign(args: argparse.Namespace) -> int:
 def _calibrate(args: argparse.Namespace) -> int:
     from cffdi.calibration import calibrate
     from cffdi.calibration_report import format_table, write_calibration
-    from cffdi.scenario import load_scenario
+    from cffdi.scenario import load_scenario, with_named_overrides
 
     problems = []
     if args.seeds < 1:
@@ -332,7 +348,10 @@ def _calibrate(args: argparse.Namespace) -> int:
     status = _usage("calibrate", problems or _out_problems(args.out))
     if status is not None:
         return status
-    scenario = load_scenario(args.scenario)
+    overrides = _overrides("calibrate", args.set)
+    if overrides is None:
+        return 2
+    scenario = with_named_overrides(load_scenario(args.scenario), overrides)
     seeds = range(args.seed_start, args.seed_start + args.seeds)
     result = calibrate(scenario, seeds, workers=args.workers, progress=args.progress)
     files = write_calibration(result, Path(args.out))

@@ -19,6 +19,7 @@ from cffdi.scenario.load import (
     parse_overrides,
     scenario_from_dict,
     validate_file,
+    with_named_overrides,
     with_overrides,
 )
 from cffdi.scenario.schema import CROSS_CHECKS, CrossCheck, Spec
@@ -54,5 +55,6 @@ __all__ = [
     "schema_markdown",
     "to_toml",
     "validate_file",
+    "with_named_overrides",
     "with_overrides",
 ]

@@ -93,6 +93,21 @@ def with_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenario
     return scenario_from_dict(data, source=scenario.source)
 
 
+def with_named_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenario:
+    """:func:`with_overrides`, with the overrides joining the name as the command line wrote
+    them (``fault_free[fault.onset_s=2.7]``), so that results say what was changed; no
+    overrides, the scenario as it is."""
+    if not overrides:
+        return scenario
+    settings = ",".join(f"{k}={_toml_text(v)}" for k, v in overrides.items())
+    return with_overrides(scenario, {**overrides, "name": f"{scenario.name}[{settings}]"})
+
+
+def _toml_text(value: Any) -> str:
+    """An override's value as it is written on the command line (TOML: true, not True)."""
+    return str(value).lower() if isinstance(value, bool) else str(value)
+
+
 def parse_overrides(pairs: Sequence[str]) -> dict[str, Any]:
     """Command-line ``KEY=VALUE`` pairs as :func:`with_overrides` takes them: each VALUE read as
     a TOML value (``false``, ``2.7``, ``[1, 0, 0]``), a bare word as a string."""
