@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from cffdi._core import Diagnoser, MctsPlanner, PlannerConfig, Rng, state_difference
+from cffdi._core import Diagnoser, MctsPlanner, Plan, PlannerConfig, Rng, state_difference
 from cffdi.diagnosis import make_diagnoser
 from cffdi.ei_controls import belief_at
 from cffdi.episode import FdiStepInput
@@ -222,13 +222,17 @@ def main() -> None:
     print(f"score_control (one edge's EI)            {score:8.2f} ms")
     print(f"predict_belief, one frame                {predict:8.2f} ms")
 
-    def run(config: PlannerConfig) -> tuple[float, MctsPlanner]:
+    def run(config: PlannerConfig) -> tuple[float, MctsPlanner, Plan]:
         planner = MctsPlanner(config, sim.controller)
-        plan = planner.plan
-        ms = median_ms(lambda: plan(diagnoser, x, p, sun, step.consecutive_rejections), args.rounds)
-        return ms, planner
+        plans: list[Plan] = []
 
-    ms, planner = run(defaults)
+        def plan() -> None:
+            plans.append(planner.plan(diagnoser, x, p, sun, step.consecutive_rejections))
+
+        ms = median_ms(plan, args.rounds)
+        return ms, planner, plans[-1]
+
+    ms, planner, _ = run(defaults)
     tree = planner.tree()
     print(
         f"default plan (depth {defaults.depth}, {defaults.simulations} simulations, hold "
@@ -237,23 +241,15 @@ def main() -> None:
     # α = 0.5 here: with the default α = 1 (made for one level over nine perturbations) nearly
     # every simulation of a three-level tree would open a node and its rollout.
     deep = PlannerConfig(depth=3, simulations=256, widening=0.5)
-    ms_cpp, planner = run(deep)
+    ms_cpp, planner, last = run(deep)
     tree = planner.tree()
-    # A prior-control child below the root takes its parent's rollout: its edge and its own
-    # rollout are scored once, by that rollout.
-    prior_row = next(k for k, u in enumerate(deep.perturbations) if not np.any(u))
-    shared = [n.perturbation == prior_row and n.parent != 0 for n in tree]
-    edges = sum(n.evaluated and not s for n, s in zip(tree[1:], shared[1:], strict=True)) + sum(
-        deep.depth - n.depth
-        for n, s in zip(tree[1:], shared[1:], strict=True)
-        if n.expanded and not s
-    )
-    rollouts = sum(deep.depth - n.depth for n in tree[1:] if n.expanded) + sum(
-        n.evaluated for n in tree[1:]
+    # Without the shared rollouts every evaluated node and every rollout edge would be scored.
+    unshared = sum(n.evaluated for n in tree[1:]) + sum(
+        deep.depth - n.depth for n in tree[1:] if n.expanded
     )
     print(
         f"depth 3, 256 simulations, alpha 0.5, hold {deep.hold_frames}, C++:    {ms_cpp:8.2f} ms, "
-        f"{len(tree)} nodes, {edges} edges scored ({rollouts} without the shared rollouts)"
+        f"{len(tree)} nodes, {last.edges} edges scored ({unshared} without the shared rollouts)"
         "   target 100 ms"
     )
     mcts = PythonMcts(deep, sim, diagnoser)

@@ -274,13 +274,17 @@ seed : int
       .def_readonly("value", &Plan::value, "Q of u*.")
       .def_readonly("simulations", &Plan::simulations, "Simulations run.")
       .def_readonly("nodes", &Plan::nodes, "Nodes in the tree, the root included.")
+      .def_readonly("edges", &Plan::edges,
+                    "Edges scored (reward calls): a rollout's edges count once, however many "
+                    "prior-control children take them.")
       .def_readonly("elapsed_ms", &Plan::elapsed_ms, "Wall clock of the plan, ms.")
       .def_readonly("timed_out", &Plan::timed_out,
                     "The wall-clock budget ended the search before the simulations did.")
       .def("__repr__", [](const Plan& p) {
         std::ostringstream o;
         o << "Plan(best=" << p.best << ", value=" << p.value << ", simulations=" << p.simulations
-          << ", nodes=" << p.nodes << ", elapsed_ms=" << p.elapsed_ms << ")";
+          << ", nodes=" << p.nodes << ", edges=" << p.edges << ", elapsed_ms=" << p.elapsed_ms
+          << ")";
         return o.str();
       });
 

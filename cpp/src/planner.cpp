@@ -127,22 +127,34 @@ Eigen::Vector3d MctsPlanner::applied_torque(const State& estimate, int row) cons
   return controller_.dynamics().saturate(u);
 }
 
-void MctsPlanner::evaluate_edge(const State& estimate, const Covariance& covariance, int row,
-                                int depth, double& reward, double& ei, double& penalty,
-                                Eigen::Vector3d& torque, State& next,
-                                Covariance& next_covariance) {
+MctsPlanner::EdgeOutcome MctsPlanner::evaluate_edge(const State& estimate,
+                                                    const Covariance& covariance, int row,
+                                                    int depth) {
   State x = estimate;
   Covariance p = covariance;
   for (int f = 1; f < config_.hold_frames; ++f) {
     std::tie(x, p) = (*predict_)(x, p, applied_torque(x, row));
   }
-  torque = applied_torque(x, row);
+  EdgeOutcome e;
+  e.torque = applied_torque(x, row);
   std::mt19937_64 rng = depth_generator(depth);
-  ei = (*reward_)(EdgeQuery{x, p, torque, row, depth, rng});
-  std::tie(next, next_covariance) = (*predict_)(x, p, torque);
-  const double deviation = state_difference(next, controller_.reference(next)).norm();
-  penalty = std::max(0.0, deviation - config_.tracking_tolerance);
-  reward = ei - config_.tracking_weight * penalty;
+  e.ei = (*reward_)(EdgeQuery{x, p, e.torque, row, depth, rng});
+  ++edges_;
+  std::tie(e.next, e.next_covariance) = (*predict_)(x, p, e.torque);
+  const double deviation = state_difference(e.next, controller_.reference(e.next)).norm();
+  e.penalty = std::max(0.0, deviation - config_.tracking_tolerance);
+  e.reward = e.ei - config_.tracking_weight * e.penalty;
+  return e;
+}
+
+void MctsPlanner::set_edge(PlanNode& child, const EdgeOutcome& e) {
+  child.reward = e.reward;
+  child.ei = e.ei;
+  child.penalty = e.penalty;
+  child.torque = e.torque;
+  child.estimate = e.next;
+  child.covariance = e.next_covariance;
+  child.evaluated = true;
 }
 
 double MctsPlanner::rollout(int index) {
@@ -151,10 +163,7 @@ double MctsPlanner::rollout(int index) {
   for (int d = h.depth + static_cast<int>(edges.size()); d < config_.depth; ++d) {
     const State& x = edges.empty() ? h.estimate : edges.back().next;
     const Covariance& p = edges.empty() ? h.covariance : edges.back().next_covariance;
-    EdgeOutcome e;
-    evaluate_edge(x, p, prior_row_, d, e.reward, e.ei, e.penalty, e.torque, e.next,
-                  e.next_covariance);
-    edges.push_back(e);
+    edges.push_back(evaluate_edge(x, p, prior_row_, d));
   }
   double total = 0.0;
   double scale = 1.0;
@@ -236,19 +245,11 @@ double MctsPlanner::simulate(int index) {
     const PlanNode& h = nodes_[static_cast<std::size_t>(index)];
     const std::vector<EdgeOutcome>& known = prior_edges_[static_cast<std::size_t>(index)];
     if (child.perturbation == prior_row_ && !known.empty()) {
-      const EdgeOutcome& e = known.front();
-      child.reward = e.reward;
-      child.ei = e.ei;
-      child.penalty = e.penalty;
-      child.torque = e.torque;
-      child.estimate = e.next;
-      child.covariance = e.next_covariance;
+      set_edge(child, known.front());
       prior_edges_[static_cast<std::size_t>(c)].assign(known.begin() + 1, known.end());
     } else {
-      evaluate_edge(h.estimate, h.covariance, child.perturbation, h.depth, child.reward,
-                    child.ei, child.penalty, child.torque, child.estimate, child.covariance);
+      set_edge(child, evaluate_edge(h.estimate, h.covariance, child.perturbation, h.depth));
     }
-    child.evaluated = true;
   }
   const double ret = child.reward + config_.discount * simulate(c);
   child.visits += 1;
@@ -270,6 +271,7 @@ Plan MctsPlanner::plan(const State& estimate, const Covariance& covariance,
 
   const auto arms = static_cast<std::size_t>(config_.perturbations.rows());
   node_count_ = 1;
+  edges_ = 0;
   PlanNode& root = nodes_.front();
   root.parent = root.perturbation = -1;
   root.depth = 0;
@@ -323,6 +325,7 @@ Plan MctsPlanner::plan(const State& estimate, const Covariance& covariance,
   out.perturbation = config_.perturbations.row(out.best).transpose();
   out.torque = applied_torque(estimate, out.best);
   out.nodes = node_count_;
+  out.edges = edges_;
   ++plans_;
   out.elapsed_ms = elapsed_ms();
   return out;

@@ -3483,6 +3483,11 @@ class Plan:
         Row of the perturbations of u* (the root's best Q).
         """
     @property
+    def edges(self) -> int:
+        """
+        Edges scored (reward calls): a rollout's edges count once, however many prior-control children take them.
+        """
+    @property
     def elapsed_ms(self) -> float:
         """
         Wall clock of the plan, ms.

@@ -294,6 +294,7 @@ TEST_F(PlannerTests, SiblingsShareTheirDrawsAndEveryEdgeIsScoredOnce) {
   }
   EXPECT_GT(prior_children, 0);
   EXPECT_LE(calls, evaluated + rollout_edges - prior_children);
+  EXPECT_EQ(p.edges, calls);
   EXPECT_EQ(p.simulations, 120);
 }
 

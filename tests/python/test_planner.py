@@ -207,6 +207,14 @@ def test_a_plan_and_its_tree(
         tolerance = planner.config.tracking_tolerance
         assert node.penalty == pytest.approx(max(0.0, deviation - tolerance), abs=1e-12)
         assert np.asarray(node.covariance).shape == (12, 12)
+    # Every edge is scored once: a node's edge and its rollout's, except a prior-control child
+    # below the root, which takes its parent's rollout.
+    prior = int(np.flatnonzero(~u.any(axis=1))[0])
+    own = [n for n in tree[1:] if not (n.perturbation == prior and n.parent != 0)]
+    depth = planner.config.depth
+    assert plan.edges == sum(n.evaluated for n in own) + sum(
+        depth - n.depth for n in own if n.expanded
+    )
     assert planner.node(0).visits == 6
     with pytest.raises(CffdiError, match="index"):
         planner.node(len(tree))

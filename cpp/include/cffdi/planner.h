@@ -150,6 +150,7 @@ struct Plan {
   double value = 0.0;  // Q of u*
   int simulations = 0;  // simulations run
   int nodes = 0;        // nodes in the tree, the root included
+  int edges = 0;        // edges scored (reward calls): the search's cost
   double elapsed_ms = 0.0;
   bool timed_out = false;  // the wall-clock budget ended the search before `simulations`
 };
@@ -214,10 +215,10 @@ class MctsPlanner {
   double rollout(int index);
   // Holds perturbation `row` (-1: none) for hold_frames from the belief; the reward's inputs
   // and the belief after the edge.
-  void evaluate_edge(const State& estimate, const Eigen::Matrix<double, 12, 12>& covariance,
-                     int row, int depth, double& reward, double& ei, double& penalty,
-                     Eigen::Vector3d& torque, State& next,
-                     Eigen::Matrix<double, 12, 12>& next_covariance);
+  EdgeOutcome evaluate_edge(const State& estimate,
+                            const Eigen::Matrix<double, 12, 12>& covariance, int row, int depth);
+  // A child's edge from its outcome.
+  static void set_edge(PlanNode& child, const EdgeOutcome& e);
   Eigen::Vector3d applied_torque(const State& estimate, int row) const;
   int add_child(int parent);
   int select(int node) const;
@@ -233,6 +234,7 @@ class MctsPlanner {
   std::vector<std::vector<EdgeOutcome>> prior_edges_;
   int prior_row_ = -1;  // the row of U that is exactly zero (the prior control); -1: none
   int node_count_ = 0;
+  int edges_ = 0;  // edges the current plan has scored
   std::uint64_t plans_ = 0;
   double q_min_ = 0.0, q_max_ = 0.0;
   std::mt19937_64 widening_rng_;
