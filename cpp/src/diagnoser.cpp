@@ -175,13 +175,19 @@ Diagnoser::Diagnoser(CounterfactualSampler sampler, std::vector<FaultKind> hypot
   severities_.resize(h);
   draw_weights_.resize(h);
 
-  if (config_.count_likelihood && config_.density == DensityModel::Gaussian) {
-    const std::vector<std::string> names = sampler_.registry().names();
-    const std::string count_name = make_feature_count_test()->name();
-    for (std::size_t t = 0; t < names.size(); ++t) {
-      if (names[t] == count_name) count_test_ = static_cast<Eigen::Index>(t);
-    }
-    if (count_test_ >= 0) count_scale_ = sampler_.registry().scales()[count_test_];
+  const std::vector<std::string> names = sampler_.registry().names();
+  const std::string count_name = make_feature_count_test()->name();
+  const std::string sharpness_name = make_sharpness_test()->name();
+  const std::string flow_name = make_optical_flow_test()->name();
+  for (std::size_t t = 0; t < names.size(); ++t) {
+    const auto index = static_cast<Eigen::Index>(t);
+    if (names[t] == count_name) features_test_ = index;
+    if (names[t] == sharpness_name || names[t] == flow_name) per_feature_tests_.push_back(index);
+  }
+  if (config_.count_likelihood && config_.density == DensityModel::Gaussian &&
+      features_test_ >= 0) {
+    count_test_ = features_test_;
+    count_scale_ = sampler_.registry().scales()[count_test_];
   }
   if (const auto stationary = sampler_.registry().stationary_pixels()) {
     if (stationary->tolerance_px > 0.0) {
@@ -335,14 +341,24 @@ double Diagnoser::outcome_log_likelihood(std::size_t j, const Eigen::MatrixXd& d
     if (match) same.push_back(i);
   }
   if (same.empty()) {
-    // No draw has the outcome: every test by the density of all draws, and the verdict by its
-    // own count.
+    // No draw has the outcome: every test by the density of all draws (but those an empty frame
+    // sets to 0, see the header), and the verdict by its own count.
     all_rows_.resize(static_cast<std::size_t>(draws.rows()));
     std::iota(all_rows_.begin(), all_rows_.end(), Eigen::Index{0});
-    all_tests_.resize(static_cast<std::size_t>(tests));
-    std::iota(all_tests_.begin(), all_tests_.end(), Eigen::Index{0});
+    all_tests_.clear();
+    const bool featureless =
+        features_test_ >= 0 &&
+        outcome.seen[static_cast<std::size_t>(features_test_)] == End::Upper;
+    for (Eigen::Index d = 0; d < tests; ++d) {
+      const bool implied = featureless &&
+                           outcome.seen[static_cast<std::size_t>(d)] == End::Lower &&
+                           std::find(per_feature_tests_.begin(), per_feature_tests_.end(), d) !=
+                               per_feature_tests_.end();
+      if (!implied) all_tests_.push_back(d);
+    }
     double l = 0.0;
-    if (count_test_ < 0 && config_.density == DensityModel::Gaussian) {
+    if (count_test_ < 0 && config_.density == DensityModel::Gaussian &&
+        all_tests_.size() == static_cast<std::size_t>(tests)) {
       l = fitted != nullptr ? predictive_log_density((*fitted)[j], static_cast<int>(count), observed)
                             : predictive_log_density(diagonal_gaussian(draws),
                                                      static_cast<int>(count), observed);

@@ -244,7 +244,8 @@ TEST_F(DiagnoserTests, TheSameSeedGivesTheSameSteps) {
 // The frame's outcome under the draws r (in units of r): each test at 0, at 1 or inside, and
 // the verdict, counted among the draws with Laplace's rule; then the predictive density of the
 // tests inside, fitted to the draws of that outcome, or to all draws when only one shares it.
-// When none does, the density of all tests and the verdict's own count.
+// When none does, the density of all tests and the verdict's own count, except that a frame
+// without a feature (r1 = 1) leaves out the sharpness and optical flow (tests 4 and 5) at 0.
 double reference_outcome_likelihood(const Eigen::MatrixXd& draws, const Eigen::VectorXi& verdicts,
                                     const Eigen::VectorXd& r, int verdict,
                                     const Eigen::ArrayXd& noise, int* shared) {
@@ -262,9 +263,14 @@ double reference_outcome_likelihood(const Eigen::MatrixXd& draws, const Eigen::V
   const double n = static_cast<double>(same.size());
   *shared = static_cast<int>(same.size());
   if (same.empty()) {
-    const Eigen::MatrixXd scaled = draws.array().rowwise() / noise.transpose();
+    std::vector<Eigen::Index> scored;
+    for (Eigen::Index d = 0; d < r.size(); ++d) {
+      if (!(end(r[0]) == 2 && (d == 3 || d == 4) && end(r[d]) == 0)) scored.push_back(d);
+    }
+    const Eigen::MatrixXd scaled =
+        draws(Eigen::all, scored).array().rowwise() / noise(scored).transpose();
     const double hits = static_cast<double>((verdicts.array() == verdict).count());
-    return reference_predictive(scaled, Eigen::VectorXd(r.array() / noise)) +
+    return reference_predictive(scaled, Eigen::VectorXd(r(scored).array() / noise(scored))) +
            std::log((hits + 1.0) / (static_cast<double>(draws.rows()) + 3.0));
   }
   double l = std::log((n + 1.0) / (static_cast<double>(draws.rows()) + 2.0));
@@ -296,7 +302,7 @@ TEST_F(DiagnoserTests, LogLikelihoodsAreTheOutcomesCountTheDensityInsideAndTheOu
   plain.count_likelihood = false;
   DiagnoserConfig tiny = plain;
   tiny.outlier_weight = 1e-300;
-  int shared = 0, unshared = 0;
+  int shared = 0, unshared = 0, empty_unshared = 0;
   for (const auto& [r, v] : {std::pair{damaged, verdict}, std::pair{lost, UpdateStatus::Skipped}}) {
     for (const DiagnoserConfig& c : {plain, tiny}) {
       Diagnoser d(sampler(), kAll, c);
@@ -311,6 +317,7 @@ TEST_F(DiagnoserTests, LogLikelihoodsAreTheOutcomesCountTheDensityInsideAndTheOu
         double l = reference_outcome_likelihood(
             draws[j], reference.last_update_statuses()[j], r, static_cast<int>(v), noise, &same);
         (same > 0 ? shared : unshared) += 1;
+        if (same == 0 && r[0] == 1.0) ++empty_unshared;
         // And with one stationary coincidence more than each draw threw (r2 = tanh(s2 / 5)).
         const double chances = reference.last_coincidence_chances()[j].mean();
         ASSERT_GT(chances, 0.0);
@@ -336,6 +343,7 @@ TEST_F(DiagnoserTests, LogLikelihoodsAreTheOutcomesCountTheDensityInsideAndTheOu
   }
   EXPECT_GT(shared, 0);  // both ways of weighing are checked
   EXPECT_GT(unshared, 0);
+  EXPECT_GT(empty_unshared, 0);  // and an empty frame that no draw shares
 }
 
 TEST_F(DiagnoserTests, TheEffectDistributionIsTheMixtureOverTheAdmissibleTorques) {

@@ -128,17 +128,19 @@ class _Reference:
 
         # The frame's outcome (each test at 0, at 1 or inside, and the verdict) by its count,
         # then the tests inside under the draws of that outcome (all draws if only one); an
-        # outcome no draw has: every test's density over all draws, and the verdict's count.
+        # outcome no draw has: every test's density over all draws, and the verdict's count,
+        # but a frame without a feature (r1 = 1) leaves out its sharpness and flow at 0.
         ends = np.where(r == 0.0, 0, np.where(r == 1.0, 2, 1))
         inside = ends == 1
+        scored = np.ones(len(r), dtype=bool)
+        if ends[0] == 2:
+            scored[[3, 4]] = ends[[3, 4]] != 0
 
         def outcome(d: Array, v: Array, c: list) -> float:
             same = np.all(np.where(d == 0.0, 0, np.where(d == 1.0, 2, 1)) == ends, axis=1)
             same &= v == verdict
             if not same.any():
-                return density(d, np.ones(len(r), dtype=bool), c) + np.log(
-                    (np.sum(v == verdict) + 1.0) / (len(v) + 3.0)
-                )
+                return density(d, scored, c) + np.log((np.sum(v == verdict) + 1.0) / (len(v) + 3.0))
             rows = np.flatnonzero(same) if same.sum() >= 2 else np.arange(len(d))
             return np.log((same.sum() + 1.0) / (len(d) + 2.0)) + (
                 density(d[rows], inside, [c[i] for i in rows]) if inside.any() else 0.0

@@ -39,7 +39,12 @@
 //               the verdict adds log((v_j + 1) / (N + 3)), v_j the draws with that verdict: an
 //               outcome the model never reaches (r2 = 0 under δ2, whose draws all see stuck
 //               pixels) keeps the density's verdict on how far the draws are from it, which a
-//               count of 30 caps at log 32 = 3.5 nats;
+//               count of 30 caps at log 32 = 3.5 nats. A frame without an associated feature
+//               (the feature-count test at r1 = 1) has the sharpness and optical-flow tests at 0
+//               by their definitions (reliability.h): there the count says how likely the empty
+//               frame is, and those two tests at 0 are left out, instead of scoring the same
+//               event again by how far the draws' blur and flow lie from 0 (tens of nats that
+//               hung on whether one draw of 30 lost every feature, in a lost track);
 //   the count   with the Gaussian density, the feature-count test of the registry
 //               ("feature_count", r1 = 1 - tanh(s1 / c1)) is weighed by the draws' counts with
 //               their blur losses left random (counterfactual.h, last_feature_counts): over the
@@ -353,6 +358,10 @@ class Diagnoser {
   double stationary_scale_ = 1.0;
   Eigen::MatrixXd shifted_;
   std::vector<Eigen::Index> same_rows_, all_rows_, all_tests_;
+  // The registry's feature-count test (-1: none) and the tests that are 0 by definition when it
+  // counts no feature (sharpness, optical flow).
+  Eigen::Index features_test_ = -1;
+  std::vector<Eigen::Index> per_feature_tests_;
   // The severity posterior: per hypothesis its bin masses (empty: the prior), the severities its
   // draws take at the next sampler call, those its draws took at the last step, and those draws'
   // weights at the observation.
