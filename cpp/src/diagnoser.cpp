@@ -15,6 +15,16 @@ namespace {
 
 constexpr double kLn2 = 0.693147180559945309417232121458176568;
 
+// The Poisson-binomial distribution of the number of landmarks lost, each with its chance q_k.
+void poisson_binomial(const std::vector<double>& q, std::vector<double>& pmf) {
+  pmf.assign(q.size() + 1, 0.0);
+  pmf[0] = 1.0;
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    for (std::size_t m = k + 1; m > 0; --m) pmf[m] = pmf[m] * (1.0 - q[k]) + pmf[m - 1] * q[k];
+    pmf[0] *= 1.0 - q[k];
+  }
+}
+
 // numpy's logaddexp, branch for branch, so the port gives its numbers.
 double log_add_exp(double x, double y) {
   if (x == y) return x + kLn2;
@@ -388,10 +398,33 @@ void Diagnoser::weigh_draws(std::size_t j, const Eigen::VectorXd& observed,
                             const Outcome& outcome) {
   const Eigen::MatrixXd& draws = samples_.samples[j];
   Eigen::VectorXd& w = draw_weights_[j];
-  // An outcome no draw has says how far the draws are from it, not which of them is likelier:
-  // the frame leaves the posterior as it is.
   w.setConstant(draws.rows(), 1.0 / static_cast<double>(draws.rows()));
-  if (same_rows_.empty()) return;
+  if (same_rows_.empty()) {
+    // An outcome no draw has: its tests say how far the draws are from it, not which of them is
+    // likelier, but each draw's own chance of the observed feature count (its blur losses) does.
+    if (count_test_ < 0) return;
+    const Eigen::Index t = count_test_;
+    const double eps = config_.test_noise[t];
+    const double seen = std::round(count_scale_ * std::atanh(1.0 - observed[t] * eps));
+    const auto& counts = sampler_.last_feature_counts()[j];
+    Eigen::ArrayXd chance = Eigen::ArrayXd::Zero(draws.rows());
+    for (Eigen::Index i = 0; i < draws.rows(); ++i) {
+      const auto& count = counts[static_cast<std::size_t>(i)];
+      const double own = std::round(count_scale_ * std::atanh(1.0 - draws(i, t) * eps));
+      if (count.loss_probability.empty()) {
+        chance[i] = own == seen ? 1.0 : 0.0;
+        continue;
+      }
+      poisson_binomial(count.loss_probability, loss_pmf_);
+      const double losses = own + count.lost - seen;
+      if (losses >= 0.0 && losses < static_cast<double>(loss_pmf_.size())) {
+        chance[i] = loss_pmf_[static_cast<std::size_t>(losses)];
+      }
+    }
+    const double mean = chance.mean();
+    if (mean > 0.0) w += (chance / mean).matrix();
+    return;
+  }
   const std::vector<Eigen::Index>& rows = same_rows_;
   const std::vector<Eigen::Index>& tests = outcome.inside;
   const auto n = static_cast<int>(rows.size());
@@ -519,14 +552,7 @@ double Diagnoser::count_log_likelihood(std::size_t j, const Eigen::MatrixXd& dra
       // The draw's count s1 from its r1 = 1 - tanh(s1 / c1).
       const double full = std::round(c * std::atanh(1.0 - own * eps)) + count.lost;
       const auto& q = count.loss_probability;
-      loss_pmf_.assign(q.size() + 1, 0.0);
-      loss_pmf_[0] = 1.0;
-      for (std::size_t k = 0; k < q.size(); ++k) {
-        for (std::size_t m = k + 1; m > 0; --m) {
-          loss_pmf_[m] = loss_pmf_[m] * (1.0 - q[k]) + loss_pmf_[m - 1] * q[k];
-        }
-        loss_pmf_[0] *= 1.0 - q[k];
-      }
+      poisson_binomial(q, loss_pmf_);
       double weighted = 0.0;
       double mass = 0.0;
       for (std::size_t m = 0; m < loss_pmf_.size() && static_cast<double>(m) <= full; ++m) {

@@ -68,10 +68,11 @@ double reference_predictive(const Eigen::MatrixXd& s, const Eigen::VectorXd& x) 
 
 class DiagnoserTests : public ::testing::Test {
  protected:
-  CounterfactualSampler sampler(int samples = 30) const {
+  // The severity prior [severity_low, 1]; severe only by default.
+  CounterfactualSampler sampler(int samples = 30, double severity_low = 1.0) const {
     CounterfactualConfig config;
     config.samples = samples;
-    config.severity_low = 1.0;
+    config.severity_low = severity_low;
     return CounterfactualSampler(map, camera, dynamics, pipeline,
                                  cffdi::ReliabilityRegistry::paper(), cffdi::IlluminationWindow{},
                                  config);
@@ -515,17 +516,8 @@ TEST_F(DiagnoserTests, AHealthyFrameWithAChanceCoincidenceStaysWithTheHealthyHyp
 
 TEST_F(DiagnoserTests, AFaultsSeverityIsLearntFromTheFramesSinceItsOnset) {
   // The hypotheses' prior runs from mild to severe; the truth's window is severe, every frame.
-  CounterfactualConfig config;
-  config.severity_low = cffdi::kMildSeverity;
-  const auto model = [&](double low, int samples) {
-    CounterfactualConfig c = config;
-    c.severity_low = low;
-    c.samples = samples;
-    return CounterfactualSampler(map, camera, dynamics, pipeline,
-                                 cffdi::ReliabilityRegistry::paper(), cffdi::IlluminationWindow{}, c);
-  };
-  CounterfactualSampler truth = model(1.0, 1);
-  Diagnoser d(model(cffdi::kMildSeverity, 30), kAll, {});
+  CounterfactualSampler truth = sampler(1);
+  Diagnoser d(sampler(30, cffdi::kMildSeverity), kAll, {});
   std::mt19937_64 world(12), rng(13);
   const double width = (1.0 - cffdi::kMildSeverity) / 30.0;
   for (int k = 0; k < 8; ++k) {
@@ -555,6 +547,29 @@ TEST_F(DiagnoserTests, AFaultsSeverityIsLearntFromTheFramesSinceItsOnset) {
   EXPECT_GT(d.sampler().last_severities()[3].mean(), 0.85);
   d.reset();
   for (const auto& p : d.severity_posterior()) EXPECT_EQ(p.size(), 0);
+}
+
+TEST_F(DiagnoserTests, AFrameNoDrawSharesStillTeachesTheSeverityByItsCount) {
+  // A severe dynamic scene, whose spin blurs features away, observed with a verdict none of δ1's
+  // draws gives: no draw shares the frames' outcome, and each draw weighs its own chance of the
+  // observed count. The severe draws lose features as the truth does.
+  CounterfactualSampler truth = sampler(1);
+  Diagnoser d(sampler(30, cffdi::kMildSeverity), kAll, {});
+  std::mt19937_64 world(31), rng(32);
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::VectorXd r =
+        truth.sample(x, covariance, torque, FaultKind::DynamicScene, sun, world).row(0);
+    d.step(x, covariance, torque, r, sun, rng, {}, UpdateStatus::Skipped);
+    const Eigen::VectorXi& verdicts = d.sampler().last_update_statuses()[1];
+    ASSERT_TRUE((verdicts.array() != static_cast<int>(UpdateStatus::Skipped)).all()) << k;
+  }
+  const Eigen::VectorXd& mass = d.severity_posterior()[1];
+  ASSERT_EQ(mass.size(), 30);
+  const double width = (1.0 - cffdi::kMildSeverity) / 30.0;
+  double mean = 0.0;
+  for (int k = 0; k < 30; ++k) mean += mass[k] * (cffdi::kMildSeverity + (k + 0.5) * width);
+  // The prior's mean is 0.675, where frames no draw shares used to leave it.
+  EXPECT_GT(mean, 0.8) << mass.transpose();
 }
 
 TEST_F(DiagnoserTests, AFeatureCountIsWeighedByTheChanceOfItsBlurLosses) {

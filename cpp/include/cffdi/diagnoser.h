@@ -83,10 +83,13 @@
 //               diagonal Gaussian of variance h² σ²_t + 1 (σ²_t the outcome's draws' variance, h
 //               Scott's factor: the Kde's kernels) against their mean, and every draw Laplace's
 //               pseudo-count 1 / N (the outcome's count (n + 1) / (N + 2) spread over the draws);
-//               an outcome no draw shares leaves the posterior as it is (the densities then say
-//               how far the draws are from it, not which is likelier: a sensor damage's first
-//               frame, which shows no stuck pixel yet, otherwise sent δ2's posterior to the mild
-//               end). The next step's draws take their severities stratified from the posterior
+//               an outcome no draw shares weighs each draw by its own chance of the observed
+//               feature count (its blur losses' Poisson-binomial, or its own count) against their
+//               mean, with the count test in the registry, and leaves the posterior as it is
+//               otherwise: the densities then say how far the draws are from the outcome, not
+//               which is likelier (a sensor damage's first frame, which shows no stuck pixel yet,
+//               sent δ2's posterior to the mild end), while a lost track that no draw of δ1
+//               reproduces left δ1's severity where the track was lost. The next step's draws take their severities stratified from the posterior
 //               mixed with the prior as one pseudo-draw in N (one uniform per draw from the
 //               caller's generator, before sample_all); the fault's other parameters (the
 //               window's shape, the spin's rate within its severity, the stuck pixels) stay
