@@ -394,14 +394,38 @@ double Diagnoser::outcome_log_likelihood(std::size_t j, const Eigen::MatrixXd& d
   return l;
 }
 
+Eigen::ArrayXd Diagnoser::kernel_weights(const Eigen::MatrixXd& draws,
+                                         const std::vector<Eigen::Index>& rows,
+                                         const std::vector<Eigen::Index>& tests,
+                                         const Eigen::VectorXd& observed) const {
+  const auto n = static_cast<int>(rows.size());
+  const Eigen::MatrixXd fit = draws(rows, tests);
+  Eigen::ArrayXd variance = Eigen::ArrayXd::Ones(fit.cols());
+  if (n >= 2 && fit.cols() > 0) {
+    const double h = scott_factor(n, static_cast<int>(fit.cols()));
+    const Eigen::RowVectorXd mean = fit.colwise().mean();
+    variance += h * h *
+                ((fit.rowwise() - mean).array().square().colwise().sum() /
+                 static_cast<double>(n - 1))
+                    .transpose();
+  }
+  const Eigen::ArrayXd point = observed(tests).array();
+  Eigen::ArrayXd kernel(n);
+  for (int r = 0; r < n; ++r) {
+    kernel[r] = -0.5 * ((point - fit.row(r).transpose().array()).square() / variance).sum();
+  }
+  return (kernel - kernel.maxCoeff()).exp();
+}
+
 void Diagnoser::weigh_draws(std::size_t j, const Eigen::VectorXd& observed,
                             const Outcome& outcome) {
   const Eigen::MatrixXd& draws = samples_.samples[j];
   Eigen::VectorXd& w = draw_weights_[j];
   w.setConstant(draws.rows(), 1.0 / static_cast<double>(draws.rows()));
   if (same_rows_.empty()) {
-    // An outcome no draw has: its tests say how far the draws are from it, not which of them is
-    // likelier, but each draw's own chance of the observed feature count (its blur losses) does.
+    // An outcome no draw has: its atoms say how far the draws are from it, not which of them is
+    // likelier. But each draw's own chance of the observed feature count (its blur losses) does,
+    // and so do the kernels of the other tests inside, over all draws.
     if (count_test_ < 0) return;
     const Eigen::Index t = count_test_;
     const double eps = config_.test_noise[t];
@@ -421,31 +445,22 @@ void Diagnoser::weigh_draws(std::size_t j, const Eigen::VectorXd& observed,
         chance[i] = loss_pmf_[static_cast<std::size_t>(losses)];
       }
     }
-    const double mean = chance.mean();
-    if (mean > 0.0) w += (chance / mean).matrix();
+    std::vector<Eigen::Index> others;
+    for (const Eigen::Index d : outcome.inside) {
+      if (d != t) others.push_back(d);
+    }
+    all_rows_.resize(static_cast<std::size_t>(draws.rows()));
+    std::iota(all_rows_.begin(), all_rows_.end(), Eigen::Index{0});
+    const Eigen::ArrayXd likely = chance * kernel_weights(draws, all_rows_, others, observed);
+    const double mean = likely.mean();
+    if (mean > 0.0) w += (likely / mean).matrix();
     return;
   }
-  const std::vector<Eigen::Index>& rows = same_rows_;
-  const std::vector<Eigen::Index>& tests = outcome.inside;
-  const auto n = static_cast<int>(rows.size());
-  const Eigen::MatrixXd fit = draws(rows, tests);
-  Eigen::ArrayXd variance = Eigen::ArrayXd::Ones(fit.cols());
-  if (n >= 2 && fit.cols() > 0) {
-    const double h = scott_factor(n, static_cast<int>(fit.cols()));
-    const Eigen::RowVectorXd mean = fit.colwise().mean();
-    variance += h * h *
-                ((fit.rowwise() - mean).array().square().colwise().sum() /
-                 static_cast<double>(n - 1))
-                    .transpose();
-  }
-  const Eigen::ArrayXd point = observed(tests).array();
-  Eigen::ArrayXd kernel(n);
-  for (int r = 0; r < n; ++r) {
-    kernel[r] = -0.5 * ((point - fit.row(r).transpose().array()).square() / variance).sum();
-  }
-  kernel = (kernel - kernel.maxCoeff()).exp();
+  Eigen::ArrayXd kernel = kernel_weights(draws, same_rows_, outcome.inside, observed);
   kernel /= kernel.mean();
-  for (int r = 0; r < n; ++r) w[rows[static_cast<std::size_t>(r)]] += kernel[r];
+  for (std::size_t r = 0; r < same_rows_.size(); ++r) {
+    w[same_rows_[r]] += kernel[static_cast<Eigen::Index>(r)];
+  }
 }
 
 void Diagnoser::learn_severities(const Eigen::VectorXd& step_ratios) {

@@ -84,18 +84,20 @@
 //               Scott's factor: the Kde's kernels) against their mean, and every draw Laplace's
 //               pseudo-count 1 / N (the outcome's count (n + 1) / (N + 2) spread over the draws);
 //               an outcome no draw shares weighs each draw by its own chance of the observed
-//               feature count (its blur losses' Poisson-binomial, or its own count) against their
-//               mean, with the count test in the registry, and leaves the posterior as it is
-//               otherwise: the densities then say how far the draws are from the outcome, not
-//               which is likelier (a sensor damage's first frame, which shows no stuck pixel yet,
-//               sent δ2's posterior to the mild end), while a lost track that no draw of δ1
-//               reproduces left δ1's severity where the track was lost. The next step's draws take their severities stratified from the posterior
-//               mixed with the prior as one pseudo-draw in N (one uniform per draw from the
-//               caller's generator, before sample_all); the fault's other parameters (the
-//               window's shape, the spin's rate within its severity, the stuck pixels) stay
-//               fresh. When S_j returns to 0 the onset is behind the evidence, and the prior
-//               returns. Carrying the draws' whole scenarios instead, resampled by single draws'
-//               weights, collapsed onto one scenario within two frames (docs/counterfactual.md);
+//               feature count (its blur losses' Poisson-binomial, or its own count) times its
+//               kernel of the other tests inside over all draws, against their mean, with the
+//               count test in the registry, and leaves the posterior as it is otherwise. Its
+//               atoms say how far the draws are from the outcome, not which is likelier (a sensor
+//               damage's first frame, which shows no stuck pixel yet, sent δ2's posterior to the
+//               mild end), while a lost track that no draw of δ1 reproduces left δ1's severity
+//               where the track was lost. The next step's draws take their severities
+//               stratified from the posterior mixed with the prior as one pseudo-draw in N (one
+//               uniform per draw from the caller's generator, before sample_all); the fault's
+//               other parameters (the window's shape, the spin's rate within its severity, the
+//               stuck pixels) stay fresh. When S_j returns to 0 the onset is behind the
+//               evidence, and the prior returns. Carrying the draws' whole scenarios instead,
+//               resampled by single draws' weights, collapsed onto one scenario within two frames
+//               (docs/counterfactual.md);
 //   outliers    every density is mixed with a uniform component over [0, 1]^D in units of r,
 //               ℓ_j <- logaddexp(log(1 - ε) + ℓ_j, log ε + Σ_d log eps_r,d), ε = outlier_weight,
 //               so that a frame no hypothesis explains (the one after a filter restart, whose
@@ -322,6 +324,11 @@ class Diagnoser {
   // Each draw's weight under hypothesis j at the observation (see "the severity") into
   // draw_weights_[j], from the outcome's rows same_rows_ (none shares it when empty).
   void weigh_draws(std::size_t j, const Eigen::VectorXd& observed, const Outcome& outcome);
+  // Each row's Gaussian kernel of `tests` at the observation, its variance h² σ²_t + 1 over the
+  // rows (Scott's h), relative to the largest.
+  Eigen::ArrayXd kernel_weights(const Eigen::MatrixXd& draws, const std::vector<Eigen::Index>& rows,
+                                const std::vector<Eigen::Index>& tests,
+                                const Eigen::VectorXd& observed) const;
   // After the step's detection: each fault's severity posterior updated by its draws' weights, or
   // returned to the prior (see "the severity").
   void learn_severities(const Eigen::VectorXd& step_ratios);
