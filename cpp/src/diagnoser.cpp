@@ -394,6 +394,11 @@ double Diagnoser::outcome_log_likelihood(std::size_t j, const Eigen::MatrixXd& d
   return l;
 }
 
+double Diagnoser::feature_count(double scaled) const {
+  // r1 = 1 - tanh(s1 / c1), in units of eps_r.
+  return std::round(count_scale_ * std::atanh(1.0 - scaled * config_.test_noise[count_test_]));
+}
+
 Eigen::ArrayXd Diagnoser::kernel_weights(const Eigen::MatrixXd& draws,
                                          const std::vector<Eigen::Index>& rows,
                                          const std::vector<Eigen::Index>& tests,
@@ -428,13 +433,12 @@ void Diagnoser::weigh_draws(std::size_t j, const Eigen::VectorXd& observed,
     // and so do the kernels of the other tests inside, over all draws.
     if (count_test_ < 0) return;
     const Eigen::Index t = count_test_;
-    const double eps = config_.test_noise[t];
-    const double seen = std::round(count_scale_ * std::atanh(1.0 - observed[t] * eps));
+    const double seen = feature_count(observed[t]);
     const auto& counts = sampler_.last_feature_counts()[j];
     Eigen::ArrayXd chance = Eigen::ArrayXd::Zero(draws.rows());
     for (Eigen::Index i = 0; i < draws.rows(); ++i) {
       const auto& count = counts[static_cast<std::size_t>(i)];
-      const double own = std::round(count_scale_ * std::atanh(1.0 - draws(i, t) * eps));
+      const double own = feature_count(draws(i, t));
       if (count.loss_probability.empty()) {
         chance[i] = own == seen ? 1.0 : 0.0;
         continue;
@@ -564,8 +568,7 @@ double Diagnoser::count_log_likelihood(std::size_t j, const Eigen::MatrixXd& dra
     const double own = draws(i, t);
     double mean = own;
     if (!count.loss_probability.empty()) {
-      // The draw's count s1 from its r1 = 1 - tanh(s1 / c1).
-      const double full = std::round(c * std::atanh(1.0 - own * eps)) + count.lost;
+      const double full = feature_count(own) + count.lost;
       const auto& q = count.loss_probability;
       poisson_binomial(q, loss_pmf_);
       double weighted = 0.0;

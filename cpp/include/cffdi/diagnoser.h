@@ -324,6 +324,8 @@ class Diagnoser {
   // Each draw's weight under hypothesis j at the observation (see "the severity") into
   // draw_weights_[j], from the outcome's rows same_rows_ (none shares it when empty).
   void weigh_draws(std::size_t j, const Eigen::VectorXd& observed, const Outcome& outcome);
+  // The feature count s1 of a feature-count test's value in units of eps_r (count_test_ >= 0).
+  double feature_count(double scaled) const;
   // Each row's Gaussian kernel of `tests` at the observation, its variance h² σ²_t + 1 over the
   // rows (Scott's h), relative to the largest.
   Eigen::ArrayXd kernel_weights(const Eigen::MatrixXd& draws, const std::vector<Eigen::Index>& rows,
